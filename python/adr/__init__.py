@@ -1,0 +1,13 @@
+"""adr: fit a joystick to the person who uses it.
+
+Record how someone uses a 3-axis joystick, measure their reach (`bias_profile`), build a map that
+stretches what they can reach onto the whole control space (`build_map`), and run it.
+"""
+
+from adr import reference
+from adr.profile import BiasProfile, bias_profile
+from adr.remap import RemapSet, build_map
+
+__version__ = "0.1.0"
+
+__all__ = ["BiasProfile", "RemapSet", "bias_profile", "build_map", "reference", "__version__"]

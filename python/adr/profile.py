@@ -1,0 +1,172 @@
+"""The bias profile: what a person's recorded joystick use says about their reach."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from adr import _core
+from adr.samples import as_samples
+
+
+def _frozen(a: ArrayLike, dtype: type = np.float64) -> NDArray[Any]:
+    arr = np.array(a, dtype=dtype)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class BiasProfile:
+    """A person's reach, measured from a recording (the paper's ξ and more).
+
+    Attributes:
+        mean, std: per-axis (x, y, z) mean and population standard deviation of the kept samples.
+        centroid: area centroid (x, y) of the pooled reach hull.
+        coverage: pooled hull area as a fraction of the gate's area.
+        reach: (360,) ratio R_H/R_U at angles 0°, 1°, … 359° (a polar reach profile).
+        z_reach: (Z-, Z+), the twist reached to each side.
+        hull: (k, 2) counter-clockwise vertices of the pooled hull (the origin included).
+        hull_weights: kept samples within 0.05 of each pooled-hull vertex.
+        bin_hulls, bin_weights: the same per twist bin (pooled for fallback bins).
+        bin_edges: (z_bins + 1,) twist bin edges.
+        fallback_bins: bins that had too few samples and use the pooled hull.
+        n_samples, n_kept, n_omitted_unstable, n_omitted_deadzone: sample counts.
+        speed_bound: 99.9th percentile of |Δu|/Δt over the kept samples (units/s), for the guard.
+        gate: the control-space shape the ratios refer to.
+    """
+
+    mean: NDArray[np.float64]
+    std: NDArray[np.float64]
+    centroid: NDArray[np.float64]
+    coverage: float
+    reach: NDArray[np.float64]
+    z_reach: NDArray[np.float64]
+    hull: NDArray[np.float64]
+    hull_weights: NDArray[np.int64]
+    bin_hulls: tuple[NDArray[np.float64], ...]
+    bin_weights: tuple[NDArray[np.int64], ...]
+    bin_edges: NDArray[np.float64]
+    fallback_bins: tuple[int, ...]
+    n_samples: int
+    n_kept: int
+    n_omitted_unstable: int
+    n_omitted_deadzone: int
+    speed_bound: float
+    gate: str
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "BiasProfile":
+        """Builds a profile from `to_dict()` output (or the engine's dict); checks every field."""
+        names = {f.name for f in fields(cls)}
+        missing = sorted(names - set(d))
+        if missing:
+            raise ValueError(f"profile is missing {', '.join(missing)}")
+        try:
+            return cls(
+                mean=_frozen(d["mean"]),
+                std=_frozen(d["std"]),
+                centroid=_frozen(d["centroid"]),
+                coverage=float(d["coverage"]),
+                reach=_frozen(d["reach"]),
+                z_reach=_frozen(d["z_reach"]),
+                hull=_frozen(np.reshape(d["hull"], (-1, 2))),
+                hull_weights=_frozen(d["hull_weights"], np.int64),
+                bin_hulls=tuple(_frozen(np.reshape(h, (-1, 2))) for h in d["bin_hulls"]),
+                bin_weights=tuple(_frozen(w, np.int64) for w in d["bin_weights"]),
+                bin_edges=_frozen(d["bin_edges"]),
+                fallback_bins=tuple(int(b) for b in d["fallback_bins"]),
+                n_samples=int(d["n_samples"]),
+                n_kept=int(d["n_kept"]),
+                n_omitted_unstable=int(d["n_omitted_unstable"]),
+                n_omitted_deadzone=int(d["n_omitted_deadzone"]),
+                speed_bound=float(d["speed_bound"]),
+                gate=str(d["gate"]),
+            )
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"profile has a malformed field: {e}") from None
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON types only (lists, floats, ints, strings)."""
+        out: dict[str, Any] = {}
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, np.ndarray):
+                out[f.name] = v.tolist()
+            elif isinstance(v, tuple):
+                out[f.name] = [x.tolist() if isinstance(x, np.ndarray) else x for x in v]
+            else:
+                out[f.name] = v
+        return out
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, BiasProfile) and self.to_dict() == other.to_dict()
+
+    def __hash__(self) -> int:
+        return hash((self.n_samples, self.n_kept, self.coverage, self.speed_bound))
+
+    @property
+    def reach_angles(self) -> NDArray[np.float64]:
+        """The angles (radians) that `reach` is sampled at."""
+        return np.arange(self.reach.size) * (2 * math.pi / self.reach.size)
+
+    def summary(self) -> str:
+        """A short human summary: coverage, reach per direction, kept/omitted."""
+        deg = {"right (+x)": 0, "forward (+y)": 90, "left (-x)": 180, "back (-y)": 270}
+        lines = [
+            f"coverage        {self.coverage:6.1%} of the {self.gate} gate",
+            "reach           " + ", ".join(f"{k} {self.reach[v]:.0%}" for k, v in deg.items()),
+            f"twist reach     Z- {self.z_reach[0]:.2f}, Z+ {self.z_reach[1]:.2f}",
+            f"centroid        ({self.centroid[0]:+.3f}, {self.centroid[1]:+.3f})",
+            f"samples         {self.n_kept} kept of {self.n_samples}; omitted "
+            f"{self.n_omitted_unstable} unstable, {self.n_omitted_deadzone} in the deadzone",
+            f"speed bound     {self.speed_bound:.2f} units/s",
+        ]
+        if self.fallback_bins:
+            lines.append(f"fallback bins   {list(self.fallback_bins)} use the pooled hull (too few samples)")
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return (
+            f"BiasProfile(coverage={self.coverage:.3f}, n_kept={self.n_kept}/{self.n_samples}, "
+            f"z_reach=({self.z_reach[0]:.2f}, {self.z_reach[1]:.2f}), bins={len(self.bin_hulls)})"
+        )
+
+
+def bias_profile(
+    xyz: ArrayLike,
+    t: ArrayLike | None = None,
+    *,
+    gate: str = "square",
+    z_bins: int = 5,
+    deadzone: float = 0.0,
+    omit_unstable: bool = True,
+    f_rate: float = 40.0,
+    window: int = 20,
+    f_omit: float = 8.0,
+    turn_deg: float = 30.0,
+    min_step: float = 1e-3,
+    sample_rate: float = 60.0,
+    min_bin_samples: int = 20,
+) -> BiasProfile:
+    """Measures a person's reach from a recording.
+
+    Args:
+        xyz: (n, 3) or (n, 2) samples in [-1, 1] (x, y deflection, z twist).
+        t: (n,) increasing times in seconds; None means uniform at `sample_rate`.
+        The options mean the same as in `adr.build_map`.
+
+    Raises:
+        ValueError: bad shape, non-finite or out-of-range values (with the row), t not
+            increasing, too few usable samples, or an option out of range.
+    """
+    options = dict(
+        gate=gate, z_bins=z_bins, deadzone=deadzone, omit_unstable=omit_unstable, f_rate=f_rate,
+        window=window, f_omit=f_omit, turn_deg=turn_deg, min_step=min_step,
+        sample_rate=sample_rate, min_bin_samples=min_bin_samples,
+    )
+    x, tt = as_samples(xyz, t)
+    return BiasProfile.from_dict(_core.bias_profile(x, tt, options))

@@ -1,0 +1,191 @@
+"""Building a personal map and applying it: `build_map` and `RemapSet`."""
+
+from __future__ import annotations
+
+from os import PathLike
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from adr import _core
+from adr.profile import BiasProfile
+from adr.samples import as_samples
+
+
+class RemapSet:
+    """A built map φ: one table per twist bin, the exact map, and the profile it came from.
+
+    Immutable. Call it on a (3,) or (n, 3) input (or (2,)/(n, 2) for a map built from x–y data);
+    the output has the same shape and never leaves U = [-1, 1]^3. Non-finite rows give neutral.
+    """
+
+    __slots__ = ("_engine", "_profile", "_table")
+
+    def __init__(self, engine: _core.MapEngine, profile: BiasProfile) -> None:
+        table = engine.table()
+        table.setflags(write=False)
+        object.__setattr__(self, "_engine", engine)
+        object.__setattr__(self, "_profile", profile)
+        object.__setattr__(self, "_table", table)
+
+    def __setattr__(self, name: str, value: object) -> None:
+        raise AttributeError("a RemapSet is immutable; build a new one instead")
+
+    def __delattr__(self, name: str) -> None:
+        raise AttributeError("a RemapSet is immutable")
+
+    def __call__(self, u: ArrayLike) -> NDArray[np.float64]:
+        try:
+            return self._engine.apply(u)
+        except TypeError:
+            # Lists, tuples, other dtypes: convert once, then the same path.
+            return self._engine.apply(np.asarray(u, dtype=np.float64))
+
+    @property
+    def engine(self) -> _core.MapEngine:
+        """The Rust map, for the runtime (`adr.Remapper`)."""
+        return self._engine
+
+    @property
+    def table(self) -> NDArray[np.float64]:
+        """(z_bins, m, m, 2) read-only table, indexed [bin, ix, iy, component]."""
+        return self._table
+
+    @property
+    def profile(self) -> BiasProfile:
+        """The bias profile the map was built from."""
+        return self._profile
+
+    @property
+    def options(self) -> dict[str, Any]:
+        """The build options (a fresh dict)."""
+        return dict(self._engine.options)
+
+    @property
+    def columns(self) -> int:
+        """3, or 2 for a map built from x–y data."""
+        return self._engine.columns
+
+    @property
+    def bin_edges(self) -> NDArray[np.float64]:
+        return np.array(self._engine.bin_edges)
+
+    @property
+    def twist_limits(self) -> tuple[float, float]:
+        """(Z-, Z+) after floors: the raw twist that maps to -1 and +1."""
+        return self._engine.twist_limits
+
+    def parts(self) -> dict[str, Any]:
+        """Everything the map is made from, in plain data (for files and pickling)."""
+        return {
+            "bin_hulls": [np.array(h) for h in self._engine.bin_hulls],
+            "z_reach": tuple(self._engine.z_reach),
+            "two_axis": bool(self._engine.two_axis),
+            "options": self.options,
+            "profile": self._profile.to_dict(),
+        }
+
+    @classmethod
+    def from_parts(cls, parts: dict[str, Any]) -> "RemapSet":
+        """Rebuilds a map from `parts()` output; the tables are recomputed, not trusted."""
+        hulls = [np.ascontiguousarray(h, dtype=np.float64) for h in parts["bin_hulls"]]
+        engine = _core.MapEngine.from_parts(
+            hulls, tuple(parts["z_reach"]), bool(parts["two_axis"]), dict(parts["options"])
+        )
+        return cls(engine, BiasProfile.from_dict(parts["profile"]))
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (RemapSet.from_parts, (self.parts(),))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, RemapSet):
+            return NotImplemented
+        a, b = self.parts(), other.parts()
+        return (
+            a["options"] == b["options"]
+            and a["z_reach"] == b["z_reach"]
+            and a["two_axis"] == b["two_axis"]
+            and len(a["bin_hulls"]) == len(b["bin_hulls"])
+            and all(np.array_equal(x, y) for x, y in zip(a["bin_hulls"], b["bin_hulls"]))
+            and self._profile == other._profile
+        )
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def save(self, path: str | PathLike[str]) -> None:
+        """Writes the map to an .npz file (no pickle; versioned; checksummed; atomic)."""
+        from adr.mapfile import save_map
+
+        save_map(self, path)
+
+    @classmethod
+    def load(cls, path: str | PathLike[str]) -> "RemapSet":
+        """Reads a map written by `save`. A truncated, altered or foreign file is a ValueError."""
+        from adr.mapfile import load_map
+
+        return load_map(path)
+
+    def __repr__(self) -> str:
+        o = self._engine.options
+        p = self._profile
+        return (
+            f"RemapSet({self._table.shape[0]} bins x {o['resolution']}x{o['resolution']}, "
+            f"gate={o['gate']!r}, lookup={o['lookup']!r}, max_gain={o['max_gain']}, "
+            f"from {p.n_kept} of {p.n_samples} samples, coverage {p.coverage:.1%})"
+        )
+
+
+def build_map(
+    xyz: ArrayLike,
+    t: ArrayLike | None = None,
+    *,
+    resolution: int = 160,
+    z_bins: int = 5,
+    gate: str = "square",
+    lookup: str = "nearest",
+    deadzone: float = 0.0,
+    max_gain: float | None = 5.0,
+    gamma: float = 1.0,
+    anti_deadzone: float = 0.0,
+    twist: str = "stretch",
+    twist_deadzone: float = 0.0,
+    blend: float = 0.0,
+    omit_unstable: bool = True,
+    f_rate: float = 40.0,
+    window: int = 20,
+    f_omit: float = 8.0,
+    turn_deg: float = 30.0,
+    min_step: float = 1e-3,
+    sample_rate: float = 60.0,
+    min_bin_samples: int = 20,
+) -> RemapSet:
+    """Builds a person's map from a recording of their joystick use.
+
+    Args:
+        xyz: (n, 3) samples in [-1, 1] (x, y deflection, z twist), or (n, 2) for a 2-axis stick.
+        t: (n,) increasing times in seconds; None means uniform at `sample_rate`.
+        resolution: table cells per axis (m); z_bins: twist bins (the paper's m_z).
+        gate: "square" or "circle", the shape of the x–y control space.
+        lookup: "nearest" (the paper's table), "bilinear" (no steps) or "exact" (no table).
+        deadzone: x–y radius mapped to neutral; anti_deadzone: output level just outside it.
+        max_gain: cap on the stretch (None = the paper's full stretch); gamma: response curve.
+        twist: "stretch" (by the person's twist reach) or "keep"; twist_deadzone: like deadzone.
+        blend: 0 = hard switch between twist bins, 1 = linear between bin centres.
+        omit_unstable, f_rate, window, f_omit, turn_deg, min_step: omission of unstable samples
+            by inflection frequency (see DESIGN.md); sample_rate: assumed rate when t is None.
+        min_bin_samples: a bin with fewer kept samples uses the pooled hull.
+
+    Raises:
+        ValueError: bad data (naming the row), too few usable samples, or a bad option value.
+    """
+    options = dict(
+        resolution=resolution, z_bins=z_bins, gate=gate, lookup=lookup, deadzone=deadzone,
+        max_gain=max_gain, gamma=gamma, anti_deadzone=anti_deadzone, twist=twist,
+        twist_deadzone=twist_deadzone, blend=blend, omit_unstable=omit_unstable, f_rate=f_rate,
+        window=window, f_omit=f_omit, turn_deg=turn_deg, min_step=min_step,
+        sample_rate=sample_rate, min_bin_samples=min_bin_samples,
+    )
+    x, tt = as_samples(xyz, t)
+    engine, profile = _core.build_map(x, tt, options)
+    return RemapSet(engine, BiasProfile.from_dict(profile))

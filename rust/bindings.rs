@@ -1,0 +1,358 @@
+//! Python bindings (`adr._core`): the only module that knows about pyo3.
+//!
+//! Arrays come in as NumPy views, are copied into plain Rust data, and the work runs with the
+//! GIL released. Every error reaching Python is a `ValueError` (bad data or options) or a
+//! `TypeError` (not an array of floats); nothing panics across the boundary.
+
+use std::sync::Arc;
+
+use numpy::ndarray::{Array1, Array2, Array4};
+use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use crate::build::{self, Options, Profile, Samples};
+use crate::hull::P2;
+use crate::inflection::InflectionParams;
+use crate::mapping::{MapModel, Twist};
+use crate::radial::Gate;
+use crate::table::Lookup;
+
+/// Batches at least this long are mapped with the GIL released.
+const DETACH_ROWS: usize = 4096;
+
+fn value_error(msg: String) -> PyErr {
+    PyValueError::new_err(msg)
+}
+
+/// The option names `options_from_dict` reads, in DESIGN.md's order.
+const OPTION_NAMES: [&str; 19] = [
+    "resolution", "z_bins", "gate", "lookup", "deadzone", "max_gain", "gamma", "anti_deadzone", "twist",
+    "twist_deadzone", "blend", "omit_unstable", "f_rate", "window", "f_omit", "turn_deg", "min_step",
+    "sample_rate", "min_bin_samples",
+];
+
+fn get<'py, T: FromPyObjectOwned<'py>>(d: &Bound<'py, PyDict>, key: &str, default: T) -> PyResult<T> {
+    match d.get_item(key)? {
+        None => Ok(default),
+        Some(v) => v.extract::<T>().map_err(|_| {
+            let shown = v.repr().map(|r| r.to_string()).unwrap_or_else(|_| "?".into());
+            PyValueError::new_err(format!("{key} has the wrong type: {shown}"))
+        }),
+    }
+}
+
+/// Options from a dict of any subset of `OPTION_NAMES` (the rest take their defaults).
+fn options_from_dict(d: &Bound<'_, PyDict>) -> PyResult<Options> {
+    for key in d.keys() {
+        let k: String = key.extract()?;
+        if !OPTION_NAMES.contains(&k.as_str()) {
+            return Err(value_error(format!("unknown option {k:?}; options are {}", OPTION_NAMES.join(", "))));
+        }
+    }
+    let def = Options::default();
+    let count = |key: &str, default: usize| -> PyResult<usize> {
+        let v: i64 = get(d, key, default as i64)?;
+        usize::try_from(v).map_err(|_| value_error(format!("{key} must be a non-negative integer, got {v}")))
+    };
+    let o = Options {
+        resolution: count("resolution", def.resolution)?,
+        z_bins: count("z_bins", def.z_bins)?,
+        gate: Gate::parse(&get::<String>(d, "gate", def.gate.name().into())?).map_err(value_error)?,
+        lookup: Lookup::parse(&get::<String>(d, "lookup", def.lookup.name().into())?).map_err(value_error)?,
+        deadzone: get(d, "deadzone", def.deadzone)?,
+        max_gain: get(d, "max_gain", def.max_gain)?,
+        gamma: get(d, "gamma", def.gamma)?,
+        anti_deadzone: get(d, "anti_deadzone", def.anti_deadzone)?,
+        twist: Twist::parse(&get::<String>(d, "twist", def.twist.name().into())?).map_err(value_error)?,
+        twist_deadzone: get(d, "twist_deadzone", def.twist_deadzone)?,
+        blend: get(d, "blend", def.blend)?,
+        omit_unstable: get(d, "omit_unstable", def.omit_unstable)?,
+        inflection: InflectionParams {
+            f_rate: get(d, "f_rate", def.inflection.f_rate)?,
+            window: count("window", def.inflection.window)?,
+            turn_deg: get(d, "turn_deg", def.inflection.turn_deg)?,
+            min_step: get(d, "min_step", def.inflection.min_step)?,
+        },
+        f_omit: get(d, "f_omit", def.f_omit)?,
+        sample_rate: get(d, "sample_rate", def.sample_rate)?,
+        min_bin_samples: count("min_bin_samples", def.min_bin_samples)?,
+    };
+    o.validate().map_err(value_error)?;
+    Ok(o)
+}
+
+fn options_to_dict<'py>(py: Python<'py>, o: &Options) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("resolution", o.resolution)?;
+    d.set_item("z_bins", o.z_bins)?;
+    d.set_item("gate", o.gate.name())?;
+    d.set_item("lookup", o.lookup.name())?;
+    d.set_item("deadzone", o.deadzone)?;
+    d.set_item("max_gain", o.max_gain)?;
+    d.set_item("gamma", o.gamma)?;
+    d.set_item("anti_deadzone", o.anti_deadzone)?;
+    d.set_item("twist", o.twist.name())?;
+    d.set_item("twist_deadzone", o.twist_deadzone)?;
+    d.set_item("blend", o.blend)?;
+    d.set_item("omit_unstable", o.omit_unstable)?;
+    d.set_item("f_rate", o.inflection.f_rate)?;
+    d.set_item("window", o.inflection.window)?;
+    d.set_item("f_omit", o.f_omit)?;
+    d.set_item("turn_deg", o.inflection.turn_deg)?;
+    d.set_item("min_step", o.inflection.min_step)?;
+    d.set_item("sample_rate", o.sample_rate)?;
+    d.set_item("min_bin_samples", o.min_bin_samples)?;
+    Ok(d)
+}
+
+fn points_array<'py>(py: Python<'py>, pts: &[P2]) -> Bound<'py, PyAny> {
+    let flat: Vec<f64> = pts.iter().flatten().copied().collect();
+    Array2::from_shape_vec((pts.len(), 2), flat).expect("n x 2").into_pyarray(py).into_any()
+}
+
+fn points_from_array(a: &PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<Vec<P2>> {
+    let v = a.as_array();
+    if v.ncols() != 2 {
+        return Err(value_error(format!("{what} must have shape (k, 2), got {:?}", v.shape())));
+    }
+    let pts: Vec<P2> = v.rows().into_iter().map(|r| [r[0], r[1]]).collect();
+    if pts.iter().flatten().any(|c| !c.is_finite() || c.abs() > 1.0 + 1e-9) {
+        return Err(value_error(format!("{what} has a vertex that is not finite or outside [-1, 1]")));
+    }
+    Ok(pts)
+}
+
+fn profile_to_dict<'py>(py: Python<'py>, p: &Profile) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("n_samples", p.n_samples)?;
+    d.set_item("n_kept", p.n_kept)?;
+    d.set_item("n_omitted_unstable", p.n_omitted_unstable)?;
+    d.set_item("n_omitted_deadzone", p.n_omitted_deadzone)?;
+    d.set_item("mean", p.mean.to_vec().into_pyarray(py))?;
+    d.set_item("std", p.std.to_vec().into_pyarray(py))?;
+    d.set_item("centroid", p.centroid.to_vec().into_pyarray(py))?;
+    d.set_item("coverage", p.coverage)?;
+    d.set_item("reach", p.reach.clone().into_pyarray(py))?;
+    d.set_item("z_reach", vec![p.z_reach.0, p.z_reach.1].into_pyarray(py))?;
+    d.set_item("hull", points_array(py, &p.hull))?;
+    d.set_item("hull_weights", p.hull_weights.iter().map(|&w| w as i64).collect::<Vec<_>>().into_pyarray(py))?;
+    d.set_item("bin_edges", p.bin_edges.clone().into_pyarray(py))?;
+    let hulls = PyList::empty(py);
+    let weights = PyList::empty(py);
+    for (h, w) in p.bin_hulls.iter().zip(&p.bin_weights) {
+        hulls.append(points_array(py, h))?;
+        weights.append(w.iter().map(|&x| x as i64).collect::<Vec<_>>().into_pyarray(py))?;
+    }
+    d.set_item("bin_hulls", hulls)?;
+    d.set_item("bin_weights", weights)?;
+    d.set_item("fallback_bins", p.fallback_bins.clone())?;
+    d.set_item("speed_bound", p.speed_bound)?;
+    d.set_item("gate", p.gate.name())?;
+    Ok(d)
+}
+
+/// Copies (n, 2|3) samples and optional times out of NumPy and validates them.
+fn samples(
+    xyz: &PyReadonlyArray2<'_, f64>,
+    t: Option<&PyReadonlyArray1<'_, f64>>,
+    sample_rate: f64,
+) -> PyResult<Samples> {
+    let v = xyz.as_array();
+    let cols = v.ncols();
+    let flat: Vec<f64> = v.iter().copied().collect();
+    let t: Option<Vec<f64>> = t.map(|a| a.as_array().iter().copied().collect());
+    Samples::new(&flat, cols, t.as_deref(), sample_rate).map_err(value_error)
+}
+
+/// The defaults of every build option, as a dict.
+#[pyfunction]
+fn default_options(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    options_to_dict(py, &Options::default())
+}
+
+/// Validates a recording and computes its bias profile (a dict of arrays and numbers).
+#[pyfunction]
+#[pyo3(signature = (xyz, t, options))]
+fn bias_profile<'py>(
+    py: Python<'py>,
+    xyz: PyReadonlyArray2<'py, f64>,
+    t: Option<PyReadonlyArray1<'py, f64>>,
+    options: &Bound<'py, PyDict>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let o = options_from_dict(options)?;
+    let s = samples(&xyz, t.as_ref(), o.sample_rate)?;
+    let p = py.detach(|| build::profile(&s, &o)).map_err(value_error)?;
+    profile_to_dict(py, &p)
+}
+
+/// Builds a map: returns (MapEngine, profile dict).
+#[pyfunction]
+#[pyo3(signature = (xyz, t, options))]
+fn build_map<'py>(
+    py: Python<'py>,
+    xyz: PyReadonlyArray2<'py, f64>,
+    t: Option<PyReadonlyArray1<'py, f64>>,
+    options: &Bound<'py, PyDict>,
+) -> PyResult<(MapEngine, Bound<'py, PyDict>)> {
+    let o = options_from_dict(options)?;
+    let s = samples(&xyz, t.as_ref(), o.sample_rate)?;
+    let (p, m) = py.detach(|| build::build(&s, &o)).map_err(value_error)?;
+    Ok((MapEngine { model: Arc::new(m), options: o }, profile_to_dict(py, &p)?))
+}
+
+/// A built map, immutable. Python's `adr.RemapSet` wraps it.
+#[pyclass(frozen, module = "adr._core")]
+pub struct MapEngine {
+    pub model: Arc<MapModel>,
+    options: Options,
+}
+
+#[pymethods]
+impl MapEngine {
+    /// Rebuilds a map from its parts: per-bin hull vertices, the measured twist reach (Z-, Z+),
+    /// whether it is a 2-axis map, and its options. This is how saved maps come back.
+    #[staticmethod]
+    fn from_parts(
+        py: Python<'_>,
+        bin_hulls: Vec<PyReadonlyArray2<'_, f64>>,
+        z_reach: (f64, f64),
+        two_axis: bool,
+        options: &Bound<'_, PyDict>,
+    ) -> PyResult<Self> {
+        let o = options_from_dict(options)?;
+        let expected = if two_axis { 1 } else { o.z_bins };
+        if bin_hulls.len() != expected {
+            return Err(value_error(format!("expected {expected} bin hulls, got {}", bin_hulls.len())));
+        }
+        let hulls = bin_hulls
+            .iter()
+            .enumerate()
+            .map(|(b, h)| points_from_array(h, &format!("bin hull {b}")))
+            .collect::<PyResult<Vec<_>>>()?;
+        if hulls.iter().any(|h| h.len() < 3) {
+            return Err(value_error("a bin hull has fewer than 3 vertices".into()));
+        }
+        let (zm, zp) = z_reach;
+        if !(zm.is_finite() && zp.is_finite() && -zm <= zp && zm.abs() <= 1.0 && zp.abs() <= 1.0) {
+            return Err(value_error(format!("z_reach must be (Z-, Z+) with -Z- <= Z+ inside [-1, 1], got ({zm}, {zp})")));
+        }
+        let m = py.detach(|| build::map_from_hulls(hulls, z_reach, &o, two_axis));
+        Ok(MapEngine { model: Arc::new(m), options: o })
+    }
+
+    /// Number of input/output columns: 3, or 2 for a map built from x–y data.
+    #[getter]
+    fn columns(&self) -> usize {
+        if self.model.two_axis {
+            2
+        } else {
+            3
+        }
+    }
+
+    #[getter]
+    fn two_axis(&self) -> bool {
+        self.model.two_axis
+    }
+
+    /// The options the map was built with.
+    #[getter]
+    fn options<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        options_to_dict(py, &self.options)
+    }
+
+    /// A fresh (z_bins, m, m, 2) copy of the tables.
+    fn table<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        let t = &self.model.tables;
+        let m = t.resolution;
+        Array4::from_shape_vec((t.bins, m, m, 2), t.values.clone()).expect("table shape").into_pyarray(py).into_any()
+    }
+
+    /// Per-bin hull vertices the map was built from.
+    #[getter]
+    fn bin_hulls<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        PyList::new(py, self.model.hulls.iter().map(|h| points_array(py, h)))
+    }
+
+    /// Measured twist reach (Z-, Z+) before floors.
+    #[getter]
+    fn z_reach(&self) -> (f64, f64) {
+        (-self.model.bins.z_lo, self.model.bins.z_hi)
+    }
+
+    /// Twist reach after floors (Z-, Z+): what the twist is divided by.
+    #[getter]
+    fn twist_limits(&self) -> (f64, f64) {
+        (self.model.twist.z_minus, self.model.twist.z_plus)
+    }
+
+    #[getter]
+    fn bin_edges(&self) -> Vec<f64> {
+        self.model.bins.edges()
+    }
+
+    /// Applies the map to a float64 array of shape (c,) or (n, c); c = `columns`.
+    /// Raises TypeError for anything that is not a float64 NumPy array.
+    fn apply<'py>(&self, py: Python<'py>, u: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let arr: PyReadonlyArrayDyn<'py, f64> =
+            u.extract().map_err(|_| PyTypeError::new_err("expected a float64 NumPy array"))?;
+        let cols = self.columns();
+        let shape = arr.shape().to_vec();
+        let ok = match shape.as_slice() {
+            [c] => *c == cols,
+            [_, c] => *c == cols,
+            _ => false,
+        };
+        if !ok {
+            return Err(value_error(format!(
+                "expected an input of shape ({cols},) or (n, {cols}), got {:?}",
+                shape
+            )));
+        }
+        let model = &*self.model;
+        if let [_] = shape.as_slice() {
+            let view = arr.as_array();
+            let z = if cols == 3 { view[2] } else { 0.0 };
+            let v = model.apply([view[0], view[1], z]);
+            return Ok(Array1::from_vec(v[..cols].to_vec()).into_pyarray(py).into_any());
+        }
+        let owned;
+        let input: &[f64] = match arr.as_slice() {
+            Ok(s) => s,
+            Err(_) => {
+                owned = arr.as_array().iter().copied().collect::<Vec<f64>>();
+                &owned
+            }
+        };
+        let mut out = vec![0.0; input.len()];
+        if shape[0] >= DETACH_ROWS {
+            py.detach(|| model.apply_rows(input, cols, &mut out));
+        } else {
+            model.apply_rows(input, cols, &mut out);
+        }
+        let out: Bound<'py, PyArrayDyn<f64>> = out.into_pyarray(py).reshape(shape)?;
+        Ok(out.into_any())
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "MapEngine({} bins, {}x{} cells, gate={}, lookup={})",
+            self.model.tables.bins,
+            self.model.tables.resolution,
+            self.model.tables.resolution,
+            self.options.gate.name(),
+            self.options.lookup.name()
+        )
+    }
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<MapEngine>()?;
+    m.add_function(wrap_pyfunction!(default_options, m)?)?;
+    m.add_function(wrap_pyfunction!(bias_profile, m)?)?;
+    m.add_function(wrap_pyfunction!(build_map, m)?)?;
+    Ok(())
+}

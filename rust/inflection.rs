@@ -1,0 +1,220 @@
+//! Inflection frequency: how often the x–y path turns sharply, in Hz.
+//!
+//! One streaming counter serves both uses: omission feeds it a whole recording, the runtime
+//! feeds it one sample per tick. Because it works on a fixed-rate resampling of the signal over
+//! time, the result does not depend on the rate the samples arrive at.
+
+use std::collections::VecDeque;
+
+/// Parameters of the inflection-frequency definition.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InflectionParams {
+    /// Resampling rate in Hz.
+    pub f_rate: f64,
+    /// Number of resampled steps the count runs over.
+    pub window: usize,
+    /// A turn of at least this many degrees between consecutive steps is an inflection.
+    pub turn_deg: f64,
+    /// Steps shorter than this carry no direction and are skipped.
+    pub min_step: f64,
+}
+
+impl Default for InflectionParams {
+    fn default() -> Self {
+        InflectionParams { f_rate: 40.0, window: 20, turn_deg: 30.0, min_step: 1e-3 }
+    }
+}
+
+/// Streaming inflection counter over a signal resampled at `f_rate`.
+#[derive(Clone, Debug)]
+pub struct InflectionCounter {
+    p: InflectionParams,
+    /// The definition's thresholds in the form the hot loop compares: a turn is an
+    /// inflection when its cosine is at most cos(turn_deg), a step counts when |v|² ≥ min_step².
+    turn_cos: f64,
+    min_step_sq: f64,
+    /// Start time and number of resampled instants emitted so far.
+    t0: f64,
+    emitted: u64,
+    last_raw: Option<(f64, [f64; 2])>,
+    last_resampled: [f64; 2],
+    last_step: Option<[f64; 2]>,
+    /// Inflection flags of the last `window` resampled steps, and how many are set.
+    flags: VecDeque<bool>,
+    count: usize,
+}
+
+impl InflectionCounter {
+    pub fn new(p: InflectionParams) -> Self {
+        InflectionCounter {
+            p,
+            // The 1e-9° slack makes a turn of exactly turn_deg count despite rounding.
+            turn_cos: (p.turn_deg - 1e-9).to_radians().cos(),
+            min_step_sq: p.min_step * p.min_step,
+            t0: 0.0,
+            emitted: 0,
+            last_raw: None,
+            last_resampled: [0.0, 0.0],
+            last_step: None,
+            flags: VecDeque::with_capacity(p.window + 1),
+            count: 0,
+        }
+    }
+
+    pub fn params(&self) -> InflectionParams {
+        self.p
+    }
+
+    /// Forgets everything: the next sample starts a new signal.
+    pub fn reset(&mut self) {
+        *self = InflectionCounter::new(self.p);
+    }
+
+    /// The inflection frequency (Hz) at the latest resampled instant.
+    pub fn frequency(&self) -> f64 {
+        self.count as f64 * self.p.f_rate / self.p.window as f64
+    }
+
+    /// Feeds one raw sample and returns the frequency at the latest resampled instant at or
+    /// before `t`. Samples whose time does not advance are ignored.
+    pub fn push(&mut self, t: f64, xy: [f64; 2]) -> f64 {
+        let Some((t_prev, p_prev)) = self.last_raw else {
+            self.t0 = t;
+            self.emitted = 1;
+            self.last_resampled = xy;
+            self.last_raw = Some((t, xy));
+            return self.frequency();
+        };
+        if t <= t_prev {
+            return self.frequency();
+        }
+        // Resampled instants up to t (a hair of slack so that t exactly on an instant counts).
+        let last_index = ((t - self.t0) * self.p.f_rate + 1e-9).floor() as u64;
+        while self.emitted <= last_index {
+            let s = self.t0 + self.emitted as f64 / self.p.f_rate;
+            let q = interpolate(t_prev, p_prev, t, xy, s);
+            self.step_to(q);
+            self.emitted += 1;
+        }
+        self.last_raw = Some((t, xy));
+        self.frequency()
+    }
+
+    fn step_to(&mut self, q: [f64; 2]) {
+        let v = [q[0] - self.last_resampled[0], q[1] - self.last_resampled[1]];
+        self.last_resampled = q;
+        let mut inflection = false;
+        if v[0] * v[0] + v[1] * v[1] >= self.min_step_sq {
+            if let Some(a) = self.last_step {
+                inflection = turn_cosine(a, v) <= self.turn_cos;
+            }
+            self.last_step = Some(v);
+        }
+        self.flags.push_back(inflection);
+        self.count += inflection as usize;
+        if self.flags.len() > self.p.window {
+            self.count -= self.flags.pop_front().unwrap_or(false) as usize;
+        }
+    }
+}
+
+/// Linear interpolation between two raw samples, in the same arithmetic as numpy.interp, and
+/// held at the end sample past it.
+#[inline]
+fn interpolate(ta: f64, pa: [f64; 2], tb: f64, pb: [f64; 2], s: f64) -> [f64; 2] {
+    if s >= tb {
+        return pb;
+    }
+    let dt = tb - ta;
+    [
+        (pb[0] - pa[0]) / dt * (s - ta) + pa[0],
+        (pb[1] - pa[1]) / dt * (s - ta) + pa[1],
+    ]
+}
+
+/// Cosine of the angle between two non-zero vectors.
+#[inline]
+fn turn_cosine(a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (aa, bb) = (a[0] * a[0] + a[1] * a[1], b[0] * b[0] + b[1] * b[1]);
+    ((a[0] * b[0] + a[1] * b[1]) / (aa * bb).sqrt()).clamp(-1.0, 1.0)
+}
+
+/// Inflection frequency for every sample of a recording (t strictly increasing).
+pub fn frequency_per_sample(xy: &[[f64; 2]], t: &[f64], p: InflectionParams) -> Vec<f64> {
+    let mut counter = InflectionCounter::new(p);
+    xy.iter().zip(t).map(|(&q, &ti)| counter.push(ti, q)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A zig-zag with a 90° turn at every resampled step: every step is an inflection.
+    #[test]
+    fn square_wave_zigzag_counts_every_turn() {
+        let p = InflectionParams::default();
+        // Positions on the resampling grid itself: alternate right and up steps of 0.01.
+        let n = 200;
+        let t: Vec<f64> = (0..n).map(|i| i as f64 / 40.0).collect();
+        let xy: Vec<[f64; 2]> = (0..n)
+            .map(|i| {
+                let (r, u) = ((i + 1) / 2, i / 2);
+                [0.01 * r as f64, 0.01 * u as f64]
+            })
+            .collect();
+        let f = frequency_per_sample(&xy, &t, p);
+        // Steps 2.. are inflections; once the window is full, 20 of 20 steps: 40 Hz.
+        assert_eq!(f[0], 0.0);
+        assert!((f[1] - 0.0).abs() < 1e-12);
+        assert!((f[2] - 2.0).abs() < 1e-12);
+        assert!((f[n - 1] - 40.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn slow_circle_has_no_inflections() {
+        let t: Vec<f64> = (0..600).map(|i| i as f64 / 60.0).collect();
+        let xy: Vec<[f64; 2]> = t.iter().map(|&s| [0.5 * (0.5 * s).cos(), 0.5 * (0.5 * s).sin()]).collect();
+        let f = frequency_per_sample(&xy, &t, InflectionParams::default());
+        assert!(f.iter().all(|&v| v == 0.0));
+    }
+
+    #[test]
+    fn tremor_at_12_hz_reads_about_24_inflections_per_second() {
+        // A back-and-forth oscillation turns twice per period.
+        let t: Vec<f64> = (0..1200).map(|i| i as f64 / 240.0).collect();
+        let xy: Vec<[f64; 2]> =
+            t.iter().map(|&s| [0.2 + 0.05 * (2.0 * std::f64::consts::PI * 12.0 * s).sin(), 0.1 * s]).collect();
+        let f = frequency_per_sample(&xy, &t, InflectionParams::default());
+        let late = &f[600..];
+        let mean = late.iter().sum::<f64>() / late.len() as f64;
+        // Resampled at 40 Hz a 12 Hz wave aliases; it still turns on most steps: well above 8 Hz.
+        assert!(mean > 8.0, "mean f = {mean}");
+    }
+
+    #[test]
+    fn result_does_not_depend_on_the_input_rate() {
+        let wave = |s: f64| [0.3 * (9.0 * s).sin(), 0.3 * (5.0 * s).cos()];
+        let run = |rate: f64| {
+            let t: Vec<f64> = (0..(10.0 * rate) as usize).map(|i| i as f64 / rate).collect();
+            let xy: Vec<[f64; 2]> = t.iter().map(|&s| wave(s)).collect();
+            let f = frequency_per_sample(&xy, &t, InflectionParams::default());
+            // Frequency at t = 9 s.
+            let i = t.iter().position(|&s| s >= 9.0).unwrap();
+            f[i]
+        };
+        let (a, b) = (run(600.0), run(1200.0));
+        assert!((a - b).abs() <= 2.0 + 1e-9, "{a} vs {b}");
+    }
+
+    #[test]
+    fn repeated_or_backward_time_is_ignored() {
+        let mut c = InflectionCounter::new(InflectionParams::default());
+        c.push(0.0, [0.0, 0.0]);
+        c.push(0.1, [0.1, 0.0]);
+        let before = c.clone();
+        c.push(0.1, [0.9, 0.9]);
+        c.push(0.05, [-0.9, 0.9]);
+        assert_eq!(c.emitted, before.emitted);
+        assert_eq!(c.last_raw, before.last_raw);
+    }
+}

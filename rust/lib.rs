@@ -1,0 +1,15 @@
+//! adr: bias-aware joystick remapping.
+//!
+//! The pipeline, one module a stage: `inflection` (unstable-sample omission), `build` (validation,
+//! bias profile, reach model per twist bin), `hull` and `radial` (the reach geometry), `mapping`
+//! and `table` (the map φ and its lookups). Only `bindings` knows about Python.
+
+pub mod build;
+pub mod hull;
+pub mod inflection;
+pub mod mapping;
+pub mod radial;
+pub mod stats;
+pub mod table;
+
+mod bindings;

@@ -1,0 +1,326 @@
+//! The map φ: per twist bin, stretch the reach hull onto the gate; twist by its own reach; blend
+//! between neighbouring bins; look up through tables or evaluate exactly.
+
+use crate::hull::P2;
+use crate::radial::{Gate, Reach};
+use crate::table::{Lookup, Tables};
+
+/// How the twist axis is mapped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Twist {
+    Stretch,
+    Keep,
+}
+
+impl Twist {
+    pub fn parse(name: &str) -> Result<Self, String> {
+        match name {
+            "stretch" => Ok(Twist::Stretch),
+            "keep" => Ok(Twist::Keep),
+            _ => Err(format!("twist must be \"stretch\" or \"keep\", got {name:?}")),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Twist::Stretch => "stretch",
+            Twist::Keep => "keep",
+        }
+    }
+}
+
+/// The response curve shared by every bin: deadzone, gain cap, anti-deadzone and gamma.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Curve {
+    pub gate: Gate,
+    pub deadzone: f64,
+    pub max_gain: Option<f64>,
+    pub gamma: f64,
+    pub anti_deadzone: f64,
+}
+
+impl Curve {
+    /// φ_b(u) for one bin's reach; u already clipped to [-1, 1]².
+    #[inline]
+    pub fn apply(&self, reach: &Reach, u: P2) -> P2 {
+        let r = (u[0] * u[0] + u[1] * u[1]).sqrt();
+        if r == 0.0 || r <= self.deadzone {
+            return [0.0, 0.0];
+        }
+        let d = [u[0] / r, u[1] / r];
+        let r_u = self.gate.radius(d);
+        let mut r_eff = reach.distance(d);
+        if let Some(g) = self.max_gain {
+            r_eff = r_eff.max(r_u / g);
+        }
+        r_eff = r_eff.max(self.deadzone + 1e-9);
+        let s = ((r - self.deadzone) / (r_eff - self.deadzone)).clamp(0.0, 1.0);
+        let level = if s == 0.0 {
+            0.0
+        } else if self.gamma == 1.0 {
+            self.anti_deadzone + (1.0 - self.anti_deadzone) * s
+        } else {
+            self.anti_deadzone + (1.0 - self.anti_deadzone) * s.powf(self.gamma)
+        };
+        let out = [d[0] * r_u * level, d[1] * r_u * level];
+        match self.gate {
+            // Rounding only: the square gate's corner directions can land a few ulps past 1.
+            Gate::Square => [out[0].clamp(-1.0, 1.0), out[1].clamp(-1.0, 1.0)],
+            Gate::Circle => out,
+        }
+    }
+}
+
+/// The twist map: each side stretched by its own reach, with its own deadzone.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TwistMap {
+    pub z_plus: f64,
+    pub z_minus: f64,
+    pub deadzone: f64,
+}
+
+impl TwistMap {
+    /// Reach limits after the floors: a side with no reach stays identity, the gain cap floors
+    /// the rest, and nothing falls inside the twist deadzone.
+    pub fn new(mode: Twist, z_plus_raw: f64, z_minus_raw: f64, max_gain: Option<f64>, deadzone: f64) -> Self {
+        let side = |raw: f64| {
+            let z = match mode {
+                Twist::Keep => 1.0,
+                Twist::Stretch if raw <= 0.0 => 1.0,
+                Twist::Stretch => max_gain.map_or(raw, |g| raw.max(1.0 / g)),
+            };
+            z.max(deadzone + 1e-9)
+        };
+        TwistMap { z_plus: side(z_plus_raw), z_minus: side(z_minus_raw), deadzone }
+    }
+
+    #[inline]
+    pub fn apply(&self, z: f64) -> f64 {
+        let a = z.abs();
+        if a <= self.deadzone {
+            return 0.0;
+        }
+        let reach = if z > 0.0 { self.z_plus } else { self.z_minus };
+        z.signum() * ((a - self.deadzone) / (reach - self.deadzone)).clamp(0.0, 1.0)
+    }
+}
+
+/// Equal-width twist bins over the stable z range, and the blend between neighbours.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bins {
+    pub count: usize,
+    pub z_lo: f64,
+    pub z_hi: f64,
+    pub blend: f64,
+}
+
+impl Bins {
+    pub fn width(&self) -> f64 {
+        (self.z_hi - self.z_lo) / self.count as f64
+    }
+
+    pub fn edges(&self) -> Vec<f64> {
+        let w = self.width();
+        let mut e: Vec<f64> = (0..=self.count).map(|i| self.z_lo + w * i as f64).collect();
+        e[self.count] = self.z_hi;
+        e
+    }
+
+    /// The bin that holds raw z (clipped to the range).
+    #[inline]
+    pub fn index(&self, z: f64) -> usize {
+        let w = self.width();
+        if w <= 0.0 {
+            return 0;
+        }
+        let k = ((z.clamp(self.z_lo, self.z_hi) - self.z_lo) / w).floor();
+        (k.max(0.0) as usize).min(self.count - 1)
+    }
+
+    /// The bins and weights that make up the output at raw z: (lower, upper, weight of upper).
+    /// Away from inner edges both bins are the same and the weight is 0.
+    #[inline]
+    pub fn weights(&self, z: f64) -> (usize, usize, f64) {
+        let b = self.index(z);
+        let w = self.width();
+        let h = self.blend * w / 2.0;
+        if h <= 0.0 {
+            return (b, b, 0.0);
+        }
+        let z = z.clamp(self.z_lo, self.z_hi);
+        // Only the nearest inner edge can be within h ≤ w/2.
+        for j in [b, b + 1] {
+            if j == 0 || j >= self.count {
+                continue;
+            }
+            let e = self.z_lo + w * j as f64;
+            if (z - e).abs() < h {
+                return (j - 1, j, (z - (e - h)) / (2.0 * h));
+            }
+        }
+        (b, b, 0.0)
+    }
+}
+
+/// A whole built map: per-bin reach, curve, twist, bins and (unless exact) tables.
+#[derive(Clone, Debug)]
+pub struct MapModel {
+    pub hulls: Vec<Vec<P2>>,
+    reaches: Vec<Reach>,
+    pub curve: Curve,
+    pub twist: TwistMap,
+    pub bins: Bins,
+    pub lookup: Lookup,
+    pub tables: Tables,
+    /// Built from x–y data only: takes and returns two columns.
+    pub two_axis: bool,
+}
+
+impl MapModel {
+    /// Assembles a map from its parts and fills the tables. `hulls` has one entry per bin.
+    pub fn new(
+        hulls: Vec<Vec<P2>>,
+        curve: Curve,
+        twist: TwistMap,
+        bins: Bins,
+        lookup: Lookup,
+        resolution: usize,
+        two_axis: bool,
+    ) -> Self {
+        let reaches: Vec<Reach> = hulls.iter().map(|h| Reach::from_hull(h)).collect();
+        let tables = Tables::fill(resolution, reaches.len(), |b, u| curve.apply(&reaches[b], u));
+        MapModel { hulls, reaches, curve, twist, bins, lookup, tables, two_axis }
+    }
+
+    pub fn reach(&self, bin: usize) -> &Reach {
+        &self.reaches[bin]
+    }
+
+    /// Exact φ_b for one bin (no table).
+    #[inline]
+    pub fn phi(&self, bin: usize, u: P2) -> P2 {
+        self.curve.apply(&self.reaches[bin], u)
+    }
+
+    /// x–y output of one bin under the map's lookup mode.
+    #[inline]
+    fn xy_of_bin(&self, bin: usize, u: P2) -> P2 {
+        match self.lookup {
+            Lookup::Exact => self.phi(bin, u),
+            Lookup::Nearest => self.tables.nearest(bin, u),
+            Lookup::Bilinear => self.tables.bilinear(bin, u),
+        }
+    }
+
+    /// The map applied to one raw sample (x, y, z); never leaves U, neutral for non-finite input.
+    #[inline]
+    pub fn apply(&self, u: [f64; 3]) -> [f64; 3] {
+        if !(u[0].is_finite() && u[1].is_finite() && u[2].is_finite()) {
+            return [0.0; 3];
+        }
+        let c = [u[0].clamp(-1.0, 1.0), u[1].clamp(-1.0, 1.0), u[2].clamp(-1.0, 1.0)];
+        let xy = [c[0], c[1]];
+        let r = (xy[0] * xy[0] + xy[1] * xy[1]).sqrt();
+        let out_xy = if r == 0.0 || r <= self.curve.deadzone {
+            [0.0, 0.0]
+        } else {
+            let (lo, hi, lam) = self.bins.weights(c[2]);
+            let a = self.xy_of_bin(lo, xy);
+            if lam == 0.0 {
+                a
+            } else {
+                let b = self.xy_of_bin(hi, xy);
+                [(1.0 - lam) * a[0] + lam * b[0], (1.0 - lam) * a[1] + lam * b[1]]
+            }
+        };
+        let z = if self.two_axis { 0.0 } else { self.twist.apply(c[2]) };
+        [out_xy[0], out_xy[1], z]
+    }
+
+    /// Applies the map to rows of `cols` (2 or 3) values, writing the same layout into `out`.
+    pub fn apply_rows(&self, input: &[f64], cols: usize, out: &mut [f64]) {
+        for (row, dst) in input.chunks_exact(cols).zip(out.chunks_exact_mut(cols)) {
+            let z = if cols == 3 { row[2] } else { 0.0 };
+            let v = self.apply([row[0], row[1], z]);
+            dst.copy_from_slice(&v[..cols]);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square_curve(max_gain: Option<f64>) -> Curve {
+        Curve { gate: Gate::Square, deadzone: 0.0, max_gain, gamma: 1.0, anti_deadzone: 0.0 }
+    }
+
+    fn half_square_reach() -> Reach {
+        Reach::from_hull(&[[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]])
+    }
+
+    #[test]
+    fn hull_boundary_maps_onto_gate_boundary() {
+        let c = square_curve(None);
+        let r = half_square_reach();
+        let out = c.apply(&r, [0.5, 0.2]);
+        assert!((out[0] - 1.0).abs() < 1e-12 && (out[1] - 0.4).abs() < 1e-12);
+        // Halfway out maps halfway.
+        let mid = c.apply(&r, [0.25, 0.1]);
+        assert!((mid[0] - 0.5).abs() < 1e-12 && (mid[1] - 0.2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn gain_cap_limits_the_stretch() {
+        // Reach 0.1 along +x, cap 5: R_eff = 0.2, so u = 0.1 gives 0.5, not 1.
+        let r = Reach::from_hull(&[[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]]);
+        let out = square_curve(Some(5.0)).apply(&r, [0.1, 0.0]);
+        assert!((out[0] - 0.5).abs() < 1e-12 && out[1] == 0.0);
+    }
+
+    #[test]
+    fn deadzone_anti_deadzone_and_gamma_follow_the_curve() {
+        let r = half_square_reach();
+        let c = Curve { gate: Gate::Circle, deadzone: 0.1, max_gain: None, gamma: 2.0, anti_deadzone: 0.2 };
+        assert_eq!(c.apply(&r, [0.05, 0.0]), [0.0, 0.0]);
+        // s = (0.3 - 0.1) / (0.5 - 0.1) = 0.5; level = 0.2 + 0.8 * 0.25 = 0.4.
+        let out = c.apply(&r, [0.3, 0.0]);
+        assert!((out[0] - 0.4).abs() < 1e-12);
+    }
+
+    #[test]
+    fn twist_stretches_each_side_by_its_reach() {
+        let tw = TwistMap::new(Twist::Stretch, 0.5, 0.25, Some(5.0), 0.0);
+        assert!((tw.apply(0.25) - 0.5).abs() < 1e-12);
+        assert!((tw.apply(-0.25) + 1.0).abs() < 1e-12);
+        assert_eq!(tw.apply(0.9), 1.0);
+        assert_eq!(tw.apply(0.0), 0.0);
+        // No reach on the negative side: identity there.
+        let one_sided = TwistMap::new(Twist::Stretch, 0.5, -0.1, Some(5.0), 0.0);
+        assert!((one_sided.apply(-0.3) + 0.3).abs() < 1e-12);
+        // Gain floor.
+        let tiny = TwistMap::new(Twist::Stretch, 0.01, 0.01, Some(5.0), 0.0);
+        assert!((tiny.z_plus - 0.2).abs() < 1e-15);
+    }
+
+    #[test]
+    fn bins_and_blend_weights_on_a_worked_example() {
+        // Range [-1, 1] in 4 bins of width 0.5; inner edges at -0.5, 0, 0.5.
+        let hard = Bins { count: 4, z_lo: -1.0, z_hi: 1.0, blend: 0.0 };
+        assert_eq!(hard.index(-1.0), 0);
+        assert_eq!(hard.index(-0.5), 1);
+        assert_eq!(hard.index(0.99), 3);
+        assert_eq!(hard.index(1.0), 3);
+        assert_eq!(hard.index(7.0), 3);
+        assert_eq!(hard.weights(0.01), (2, 2, 0.0));
+        let soft = Bins { blend: 1.0, ..hard };
+        // Bin centres -0.25 and 0.25 around the edge at 0: linear interpolation between them.
+        let (lo, hi, lam) = soft.weights(0.1);
+        assert_eq!((lo, hi), (1, 2));
+        assert!((lam - 0.7).abs() < 1e-12);
+        // Outer halves of the end bins are not blended.
+        assert_eq!(soft.weights(-0.9), (0, 0, 0.0));
+        let edges = hard.edges();
+        assert_eq!(edges, vec![-1.0, -0.5, 0.0, 0.5, 1.0]);
+    }
+}

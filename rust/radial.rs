@@ -1,0 +1,249 @@
+//! Radial distances: how far a ray from neutral travels before it leaves the reach hull (R_H)
+//! or the control space (R_U).
+
+use crate::hull::P2;
+
+/// The shape of the x–y control space.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Gate {
+    Square,
+    Circle,
+}
+
+impl Gate {
+    pub fn parse(name: &str) -> Result<Self, String> {
+        match name {
+            "square" => Ok(Gate::Square),
+            "circle" => Ok(Gate::Circle),
+            _ => Err(format!("gate must be \"square\" or \"circle\", got {name:?}")),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Gate::Square => "square",
+            Gate::Circle => "circle",
+        }
+    }
+
+    /// R_U(d): distance from neutral to the gate boundary along the unit direction d.
+    #[inline]
+    pub fn radius(self, d: P2) -> f64 {
+        match self {
+            Gate::Square => 1.0 / d[0].abs().max(d[1].abs()),
+            Gate::Circle => 1.0,
+        }
+    }
+
+    pub fn area(self) -> f64 {
+        match self {
+            Gate::Square => 4.0,
+            Gate::Circle => std::f64::consts::PI,
+        }
+    }
+}
+
+/// A convex polygon that contains the origin, stored as half-planes n·x ≤ c (n unit, c ≥ 0).
+///
+/// The ray from the origin along d leaves the polygon at the first half-plane boundary it
+/// crosses, so R_H(d) = min over edges facing d (n·d > 0) of c / (n·d): exact, no marching.
+/// An angular index keeps that to a few edges per query: each bucket of directions lists the
+/// edges whose angular span (seen from the origin) overlaps it. The edge a ray really leaves
+/// through is always listed, so the minimum over the listed edges is the minimum over all.
+#[derive(Clone, Debug)]
+pub struct Reach {
+    normals: Vec<P2>,
+    offsets: Vec<f64>,
+    /// Edges through the origin: they bound the directions the polygon does not reach at all.
+    through_origin: Vec<u32>,
+    /// Bucket b lists `listed[starts[b]..starts[b + 1]]`.
+    starts: Vec<u32>,
+    listed: Vec<u32>,
+}
+
+/// Edges with an offset at most this are taken to pass through the origin.
+const ON_ORIGIN: f64 = 1e-12;
+
+/// A cheap angle: strictly increasing counter-clockwise over [0, 4), 0 along +x.
+#[inline]
+fn pseudo_angle(d: P2) -> f64 {
+    let p = d[1] / (d[0].abs() + d[1].abs());
+    if d[0] < 0.0 {
+        2.0 - p
+    } else if d[1] < 0.0 {
+        4.0 + p
+    } else {
+        p
+    }
+}
+
+impl Reach {
+    /// From counter-clockwise hull vertices that enclose the origin (it may lie on the boundary).
+    pub fn from_hull(hull: &[P2]) -> Self {
+        let n = hull.len();
+        let mut normals = Vec::with_capacity(n);
+        let mut offsets = Vec::with_capacity(n);
+        let mut spans = Vec::with_capacity(n);
+        for i in 0..n {
+            let (a, b) = (hull[i], hull[(i + 1) % n]);
+            let e = [b[0] - a[0], b[1] - a[1]];
+            let len = e[0].hypot(e[1]);
+            if len == 0.0 {
+                continue;
+            }
+            // Counter-clockwise: the interior is on the left, so the outward normal points right.
+            let nrm = [e[1] / len, -e[0] / len];
+            normals.push(nrm);
+            // Rounding can put the origin a hair outside an edge through it; it is on the edge.
+            let c = (nrm[0] * a[0] + nrm[1] * a[1]).max(0.0);
+            offsets.push(c);
+            spans.push((c > ON_ORIGIN).then(|| (pseudo_angle(a), pseudo_angle(b))));
+        }
+        let buckets = (2 * normals.len()).clamp(64, 1 << 16);
+        let bucket = |p: f64| ((p * buckets as f64 / 4.0) as usize).min(buckets - 1);
+        let mut through_origin = Vec::new();
+        let mut members: Vec<Vec<u32>> = vec![Vec::new(); buckets];
+        for (e, span) in spans.iter().enumerate() {
+            let Some((pa, pb)) = *span else {
+                through_origin.push(e as u32);
+                continue;
+            };
+            // One bucket of slack on each side absorbs rounding in the pseudo-angles.
+            let first = bucket(pa) + buckets - 1;
+            let mut last = bucket(pb) + buckets + 1;
+            if pb < pa {
+                last += buckets; // the span wraps past angle 0
+            }
+            for k in first..=last.min(first + buckets - 1) {
+                members[k % buckets].push(e as u32);
+            }
+        }
+        let mut starts = Vec::with_capacity(buckets + 1);
+        let mut listed = Vec::new();
+        starts.push(0);
+        for m in members {
+            listed.extend(m);
+            starts.push(listed.len() as u32);
+        }
+        Reach { normals, offsets, through_origin, starts, listed }
+    }
+
+    #[inline]
+    fn edge_distance(&self, e: u32, d: P2, best: f64) -> f64 {
+        let (nrm, c) = (self.normals[e as usize], self.offsets[e as usize]);
+        let nd = nrm[0] * d[0] + nrm[1] * d[1];
+        if nd > 0.0 {
+            best.min(c / nd)
+        } else {
+            best
+        }
+    }
+
+    /// R_H(d) for a unit direction d; 0 where the polygon has no extent along d.
+    #[inline]
+    pub fn distance(&self, d: P2) -> f64 {
+        let buckets = self.starts.len() - 1;
+        let k = ((pseudo_angle(d) * buckets as f64 / 4.0) as usize).min(buckets - 1);
+        let mut best = f64::INFINITY;
+        for &e in &self.through_origin {
+            best = self.edge_distance(e, d, best);
+        }
+        for &e in &self.listed[self.starts[k] as usize..self.starts[k + 1] as usize] {
+            best = self.edge_distance(e, d, best);
+        }
+        if best.is_finite() {
+            best
+        } else {
+            0.0
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn unit(a: f64) -> P2 {
+        [a.cos(), a.sin()]
+    }
+
+    #[test]
+    fn square_gate_radius_is_one_over_max_component() {
+        assert!((Gate::Square.radius([1.0, 0.0]) - 1.0).abs() < 1e-15);
+        let diag = unit(std::f64::consts::FRAC_PI_4);
+        assert!((Gate::Square.radius(diag) - 2f64.sqrt()).abs() < 1e-12);
+        assert_eq!(Gate::Circle.radius(diag), 1.0);
+    }
+
+    #[test]
+    fn centred_square_hull_distance_matches_worked_value() {
+        let h = [[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]];
+        let r = Reach::from_hull(&h);
+        for k in 0..360 {
+            let d = unit(k as f64 * std::f64::consts::PI / 180.0);
+            let expected = 0.5 / d[0].abs().max(d[1].abs());
+            assert!((r.distance(d) - expected).abs() < 1e-12, "angle {k}");
+        }
+    }
+
+    #[test]
+    fn off_centre_triangle_distance_matches_ray_edge_intersection() {
+        // Triangle (-0.2,-0.3), (0.8,-0.1), (0.1,0.6); along +x the ray meets edge b→c.
+        let h = [[-0.2, -0.3], [0.8, -0.1], [0.1, 0.6]];
+        let r = Reach::from_hull(&h);
+        // Edge b→c is x + y = 0.7, so along +x the hit is at x = 0.7.
+        assert!((r.distance([1.0, 0.0]) - 0.7).abs() < 1e-12);
+        // Along +y edge c→a cuts x = 0 first, at y = 0.6 - 0.9 / 3 = 0.3.
+        assert!((r.distance([0.0, 1.0]) - 0.3).abs() < 1e-12);
+        // Along -y: edge a→b is y = -0.3 + 0.2 (x + 0.2), at x = 0 it is y = -0.26.
+        assert!((r.distance([0.0, -1.0]) - 0.26).abs() < 1e-12);
+    }
+
+    /// The definition itself: the minimum over every edge, for checking the index.
+    fn distance_by_scan(r: &Reach, d: P2) -> f64 {
+        let best = (0..r.normals.len() as u32).fold(f64::INFINITY, |b, e| r.edge_distance(e, d, b));
+        if best.is_finite() { best } else { 0.0 }
+    }
+
+    #[test]
+    fn angular_index_gives_the_same_distance_as_a_scan_of_every_edge() {
+        // Many-sided polygons around the origin, off-centre, and with the origin on an edge.
+        let ring = |k: usize, cx: f64, cy: f64, rx: f64| -> Vec<P2> {
+            (0..k).map(|i| {
+                let a = 2.0 * std::f64::consts::PI * i as f64 / k as f64;
+                [cx + rx * a.cos(), cy + 0.7 * rx * a.sin()]
+            }).collect()
+        };
+        let cases = vec![
+            ring(7, 0.0, 0.0, 0.5),
+            ring(500, 0.1, -0.05, 0.6),
+            ring(64, 0.45, 0.0, 0.5),
+            vec![[0.0, 0.0], [0.6, -0.2], [0.5, 0.4]],
+            vec![[0.0, -0.5], [0.5, 0.0], [0.0, 0.5]],
+        ];
+        for h in cases {
+            let r = Reach::from_hull(&h);
+            for k in 0..3600 {
+                let d = unit(k as f64 * std::f64::consts::PI / 1800.0 + 1e-4);
+                assert_eq!(r.distance(d), distance_by_scan(&r, d), "{} vertices, step {k}", h.len());
+            }
+            // Directions exactly at the vertices.
+            for v in &h {
+                let len = v[0].hypot(v[1]);
+                if len > 0.0 {
+                    let d = [v[0] / len, v[1] / len];
+                    assert!((r.distance(d) - distance_by_scan(&r, d)).abs() < 1e-12);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn origin_on_the_boundary_gives_zero_outside_the_hull() {
+        // Right half only: origin is a vertex.
+        let h = [[0.0, -0.5], [0.5, 0.0], [0.0, 0.5]];
+        let r = Reach::from_hull(&h);
+        assert_eq!(r.distance([-1.0, 0.0]), 0.0);
+        assert!((r.distance([1.0, 0.0]) - 0.5).abs() < 1e-12);
+    }
+}
