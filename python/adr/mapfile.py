@@ -11,12 +11,13 @@ import hashlib
 import io
 import json
 import os
-import tempfile
 import zipfile
 from os import PathLike
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from adr.atomic import atomic_open
 
 if TYPE_CHECKING:
     from adr.remap import RemapSet
@@ -62,19 +63,8 @@ def save_map(remap: "RemapSet", path: str | PathLike[str]) -> None:
     """Writes `remap` to `path` whole or not at all (temporary file, then rename)."""
     arrays = _contents(remap)
     arrays["checksum"] = np.array(_checksum(arrays))
-    target = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(target))
-    fd, tmp = tempfile.mkstemp(prefix=".map-", suffix=".npz", dir=folder)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            np.savez(f, **arrays)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, target)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with atomic_open(path, "wb") as f:
+        np.savez(f, **arrays)
 
 
 def _read(path: str) -> dict[str, np.ndarray]:

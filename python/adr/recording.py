@@ -20,10 +20,11 @@ destination, so a crash while writing leaves either the old file or the whole ne
 from __future__ import annotations
 
 import os
-import tempfile
 from typing import Union
 
 import numpy as np
+
+from adr.atomic import atomic_open
 
 __all__ = ["HEADER_2D", "HEADER_3D", "read_recording", "write_recording"]
 
@@ -164,39 +165,6 @@ def write_recording(path: PathLike, xyz: np.ndarray, t: np.ndarray) -> None:
     # repr(float) is the shortest string that parses back to the same double.
     body = "".join(",".join(map(repr, row)) + "\n" for row in rows)
 
-    name = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(name))
-    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(name) + ".", suffix=".tmp",
-                               dir=folder)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
-            f.write(header + "\n")
-            f.write(body)
-            f.flush()
-            os.fsync(f.fileno())
-        try:
-            os.chmod(tmp, os.stat(name).st_mode & 0o7777)
-        except FileNotFoundError:
-            pass  # new file: keep the private mode of the temporary file
-        os.replace(tmp, name)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-    _fsync_dir(folder)
-
-
-def _fsync_dir(folder: str) -> None:
-    """Make the rename durable where the platform allows it (POSIX); best effort."""
-    try:
-        fd = os.open(folder, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
+    with atomic_open(path, "w", encoding="utf-8", newline="") as f:
+        f.write(header + "\n")
+        f.write(body)

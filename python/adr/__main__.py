@@ -1,0 +1,5 @@
+import sys
+
+from adr.cli import main
+
+sys.exit(main())

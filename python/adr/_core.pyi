@@ -1,0 +1,49 @@
+"""Type stubs for the compiled engine `adr._core` (see rust/bindings.rs)."""
+
+from typing import Any, final
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["MapEngine", "bias_profile", "build_map", "default_options"]
+
+def default_options() -> dict[str, Any]:
+    """The defaults of every build option."""
+
+def bias_profile(
+    xyz: NDArray[np.float64], t: NDArray[np.float64] | None, options: dict[str, Any]
+) -> dict[str, Any]:
+    """Validates a recording and computes its bias profile."""
+
+def build_map(
+    xyz: NDArray[np.float64], t: NDArray[np.float64] | None, options: dict[str, Any]
+) -> tuple[MapEngine, dict[str, Any]]:
+    """Builds a map: (engine, profile dict)."""
+
+@final
+class MapEngine:
+    """A built map, immutable."""
+
+    @staticmethod
+    def from_parts(
+        bin_hulls: list[NDArray[np.float64]],
+        z_reach: tuple[float, float],
+        two_axis: bool,
+        options: dict[str, Any],
+    ) -> MapEngine: ...
+    @property
+    def columns(self) -> int: ...
+    @property
+    def two_axis(self) -> bool: ...
+    @property
+    def options(self) -> dict[str, Any]: ...
+    def table(self) -> NDArray[np.float64]: ...
+    @property
+    def bin_hulls(self) -> list[NDArray[np.float64]]: ...
+    @property
+    def z_reach(self) -> tuple[float, float]: ...
+    @property
+    def twist_limits(self) -> tuple[float, float]: ...
+    @property
+    def bin_edges(self) -> list[float]: ...
+    def apply(self, u: NDArray[np.float64]) -> NDArray[np.float64]: ...
