@@ -15,7 +15,10 @@ use pyo3::types::{PyDict, PyList};
 use crate::build::{self, Options, Profile, Samples};
 use crate::hull::P2;
 use crate::inflection::InflectionParams;
+use crate::guard::Fault;
 use crate::mapping::{MapModel, Twist};
+use crate::runtime::{Context, Runtime, RuntimeParams, TickState};
+use crate::smoothing::SmoothingParams;
 use crate::radial::Gate;
 use crate::table::Lookup;
 
@@ -348,9 +351,164 @@ impl MapEngine {
     }
 }
 
+/// Reads one sample: None is missing; a float64 array or a sequence of `cols` numbers.
+fn read_sample(u: Option<&Bound<'_, PyAny>>, cols: usize) -> PyResult<Option<[f64; 3]>> {
+    let Some(u) = u else { return Ok(None) };
+    let values: Vec<f64> = match u.extract::<PyReadonlyArray1<'_, f64>>() {
+        Ok(a) => a.as_array().to_vec(),
+        Err(_) => u.extract::<Vec<f64>>().map_err(|_| {
+            PyTypeError::new_err(format!("a sample must be None or {cols} numbers"))
+        })?,
+    };
+    if values.len() != cols {
+        return Err(value_error(format!("a sample must have {cols} values, got {}", values.len())));
+    }
+    Ok(Some([values[0], values[1], if cols == 3 { values[2] } else { 0.0 }]))
+}
+
+fn fault_name(f: Option<Fault>) -> Option<&'static str> {
+    f.map(|f| match f {
+        Fault::Missing => "missing",
+        Fault::NotFinite => "non_finite",
+        Fault::TimeNotFinite => "time_not_finite",
+        Fault::TimeNotAdvancing => "time_not_advancing",
+        Fault::TooFast => "too_fast",
+    })
+}
+
+/// The per-tick runtime (guard, map with context crossfade, ADR_s). Python's `adr.Remapper`
+/// wraps it.
+#[pyclass(module = "adr._core", name = "Runtime")]
+pub struct PyRuntime {
+    inner: Runtime,
+    columns: usize,
+}
+
+#[pymethods]
+impl PyRuntime {
+    #[new]
+    #[pyo3(signature = (maps, names, speed_bounds, active, *, smoothing, k, f_lower, f_upper, f_rate,
+                        window, turn_deg, min_step, guard, max_hold, decay, speed_margin))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        maps: Vec<PyRef<'_, MapEngine>>,
+        names: Vec<String>,
+        speed_bounds: Vec<f64>,
+        active: usize,
+        smoothing: bool,
+        k: usize,
+        f_lower: f64,
+        f_upper: f64,
+        f_rate: f64,
+        window: usize,
+        turn_deg: f64,
+        min_step: f64,
+        guard: bool,
+        max_hold: f64,
+        decay: f64,
+        speed_margin: f64,
+    ) -> PyResult<Self> {
+        if maps.len() != names.len() || maps.len() != speed_bounds.len() {
+            return Err(value_error("maps, names and speed_bounds must have the same length".into()));
+        }
+        let columns = maps.first().map_or(3, |m| m.columns());
+        if maps.iter().any(|m| m.columns() != columns) {
+            return Err(value_error("all context maps must take the same number of axes".into()));
+        }
+        let contexts = maps
+            .iter()
+            .zip(names)
+            .zip(speed_bounds)
+            .map(|((m, name), speed_bound)| Context { name, map: m.model.clone(), speed_bound })
+            .collect();
+        let p = RuntimeParams {
+            smoothing: smoothing.then_some(SmoothingParams { k, f_lower, f_upper }),
+            inflection: InflectionParams { f_rate, window, turn_deg, min_step },
+            guard_enabled: guard,
+            max_hold,
+            decay,
+            speed_margin,
+        };
+        let inner = Runtime::new(p, contexts, active).map_err(value_error)?;
+        Ok(PyRuntime { inner, columns })
+    }
+
+    /// One tick: the command (columns,) for sample `u` (None when missing) at `t` seconds.
+    #[pyo3(signature = (u, t))]
+    fn step<'py>(&mut self, py: Python<'py>, u: Option<&Bound<'py, PyAny>>, t: f64) -> PyResult<Bound<'py, PyAny>> {
+        let sample = read_sample(u, self.columns)?;
+        let v = self.inner.step(sample, t);
+        Ok(Array1::from_vec(v[..self.columns].to_vec()).into_pyarray(py).into_any())
+    }
+
+    /// Replays (n, columns) samples at times (n,) through `step`; returns (n, columns).
+    fn run<'py>(
+        &mut self,
+        py: Python<'py>,
+        xyz: PyReadonlyArray2<'py, f64>,
+        t: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let v = xyz.as_array();
+        let cols = self.columns;
+        if v.ncols() != cols {
+            return Err(value_error(format!("xyz must have shape (n, {cols}), got {:?}", v.shape())));
+        }
+        if t.len() != v.nrows() {
+            return Err(value_error(format!("t has {} values but xyz has {} rows", t.len(), v.nrows())));
+        }
+        let rows: Vec<f64> = v.iter().copied().collect();
+        let times: Vec<f64> = t.as_array().to_vec();
+        let mut out = vec![0.0; rows.len()];
+        let inner = &mut self.inner;
+        py.detach(|| inner.run(&rows, cols, &times, &mut out));
+        Ok(Array2::from_shape_vec((times.len(), cols), out).expect("n x cols").into_pyarray(py).into_any())
+    }
+
+    /// Crossfades to context `index` over `seconds`.
+    fn switch(&mut self, index: usize, seconds: f64) -> PyResult<()> {
+        self.inner.switch(index, seconds).map_err(value_error)
+    }
+
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+
+    /// The last tick, as a dict.
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let s: &TickState = self.inner.state();
+        let c = self.columns;
+        let d = PyDict::new(py);
+        d.set_item("t", s.t)?;
+        d.set_item("raw", s.raw[..c].to_vec().into_pyarray(py))?;
+        d.set_item("mapped", s.mapped[..c].to_vec().into_pyarray(py))?;
+        d.set_item("smoothed", s.smoothed[..c].to_vec().into_pyarray(py))?;
+        d.set_item("output", s.output[..c].to_vec().into_pyarray(py))?;
+        d.set_item("alpha", s.alpha)?;
+        d.set_item("frequency", s.frequency)?;
+        d.set_item("fault", s.fault.is_some())?;
+        d.set_item("fault_reason", fault_name(s.fault))?;
+        d.set_item("interlocked", s.interlocked)?;
+        d.set_item("context", self.inner.contexts()[s.context].name.clone())?;
+        d.set_item("blend", s.fade)?;
+        Ok(d)
+    }
+
+    /// Context names in index order.
+    #[getter]
+    fn names(&self) -> Vec<String> {
+        self.inner.contexts().iter().map(|c| c.name.clone()).collect()
+    }
+
+    #[getter]
+    fn columns(&self) -> usize {
+        self.columns
+    }
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<MapEngine>()?;
+    m.add_class::<PyRuntime>()?;
     m.add_function(wrap_pyfunction!(default_options, m)?)?;
     m.add_function(wrap_pyfunction!(bias_profile, m)?)?;
     m.add_function(wrap_pyfunction!(build_map, m)?)?;

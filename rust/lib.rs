@@ -2,13 +2,17 @@
 //!
 //! The pipeline, one module a stage: `inflection` (unstable-sample omission), `build` (validation,
 //! bias profile, reach model per twist bin), `hull` and `radial` (the reach geometry), `mapping`
-//! and `table` (the map φ and its lookups). Only `bindings` knows about Python.
+//! and `table` (the map φ and its lookups); at run time `runtime` chains `guard`, the map and
+//! `smoothing` (ADR_s) each tick. Only `bindings` knows about Python.
 
 pub mod build;
+pub mod guard;
 pub mod hull;
 pub mod inflection;
 pub mod mapping;
 pub mod radial;
+pub mod runtime;
+pub mod smoothing;
 pub mod stats;
 pub mod table;
 

@@ -7,7 +7,8 @@ stretches what they can reach onto the whole control space (`build_map`), and ru
 from adr import reference
 from adr.profile import BiasProfile, bias_profile
 from adr.remap import RemapSet, build_map
+from adr.runtime import Remapper, RemapperState
 
 __version__ = "0.1.0"
 
-__all__ = ["BiasProfile", "RemapSet", "bias_profile", "build_map", "reference", "__version__"]
+__all__ = ["BiasProfile", "RemapSet", "Remapper", "RemapperState", "bias_profile", "build_map", "reference", "__version__"]

@@ -5,7 +5,7 @@ from typing import Any, final
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["MapEngine", "bias_profile", "build_map", "default_options"]
+__all__ = ["MapEngine", "Runtime", "bias_profile", "build_map", "default_options"]
 
 def default_options() -> dict[str, Any]:
     """The defaults of every build option."""
@@ -47,3 +47,37 @@ class MapEngine:
     @property
     def bin_edges(self) -> list[float]: ...
     def apply(self, u: NDArray[np.float64]) -> NDArray[np.float64]: ...
+
+@final
+class Runtime:
+    """The per-tick runtime: guard, map with context crossfade, ADR_s."""
+
+    def __new__(
+        cls,
+        maps: list[MapEngine],
+        names: list[str],
+        speed_bounds: list[float],
+        active: int,
+        *,
+        smoothing: bool,
+        k: int,
+        f_lower: float,
+        f_upper: float,
+        f_rate: float,
+        window: int,
+        turn_deg: float,
+        min_step: float,
+        guard: bool,
+        max_hold: float,
+        decay: float,
+        speed_margin: float,
+    ) -> Runtime: ...
+    def step(self, u: Any, t: float) -> NDArray[np.float64]: ...
+    def run(self, xyz: NDArray[np.float64], t: NDArray[np.float64]) -> NDArray[np.float64]: ...
+    def switch(self, index: int, seconds: float) -> None: ...
+    def reset(self) -> None: ...
+    def state(self) -> dict[str, Any]: ...
+    @property
+    def names(self) -> list[str]: ...
+    @property
+    def columns(self) -> int: ...

@@ -1,0 +1,282 @@
+//! The signal guard: decides whether a sample can be trusted, and what to output when not.
+//!
+//! A fault (missing or non-finite sample, time that does not advance, or a jump faster than
+//! the person can move) holds the last good output and lets it decay to neutral; once the fault
+//! has lasted `max_hold` the output is exactly neutral and stays so until the stick has been
+//! seen back at neutral (the start-up interlock that power-wheelchair controllers use too).
+
+/// Why a sample was not trusted.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Fault {
+    Missing,
+    NotFinite,
+    TimeNotFinite,
+    TimeNotAdvancing,
+    TooFast,
+}
+
+impl Fault {
+    pub fn reason(self) -> &'static str {
+        match self {
+            Fault::Missing => "missing sample",
+            Fault::NotFinite => "non-finite sample",
+            Fault::TimeNotFinite => "non-finite time",
+            Fault::TimeNotAdvancing => "time did not advance",
+            Fault::TooFast => "implied speed above the person's bound",
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GuardParams {
+    /// Off: every sample is trusted (non-finite ones still map to neutral) and no interlock.
+    pub enabled: bool,
+    /// Seconds of fault after which the output is exactly neutral.
+    pub max_hold: f64,
+    /// Time constant (s) of the decay of the held output.
+    pub decay: f64,
+    /// Largest plausible speed |Δu|/Δt (units/s); infinite for no check.
+    pub speed_limit: f64,
+    /// The stick counts as at neutral within this distance on x–y and on twist.
+    pub neutral_radius: f64,
+}
+
+/// Tick period assumed until two good samples have been seen.
+const DEFAULT_PERIOD: f64 = 1.0 / 60.0;
+
+#[derive(Clone, Debug)]
+pub struct Guard {
+    p: GuardParams,
+    /// Latest finite time that advanced (faulty ticks with a good clock count too).
+    last_time: Option<f64>,
+    /// Last trusted sample (time, clipped raw) and the output given for it.
+    last_good: Option<(f64, [f64; 3])>,
+    last_output: [f64; 3],
+    /// Typical tick period, to keep the fault clock going when time itself is broken.
+    period: f64,
+    /// Seconds since the last good sample, while in a fault.
+    fault_elapsed: Option<f64>,
+    interlocked: bool,
+}
+
+/// What the guard makes of one tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Verdict {
+    /// Trust the sample (clipped to [-1, 1]).
+    Good([f64; 3]),
+    /// Trusted, but the interlock holds the output at neutral until the stick is centred.
+    Interlocked([f64; 3]),
+    /// Not trusted: output this instead. `neutral` is true once the hold has run out.
+    Fault { fault: Fault, output: [f64; 3], neutral: bool },
+}
+
+impl Guard {
+    pub fn new(p: GuardParams) -> Self {
+        Guard {
+            p,
+            last_time: None,
+            last_good: None,
+            last_output: [0.0; 3],
+            period: DEFAULT_PERIOD,
+            fault_elapsed: None,
+            interlocked: p.enabled,
+        }
+    }
+
+    pub fn reset(&mut self) {
+        *self = Guard::new(self.p);
+    }
+
+    /// New limits (another context's speed bound and deadzone); the state carries over.
+    pub fn retarget(&mut self, p: GuardParams) {
+        self.p = p;
+    }
+
+    pub fn interlocked(&self) -> bool {
+        self.interlocked
+    }
+
+    pub fn params(&self) -> GuardParams {
+        self.p
+    }
+
+    fn classify(&self, u: Option<[f64; 3]>, t: f64) -> Result<[f64; 3], Fault> {
+        if !t.is_finite() {
+            return Err(Fault::TimeNotFinite);
+        }
+        if self.last_time.is_some_and(|last| t <= last) {
+            return Err(Fault::TimeNotAdvancing);
+        }
+        let Some(u) = u else { return Err(Fault::Missing) };
+        if !u.iter().all(|v| v.is_finite()) {
+            return Err(Fault::NotFinite);
+        }
+        let c = [u[0].clamp(-1.0, 1.0), u[1].clamp(-1.0, 1.0), u[2].clamp(-1.0, 1.0)];
+        if let Some((t0, g)) = self.last_good {
+            let d = [c[0] - g[0], c[1] - g[1], c[2] - g[2]];
+            if (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() > self.p.speed_limit * (t - t0) {
+                return Err(Fault::TooFast);
+            }
+        }
+        Ok(c)
+    }
+
+    fn at_neutral(&self, c: [f64; 3]) -> bool {
+        (c[0] * c[0] + c[1] * c[1]).sqrt() <= self.p.neutral_radius && c[2].abs() <= self.p.neutral_radius
+    }
+
+    /// Judges one tick. A Good verdict must be followed by `accept` with the output given.
+    pub fn check(&mut self, u: Option<[f64; 3]>, t: f64) -> Verdict {
+        if !self.p.enabled {
+            // Trust everything; the map itself sends non-finite input to neutral.
+            let c = u.unwrap_or([f64::NAN; 3]);
+            return Verdict::Good([c[0].clamp(-1.0, 1.0), c[1].clamp(-1.0, 1.0), c[2].clamp(-1.0, 1.0)]);
+        }
+        let time_ok = t.is_finite() && self.last_time.is_none_or(|last| t > last);
+        match self.classify(u, t) {
+            Ok(c) => {
+                self.note_period(t);
+                self.last_time = Some(t);
+                self.fault_elapsed = None;
+                if self.interlocked && self.at_neutral(c) {
+                    self.interlocked = false;
+                }
+                if self.interlocked {
+                    // Track the stick so that its return to neutral is not taken for a jump.
+                    self.last_good = Some((t, c));
+                    self.last_output = [0.0; 3];
+                    Verdict::Interlocked(c)
+                } else {
+                    Verdict::Good(c)
+                }
+            }
+            Err(fault) => {
+                let elapsed = match (time_ok, self.last_good) {
+                    (true, Some((t0, _))) => t - t0,
+                    _ => self.fault_elapsed.unwrap_or(0.0) + self.period,
+                };
+                if time_ok {
+                    self.last_time = Some(t);
+                }
+                self.fault_elapsed = Some(elapsed);
+                // The slack lets a tick exactly at max_hold count despite rounding in t.
+                if elapsed >= self.p.max_hold - 1e-9 {
+                    self.interlocked = true;
+                    self.last_output = [0.0; 3];
+                    return Verdict::Fault { fault, output: [0.0; 3], neutral: true };
+                }
+                let k = (-elapsed / self.p.decay).exp();
+                let o = self.last_output;
+                Verdict::Fault { fault, output: [o[0] * k, o[1] * k, o[2] * k], neutral: false }
+            }
+        }
+    }
+
+    /// Records the output given for a Good sample, the one a later fault holds.
+    pub fn accept(&mut self, t: f64, clipped: [f64; 3], output: [f64; 3]) {
+        if self.p.enabled {
+            self.last_good = Some((t, clipped));
+            self.last_output = output;
+        }
+    }
+
+    fn note_period(&mut self, t: f64) {
+        if let Some(last) = self.last_time {
+            // A slow average of the tick period; a long pause does not count as a tick.
+            let dt = t - last;
+            if dt < 10.0 * self.period.max(1e-4) {
+                self.period += 0.1 * (dt - self.period);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params() -> GuardParams {
+        GuardParams { enabled: true, max_hold: 0.3, decay: 0.1, speed_limit: 10.0, neutral_radius: 0.05 }
+    }
+
+    fn centred(g: &mut Guard) {
+        assert!(matches!(g.check(Some([0.0; 3]), 0.0), Verdict::Good(_)));
+        g.accept(0.0, [0.0; 3], [0.0; 3]);
+    }
+
+    #[test]
+    fn starts_interlocked_until_the_stick_is_centred() {
+        let mut g = Guard::new(params());
+        assert!(matches!(g.check(Some([0.5, 0.0, 0.0]), 0.0), Verdict::Interlocked(_)));
+        assert!(matches!(g.check(Some([0.03, 0.0, 0.0]), 0.1), Verdict::Good(_)));
+        assert!(!g.interlocked());
+    }
+
+    #[test]
+    fn dropout_holds_then_decays_then_neutral_and_interlock() {
+        let mut g = Guard::new(params());
+        centred(&mut g);
+        assert!(matches!(g.check(Some([0.2, 0.0, 0.0]), 0.05), Verdict::Good(_)));
+        g.accept(0.05, [0.2, 0.0, 0.0], [0.8, 0.0, 0.0]);
+        let Verdict::Fault { output, neutral, fault } = g.check(None, 0.15) else { panic!() };
+        assert_eq!(fault, Fault::Missing);
+        assert!(!neutral);
+        assert!((output[0] - 0.8 * (-1.0f64).exp()).abs() < 1e-12, "{output:?}");
+        let Verdict::Fault { output, neutral, .. } = g.check(None, 0.35) else { panic!() };
+        assert!(neutral && output == [0.0; 3]);
+        // Good samples away from neutral: still neutral (interlock).
+        assert!(matches!(g.check(Some([0.2, 0.0, 0.0]), 0.4), Verdict::Interlocked(_)));
+        assert!(matches!(g.check(Some([0.0, 0.0, 0.0]), 0.45), Verdict::Good(_)));
+    }
+
+    #[test]
+    fn short_fault_recovers_on_the_next_good_sample() {
+        let mut g = Guard::new(params());
+        centred(&mut g);
+        g.check(Some([0.1, 0.0, 0.0]), 0.02);
+        g.accept(0.02, [0.1, 0.0, 0.0], [0.3, 0.0, 0.0]);
+        assert!(matches!(g.check(Some([f64::NAN, 0.0, 0.0]), 0.04), Verdict::Fault { .. }));
+        assert!(matches!(g.check(Some([0.11, 0.0, 0.0]), 0.06), Verdict::Good(_)));
+    }
+
+    #[test]
+    fn a_jump_faster_than_the_bound_is_a_fault() {
+        let mut g = Guard::new(params());
+        centred(&mut g);
+        // 0.9 in 1/60 s is 54 units/s, over the limit of 10.
+        let v = g.check(Some([0.9, 0.0, 0.0]), 1.0 / 60.0);
+        assert!(matches!(v, Verdict::Fault { fault: Fault::TooFast, .. }), "{v:?}");
+        // The same displacement over a second is fine.
+        assert!(matches!(g.check(Some([0.9, 0.0, 0.0]), 1.0), Verdict::Good(_)));
+    }
+
+    #[test]
+    fn time_going_backwards_or_repeating_is_a_fault_and_the_hold_still_runs_out() {
+        let mut g = Guard::new(params());
+        for i in 0..10 {
+            let t = i as f64 / 60.0;
+            g.check(Some([0.0; 3]), t);
+            g.accept(t, [0.0; 3], [0.0; 3]);
+        }
+        let stuck = 9.0 / 60.0;
+        assert!(matches!(g.check(Some([0.0; 3]), stuck), Verdict::Fault { fault: Fault::TimeNotAdvancing, .. }));
+        assert!(matches!(g.check(Some([0.0; 3]), 0.0), Verdict::Fault { fault: Fault::TimeNotAdvancing, .. }));
+        // With the clock stuck, the fault clock advances by the tick period: neutral within
+        // max_hold worth of ticks.
+        let mut reached = false;
+        for _ in 0..(0.3f64 * 60.0).ceil() as usize + 1 {
+            if let Verdict::Fault { neutral: true, .. } = g.check(Some([0.0; 3]), stuck) {
+                reached = true;
+            }
+        }
+        assert!(reached);
+        assert!(matches!(g.check(Some([0.0; 3]), f64::NAN), Verdict::Fault { fault: Fault::TimeNotFinite, .. }));
+    }
+
+    #[test]
+    fn disabled_guard_trusts_everything_without_interlock() {
+        let mut g = Guard::new(GuardParams { enabled: false, ..params() });
+        assert!(matches!(g.check(Some([0.7, 0.0, 0.0]), 0.0), Verdict::Good(_)));
+        assert!(matches!(g.check(None, 0.0), Verdict::Good(_)));
+    }
+}

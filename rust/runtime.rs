@@ -1,0 +1,428 @@
+//! The per-tick runtime: guard → φ (context crossfade) → ADR_s smoothing → command.
+//!
+//! One `step` serves both live control and offline replay (`run` is a loop over `step`), so a
+//! recording replayed offline gives exactly what the person got live.
+
+use std::sync::Arc;
+
+use crate::guard::{Fault, Guard, GuardParams, Verdict};
+use crate::inflection::{InflectionCounter, InflectionParams};
+use crate::mapping::MapModel;
+use crate::smoothing::{MovingAverage, SmoothingParams};
+
+/// The stick counts as centred for the interlock within at least this distance.
+pub const MIN_NEUTRAL_RADIUS: f64 = 0.05;
+
+/// One named map and the speed bound of the person it was built for.
+#[derive(Clone, Debug)]
+pub struct Context {
+    pub name: String,
+    pub map: Arc<MapModel>,
+    pub speed_bound: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RuntimeParams {
+    /// None: ADR (no smoothing); Some: ADR_s.
+    pub smoothing: Option<SmoothingParams>,
+    pub inflection: InflectionParams,
+    pub guard_enabled: bool,
+    pub max_hold: f64,
+    pub decay: f64,
+    /// The guard allows speeds up to speed_bound × speed_margin.
+    pub speed_margin: f64,
+}
+
+impl RuntimeParams {
+    pub fn validate(&self) -> Result<(), String> {
+        let positive = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(format!("{name} must be a positive number, got {v}"))
+            }
+        };
+        if let Some(s) = self.smoothing {
+            if s.k == 0 {
+                return Err("k must be at least 1 tick".into());
+            }
+            if !(s.f_lower.is_finite() && s.f_upper.is_finite() && 0.0 <= s.f_lower && s.f_lower < s.f_upper) {
+                return Err(format!("need 0 <= f_lower < f_upper, got f_lower = {}, f_upper = {}", s.f_lower, s.f_upper));
+            }
+        }
+        positive("f_rate", self.inflection.f_rate)?;
+        if self.inflection.window == 0 {
+            return Err("window must be at least 1 step".into());
+        }
+        if !(self.inflection.turn_deg > 0.0 && self.inflection.turn_deg <= 180.0) {
+            return Err(format!("turn_deg must be in (0, 180], got {}", self.inflection.turn_deg));
+        }
+        positive("max_hold", self.max_hold)?;
+        positive("decay", self.decay)?;
+        positive("speed_margin", self.speed_margin)
+    }
+}
+
+/// A crossfade between mixtures of maps: the weights move linearly from `from` to the target.
+#[derive(Clone, Debug)]
+struct Crossfade {
+    from: Vec<f64>,
+    target: usize,
+    seconds: f64,
+    start: Option<f64>,
+    progress: f64,
+}
+
+impl Crossfade {
+    fn settled(n: usize, target: usize) -> Self {
+        let mut from = vec![0.0; n];
+        from[target] = 1.0;
+        Crossfade { from, target, seconds: 0.0, start: None, progress: 1.0 }
+    }
+
+    fn weight(&self, i: usize) -> f64 {
+        let own = if i == self.target { 1.0 } else { 0.0 };
+        (1.0 - self.progress) * self.from[i] + self.progress * own
+    }
+
+    /// Starts a fade to `target` from wherever the mix is now; the clock starts at the next tick.
+    fn switch(&mut self, target: usize, seconds: f64) {
+        self.from = (0..self.from.len()).map(|i| self.weight(i)).collect();
+        self.target = target;
+        self.seconds = seconds;
+        self.start = None;
+        self.progress = if seconds > 0.0 { 0.0 } else { 1.0 };
+    }
+
+    fn advance(&mut self, t: f64) {
+        if self.progress >= 1.0 || !t.is_finite() {
+            return;
+        }
+        let start = *self.start.get_or_insert(t);
+        // Never backwards, whatever the clock does.
+        self.progress = self.progress.max(((t - start) / self.seconds).clamp(0.0, 1.0));
+    }
+}
+
+/// What happened on the last tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TickState {
+    pub t: f64,
+    /// The sample as given (NaN where missing).
+    pub raw: [f64; 3],
+    /// φ of the sample (the crossfaded mix of maps); NaN on a fault.
+    pub mapped: [f64; 3],
+    /// The moving average of mapped commands (ADR_s); equal to `mapped` for ADR.
+    pub smoothed: [f64; 3],
+    pub output: [f64; 3],
+    pub alpha: f64,
+    /// Inflection frequency of the raw signal (Hz).
+    pub frequency: f64,
+    pub fault: Option<Fault>,
+    pub interlocked: bool,
+    /// Index of the active (target) context, and how far the crossfade to it is (1 = done).
+    pub context: usize,
+    pub fade: f64,
+}
+
+pub struct Runtime {
+    p: RuntimeParams,
+    contexts: Vec<Context>,
+    fade: Crossfade,
+    guard: Guard,
+    counter: InflectionCounter,
+    average: MovingAverage,
+    state: TickState,
+}
+
+impl Runtime {
+    pub fn new(p: RuntimeParams, contexts: Vec<Context>, active: usize) -> Result<Self, String> {
+        p.validate()?;
+        if contexts.is_empty() {
+            return Err("at least one map is needed".into());
+        }
+        if active >= contexts.len() {
+            return Err(format!("context index {active} out of range"));
+        }
+        let guard = Guard::new(Self::guard_params(&p, &contexts[active]));
+        let n = contexts.len();
+        let mut rt = Runtime {
+            p,
+            contexts,
+            fade: Crossfade::settled(n, active),
+            guard,
+            counter: InflectionCounter::new(p.inflection),
+            average: MovingAverage::new(p.smoothing.map_or(1, |s| s.k)),
+            state: Self::idle_state(active),
+        };
+        rt.state.interlocked = rt.guard.interlocked();
+        Ok(rt)
+    }
+
+    fn idle_state(context: usize) -> TickState {
+        TickState {
+            t: f64::NAN,
+            raw: [f64::NAN; 3],
+            mapped: [f64::NAN; 3],
+            smoothed: [f64::NAN; 3],
+            output: [0.0; 3],
+            alpha: 0.0,
+            frequency: 0.0,
+            fault: None,
+            interlocked: false,
+            context,
+            fade: 1.0,
+        }
+    }
+
+    fn guard_params(p: &RuntimeParams, c: &Context) -> GuardParams {
+        let bound = c.speed_bound * p.speed_margin;
+        GuardParams {
+            enabled: p.guard_enabled,
+            max_hold: p.max_hold,
+            decay: p.decay,
+            // A profile without motion (bound 0) gives no usable speed check.
+            speed_limit: if bound > 0.0 { bound } else { f64::INFINITY },
+            neutral_radius: c.map.curve.deadzone.max(MIN_NEUTRAL_RADIUS),
+        }
+    }
+
+    pub fn params(&self) -> RuntimeParams {
+        self.p
+    }
+
+    pub fn contexts(&self) -> &[Context] {
+        &self.contexts
+    }
+
+    pub fn state(&self) -> &TickState {
+        &self.state
+    }
+
+    /// Back to the state after construction (interlocked, empty histories), same context.
+    pub fn reset(&mut self) {
+        let target = self.fade.target;
+        self.fade = Crossfade::settled(self.contexts.len(), target);
+        self.guard = Guard::new(Self::guard_params(&self.p, &self.contexts[target]));
+        self.counter.reset();
+        self.average.clear();
+        self.state = Self::idle_state(target);
+        self.state.interlocked = self.guard.interlocked();
+    }
+
+    /// Crossfades to context `index` over `seconds` (0: at once) from the current mix.
+    pub fn switch(&mut self, index: usize, seconds: f64) -> Result<(), String> {
+        if index >= self.contexts.len() {
+            return Err(format!("context index {index} out of range"));
+        }
+        if !(seconds.is_finite() && seconds >= 0.0) {
+            return Err(format!("seconds must be a non-negative number, got {seconds}"));
+        }
+        self.fade.switch(index, seconds);
+        self.guard.retarget(Self::guard_params(&self.p, &self.contexts[index]));
+        self.state.context = index;
+        self.state.fade = self.fade.progress;
+        Ok(())
+    }
+
+    fn mapped(&self, c: [f64; 3]) -> [f64; 3] {
+        let mut out = [0.0; 3];
+        for (i, ctx) in self.contexts.iter().enumerate() {
+            let w = self.fade.weight(i);
+            if w > 0.0 {
+                let v = ctx.map.apply(c);
+                for k in 0..3 {
+                    out[k] += w * v[k];
+                }
+            }
+        }
+        out
+    }
+
+    /// One tick: the command for sample `u` (None when missing) at time `t` (seconds).
+    pub fn step(&mut self, u: Option<[f64; 3]>, t: f64) -> [f64; 3] {
+        self.fade.advance(t);
+        let mut st = TickState {
+            t,
+            raw: u.unwrap_or([f64::NAN; 3]),
+            context: self.fade.target,
+            fade: self.fade.progress,
+            ..Self::idle_state(self.fade.target)
+        };
+        match self.guard.check(u, t) {
+            Verdict::Fault { fault, output, neutral } => {
+                if neutral {
+                    // The signal is gone: start afresh when it comes back.
+                    self.counter.reset();
+                    self.average.clear();
+                }
+                st.fault = Some(fault);
+                st.output = output;
+                st.frequency = self.counter.frequency();
+            }
+            Verdict::Interlocked(c) => {
+                st.frequency = self.counter.push(t, [c[0], c[1]]);
+                st.output = [0.0; 3];
+            }
+            Verdict::Good(c) => {
+                let mapped = self.mapped(c);
+                if c[0].is_finite() && c[1].is_finite() {
+                    st.frequency = self.counter.push(t, [c[0], c[1]]);
+                }
+                st.mapped = mapped;
+                st.smoothed = mapped;
+                st.output = mapped;
+                if let Some(s) = self.p.smoothing {
+                    let mean = self.average.push(mapped);
+                    let a = s.alpha(st.frequency);
+                    st.smoothed = mean;
+                    st.alpha = a;
+                    for k in 0..3 {
+                        st.output[k] = (1.0 - a) * mapped[k] + a * mean[k];
+                    }
+                }
+                self.guard.accept(t, c, st.output);
+            }
+        }
+        st.interlocked = self.guard.interlocked();
+        self.state = st;
+        st.output
+    }
+
+    /// Replays rows of `cols` (2 or 3) values with their times through `step`; a row with a
+    /// non-finite value is a faulty sample, as it would be live.
+    pub fn run(&mut self, rows: &[f64], cols: usize, t: &[f64], out: &mut [f64]) {
+        for ((row, &ti), dst) in rows.chunks_exact(cols).zip(t).zip(out.chunks_exact_mut(cols)) {
+            let z = if cols == 3 { row[2] } else { 0.0 };
+            let v = self.step(Some([row[0], row[1], z]), ti);
+            dst.copy_from_slice(&v[..cols]);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::build::{build, Options, Samples};
+    use crate::table::Lookup;
+
+    /// A map of a person reaching half way in every direction, twist ±0.5.
+    fn half_reach_map() -> Arc<MapModel> {
+        let mut xyz = Vec::new();
+        for i in 0..2000 {
+            let a = i as f64 * 0.05;
+            let r = 0.5 * ((i % 40) as f64 / 39.0);
+            xyz.extend_from_slice(&[r * a.cos(), r * a.sin(), 0.5 * (i as f64 * 0.013).sin()]);
+        }
+        let s = Samples::new(&xyz, 3, None, 60.0).unwrap();
+        let o = Options { lookup: Lookup::Exact, max_gain: None, omit_unstable: false, ..Options::default() };
+        Arc::new(build(&s, &o).unwrap().1)
+    }
+
+    fn params(smoothing: bool) -> RuntimeParams {
+        RuntimeParams {
+            smoothing: smoothing.then_some(SmoothingParams { k: 20, f_lower: 8.0, f_upper: 20.0 }),
+            inflection: InflectionParams::default(),
+            guard_enabled: true,
+            max_hold: 0.3,
+            decay: 0.1,
+            speed_margin: 1.5,
+        }
+    }
+
+    fn runtime(smoothing: bool) -> Runtime {
+        let ctx = Context { name: "home".into(), map: half_reach_map(), speed_bound: 5.0 };
+        Runtime::new(params(smoothing), vec![ctx], 0).unwrap()
+    }
+
+    #[test]
+    fn adr_output_is_the_map_once_the_interlock_is_released() {
+        let mut rt = runtime(false);
+        let map = rt.contexts()[0].map.clone();
+        assert_eq!(rt.step(Some([0.3, 0.0, 0.0]), 0.0), [0.0; 3]);
+        assert!(rt.state().interlocked);
+        rt.step(Some([0.0; 3]), 0.02);
+        let mut t = 0.02;
+        let mut u = 0.0;
+        while u < 0.3 {
+            t += 0.01;
+            u += 0.01;
+            rt.step(Some([u, 0.0, 0.0]), t);
+        }
+        assert_eq!(rt.state().output, map.apply([u, 0.0, 0.0]));
+        assert!(rt.state().fault.is_none());
+    }
+
+    #[test]
+    fn run_equals_repeated_step() {
+        let n = 500;
+        let mut rows = Vec::new();
+        let mut t = Vec::new();
+        for i in 0..n {
+            let s = i as f64 / 60.0;
+            let v = if i % 97 == 50 { f64::NAN } else { 0.4 * (1.3 * s).sin() + 0.03 * (75.0 * s).sin() };
+            rows.extend_from_slice(&[v, 0.2 * (0.7 * s).cos() - 0.2, 0.1]);
+            t.push(if i == 300 { s - 0.5 } else { s });
+        }
+        let mut a = runtime(true);
+        let mut out = vec![0.0; rows.len()];
+        a.run(&rows, 3, &t, &mut out);
+        let mut b = runtime(true);
+        for (i, row) in rows.chunks_exact(3).enumerate() {
+            let v = b.step(Some([row[0], row[1], row[2]]), t[i]);
+            assert_eq!(&out[3 * i..3 * i + 3], &v[..], "row {i}");
+        }
+    }
+
+    #[test]
+    fn crossfade_moves_monotonically_and_arrives_on_time() {
+        let a = half_reach_map();
+        let ctx = vec![
+            Context { name: "home".into(), map: a.clone(), speed_bound: 5.0 },
+            Context { name: "street".into(), map: a, speed_bound: 5.0 },
+        ];
+        let mut rt = Runtime::new(RuntimeParams { guard_enabled: false, ..params(false) }, ctx, 0).unwrap();
+        rt.step(Some([0.1, 0.0, 0.0]), 0.0);
+        rt.switch(1, 0.5).unwrap();
+        let mut last = 0.0;
+        for i in 1..=40 {
+            let t = 0.02 * i as f64;
+            rt.step(Some([0.1, 0.0, 0.0]), t);
+            let f = rt.state().fade;
+            assert!(f >= last);
+            last = f;
+            if t >= 0.52 {
+                assert_eq!(f, 1.0);
+            }
+        }
+        // Switching back half way continues from the current mix.
+        rt.switch(0, 1.0).unwrap();
+        rt.step(Some([0.1, 0.0, 0.0]), 1.0);
+        rt.step(Some([0.1, 0.0, 0.0]), 1.5);
+        assert!((rt.fade.weight(0) - 0.5).abs() < 1e-12 && (rt.fade.weight(1) - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn guard_output_stays_inside_u_and_reaches_neutral_within_max_hold() {
+        let mut rt = runtime(true);
+        rt.step(Some([0.0; 3]), 0.0);
+        let mut t = 0.0;
+        for i in 1..60 {
+            t = i as f64 / 60.0;
+            rt.step(Some([0.4 * (i as f64 / 60.0), 0.0, 0.2]), t);
+        }
+        let held = rt.state().output;
+        assert!(held[0] > 0.5);
+        let mut neutral_at = None;
+        for i in 1..60 {
+            let tt = t + i as f64 / 60.0;
+            let o = rt.step(None, tt);
+            assert!(o.iter().all(|v| v.abs() <= 1.0));
+            assert!(o[0] <= held[0]);
+            if o == [0.0; 3] && neutral_at.is_none() {
+                neutral_at = Some(tt - t);
+            }
+        }
+        assert!(neutral_at.unwrap() <= 0.3 + 1e-9);
+    }
+}
