@@ -2,7 +2,7 @@
 //! between neighbouring bins; look up through tables or evaluate exactly.
 
 use crate::hull::P2;
-use crate::radial::{Gate, Reach};
+use crate::radial::{pseudo_angle, Gate, Reach};
 use crate::table::{Lookup, Tables};
 
 /// How the twist axis is mapped.
@@ -39,17 +39,32 @@ pub struct Curve {
     pub anti_deadzone: f64,
 }
 
+/// The direction-only part of φ at one input: shared by every bin.
+#[derive(Clone, Copy, Debug)]
+pub struct Ray {
+    r: f64,
+    d: P2,
+    pseudo: f64,
+    r_u: f64,
+}
+
 impl Curve {
-    /// φ_b(u) for one bin's reach; u already clipped to [-1, 1]².
+    /// The ray through u (already clipped to [-1, 1]²); None inside the deadzone or at 0.
     #[inline]
-    pub fn apply(&self, reach: &Reach, u: P2) -> P2 {
+    pub fn ray(&self, u: P2) -> Option<Ray> {
         let r = (u[0] * u[0] + u[1] * u[1]).sqrt();
         if r == 0.0 || r <= self.deadzone {
-            return [0.0, 0.0];
+            return None;
         }
         let d = [u[0] / r, u[1] / r];
-        let r_u = self.gate.radius(d);
-        let mut r_eff = reach.distance(d);
+        Some(Ray { r, d, pseudo: pseudo_angle(d), r_u: self.gate.radius(d) })
+    }
+
+    /// φ_b along a ray, for one bin's reach.
+    #[inline]
+    pub fn along(&self, reach: &Reach, ray: &Ray) -> P2 {
+        let Ray { r, d, pseudo, r_u } = *ray;
+        let mut r_eff = reach.distance_at(d, pseudo);
         if let Some(g) = self.max_gain {
             r_eff = r_eff.max(r_u / g);
         }
@@ -68,6 +83,12 @@ impl Curve {
             Gate::Square => [out[0].clamp(-1.0, 1.0), out[1].clamp(-1.0, 1.0)],
             Gate::Circle => out,
         }
+    }
+
+    /// φ_b(u) for one bin's reach; u already clipped to [-1, 1]².
+    #[inline]
+    pub fn apply(&self, reach: &Reach, u: P2) -> P2 {
+        self.ray(u).map_or([0.0, 0.0], |ray| self.along(reach, &ray))
     }
 }
 
@@ -188,7 +209,10 @@ impl MapModel {
         two_axis: bool,
     ) -> Self {
         let reaches: Vec<Reach> = hulls.iter().map(|h| Reach::from_hull(h)).collect();
-        let tables = Tables::fill(resolution, reaches.len(), |b, u| curve.apply(&reaches[b], u));
+        let tables = Tables::fill(resolution, reaches.len(), |u, out| match curve.ray(u) {
+            None => out.fill([0.0, 0.0]),
+            Some(ray) => out.iter_mut().zip(&reaches).for_each(|(o, reach)| *o = curve.along(reach, &ray)),
+        });
         MapModel { hulls, reaches, curve, twist, bins, lookup, tables, two_axis }
     }
 

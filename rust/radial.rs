@@ -66,7 +66,7 @@ const ON_ORIGIN: f64 = 1e-12;
 
 /// A cheap angle: strictly increasing counter-clockwise over [0, 4), 0 along +x.
 #[inline]
-fn pseudo_angle(d: P2) -> f64 {
+pub fn pseudo_angle(d: P2) -> f64 {
     let p = d[1] / (d[0].abs() + d[1].abs());
     if d[0] < 0.0 {
         2.0 - p
@@ -142,8 +142,14 @@ impl Reach {
     /// R_H(d) for a unit direction d; 0 where the polygon has no extent along d.
     #[inline]
     pub fn distance(&self, d: P2) -> f64 {
+        self.distance_at(d, pseudo_angle(d))
+    }
+
+    /// R_H(d) when the caller already has `pseudo_angle(d)` (shared by every bin's table).
+    #[inline]
+    pub fn distance_at(&self, d: P2, pseudo: f64) -> f64 {
         let buckets = self.starts.len() - 1;
-        let k = ((pseudo_angle(d) * buckets as f64 / 4.0) as usize).min(buckets - 1);
+        let k = ((pseudo * buckets as f64 / 4.0) as usize).min(buckets - 1);
         let mut best = f64::INFINITY;
         for &e in &self.through_origin {
             best = self.edge_distance(e, d, best);

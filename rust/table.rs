@@ -47,32 +47,50 @@ pub fn cell_centre(i: usize, m: usize) -> f64 {
 }
 
 impl Tables {
-    /// Evaluates `phi(bin, centre)` at every cell centre of every bin, on all cores: the
-    /// cells are independent, so contiguous runs of table rows go to separate threads.
-    pub fn fill(resolution: usize, bins: usize, phi: impl Fn(usize, P2) -> P2 + Sync) -> Self {
+    /// Fills every cell of every bin: `phi(centre, out)` writes the cell's value for each bin
+    /// into `out` (one entry per bin), so work that depends only on the cell is done once.
+    /// Cells are independent, so contiguous runs of ix go to separate threads.
+    pub fn fill(resolution: usize, bins: usize, phi: impl Fn(P2, &mut [P2]) + Sync) -> Self {
         let m = resolution;
         let centres: Vec<f64> = (0..m).map(|i| cell_centre(i, m)).collect();
-        let mut values = vec![0.0; bins * m * m * 2];
-        let rows = bins * m;
-        let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(rows.div_ceil(64)).max(1);
-        let rows_per_thread = rows.div_ceil(threads);
-        let fill_rows = |first_row: usize, chunk: &mut [f64]| {
-            for (k, row) in chunk.chunks_exact_mut(m * 2).enumerate() {
-                let (b, ix) = ((first_row + k) / m, (first_row + k) % m);
-                for (iy, cell) in row.chunks_exact_mut(2).enumerate() {
-                    cell.copy_from_slice(&phi(b, [centres[ix], centres[iy]]));
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(m.div_ceil(16)).max(1);
+        let per_thread = m.div_ceil(threads);
+        // Each thread fills columns ix in [first, first + count) for every bin, in its own buffer
+        // laid out [ix][iy][bin]; the buffers are then scattered into [bin][ix][iy] order.
+        let fill_columns = |first: usize, count: usize| -> Vec<P2> {
+            let mut buf = vec![[0.0; 2]; count * m * bins];
+            for (k, cells) in buf.chunks_exact_mut(m * bins).enumerate() {
+                let x = centres[first + k];
+                for (iy, out) in cells.chunks_exact_mut(bins).enumerate() {
+                    phi([x, centres[iy]], out);
                 }
             }
+            buf
         };
-        if threads == 1 {
-            fill_rows(0, &mut values);
+        let parts: Vec<(usize, Vec<P2>)> = if threads == 1 {
+            vec![(0, fill_columns(0, m))]
         } else {
             std::thread::scope(|scope| {
-                for (k, chunk) in values.chunks_mut(rows_per_thread * m * 2).enumerate() {
-                    let fill_rows = &fill_rows;
-                    scope.spawn(move || fill_rows(k * rows_per_thread, chunk));
+                let handles: Vec<_> = (0..threads)
+                    .map(|t| (t * per_thread, per_thread.min(m.saturating_sub(t * per_thread))))
+                    .filter(|&(_, count)| count > 0)
+                    .map(|(first, count)| (first, scope.spawn(move || fill_columns(first, count))))
+                    .collect();
+                handles.into_iter().map(|(first, h)| (first, h.join().expect("table thread"))).collect()
+            })
+        };
+        let mut values = vec![0.0; bins * m * m * 2];
+        for (first, buf) in parts {
+            for (k, cells) in buf.chunks_exact(m * bins).enumerate() {
+                let ix = first + k;
+                for (iy, per_bin) in cells.chunks_exact(bins).enumerate() {
+                    for (b, v) in per_bin.iter().enumerate() {
+                        let at = ((b * m + ix) * m + iy) * 2;
+                        values[at] = v[0];
+                        values[at + 1] = v[1];
+                    }
                 }
-            });
+            }
         }
         Tables { resolution, bins, values }
     }
@@ -123,7 +141,11 @@ mod tests {
     use super::*;
 
     fn linear_table(m: usize) -> Tables {
-        Tables::fill(m, 2, |b, u| [u[0] + b as f64, 2.0 * u[1]])
+        Tables::fill(m, 2, |u, out| {
+            for (b, o) in out.iter_mut().enumerate() {
+                *o = [u[0] + b as f64, 2.0 * u[1]];
+            }
+        })
     }
 
     #[test]
