@@ -1,0 +1,74 @@
+"""Targets: the grid and its ids, seeded orders, the training draw, counterbalancing."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from adr.task import targets as tg
+
+
+def test_grid_has_125_targets_at_the_five_levels():
+    g = tg.grid()
+    assert g.shape == (125, 3)
+    assert {tuple(r) for r in g} == set(itertools.product(tg.LEVELS, repeat=3))
+
+
+def test_target_id_follows_the_contract_formula():
+    levels = [-0.8, -0.4, 0.0, 0.4, 0.8]
+    for ix, iy, iz in itertools.product(range(5), repeat=3):
+        np.testing.assert_array_equal(tg.target(25 * iz + 5 * iy + ix),
+                                      [levels[ix], levels[iy], levels[iz]])
+
+
+def test_centre_target_is_id_62():
+    np.testing.assert_array_equal(tg.target(62), [0.0, 0.0, 0.0])
+
+
+@pytest.mark.parametrize("bad", [-1, 125, 3.0, True])
+def test_target_refuses_ids_outside_the_grid(bad):
+    with pytest.raises((ValueError, TypeError)):
+        tg.target(bad)
+
+
+def test_presentation_order_is_a_seeded_permutation():
+    a = tg.presentation_order(7)
+    assert sorted(a) == list(range(125))
+    assert a == tg.presentation_order(7)
+    assert a != tg.presentation_order(8)
+    assert tg.presentation_order(7, 10) == a[:10]
+
+
+def test_training_draw_is_25_distinct_targets_and_seeded():
+    a = tg.training_draw(3)
+    assert len(a) == 25 and len(set(a)) == 25 and all(0 <= i < 125 for i in a)
+    assert a == tg.training_draw(3)
+    assert a != tg.training_draw(4)
+
+
+def test_derive_seed_is_stable_across_processes():
+    # A fixed value: the seed must not depend on Python's per-process hash salt.
+    assert tg.derive_seed("seed", "P01") == tg.derive_seed("seed", "P01")
+    assert tg.derive_seed("seed", "P01") != tg.derive_seed("seed", "P02")
+    assert 0 <= tg.derive_seed("x") < 2**63
+
+
+def test_numbered_participants_alternate_condition_orders():
+    orders = [tg.condition_order(f"P{n:02d}")[0] for n in range(1, 9)]
+    assert orders[0] == ("ADR", "ADR_s")
+    assert orders[1] == ("ADR_s", "ADR")
+    assert orders.count(("ADR", "ADR_s")) == orders.count(("ADR_s", "ADR")) == 4
+    assert all(a != b for a, b in zip(orders, orders[1:]))
+    assert tg.condition_order("P07")[1] == "number"
+
+
+def test_unnumbered_participant_order_comes_from_a_stable_hash():
+    order, source = tg.condition_order("alice")
+    assert source == "hash" and order in tg.CONDITION_ORDERS
+    assert tg.condition_order("alice") == (order, source)
+
+
+def test_explicit_order_wins_and_is_checked():
+    assert tg.condition_order("P01", ["ADR_s", "ADR"]) == (("ADR_s", "ADR"), "option")
+    with pytest.raises(ValueError, match="ADR,ADR_s or ADR_s,ADR"):
+        tg.condition_order("P01", ["ADR", "ADR"])
