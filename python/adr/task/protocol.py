@@ -206,6 +206,8 @@ class Session:
         try:
             self._open(map_path, dict(run or {}))
         except BaseException:
+            if self._writer is not None:
+                self._writer.close()
             self._lock.release()
             raise
 
@@ -230,6 +232,7 @@ class Session:
             self.resumed = False
         self.repaired = logs.repair_logs(self.folder)
         self._done = self._count_done()
+        self._writer = LogWriter(self.folder)  # creates the logs with their headers
         self.record["phases"] = {p: self.phase_status(p) for p in PHASES}
         self.record.setdefault("runs", []).append(
             {"started": _now(), "ended": None, "software": _software(), **run,
@@ -353,7 +356,7 @@ class Session:
     def commit_trial(self, key: TrialKey, ticks: Sequence[Any], trial: Trial) -> None:
         """Log a finished trial and update the session's progress."""
         if self._writer is None:
-            self._writer = LogWriter(self.folder)
+            raise ValueError("the session is closed")
         assert trial.start is not None
         self._writer.commit_trial(
             key, ticks, start=trial.start, completed=trial.state == "done",

@@ -1,0 +1,145 @@
+"""The pyglet window under a virtual display: pixels of a known command, a bounded real run."""
+
+import numpy as np
+import pytest
+
+from adr.task import PhaseRunner, Session, TaskOptions, TaskView, read_trials
+from adr.task.scripted import ScriptedSource
+
+# 400 x 400 window, 60 px margins: the control square is 280 px, centred at (200, 200).
+SIZE = 400
+
+
+def view(**kw):
+    base = dict(phase="baseline", condition="noADR", label="No remapping", status="running",
+                state="reaching", trial=3, n_trials=125, target=np.array([-0.4, -0.4, 0.0]),
+                shown=np.array([0.5, 0.5, 0.0]), on_target=False, hold_progress=0.0,
+                message=None, position_tol=0.08, size_tol=0.1)
+    base.update(kw)
+    return TaskView(**base)
+
+
+@pytest.fixture
+def window(x_display):
+    from adr.task.window import TaskWindow
+
+    w = TaskWindow(width=SIZE, height=SIZE)
+    w.window.dispatch_events()
+    yield w
+    w.close()
+
+
+def rgb(pixels, x, y):
+    return tuple(int(v) for v in pixels[int(y), int(x), :3])
+
+
+def test_layout_puts_commands_on_the_control_square(x_display):
+    from adr.task.window import Layout
+
+    lay = Layout(SIZE, SIZE)
+    assert lay.half == 140.0
+    assert lay.position(0.0, 0.0) == (200.0, 200.0)
+    assert lay.position(1.0, -1.0) == (340.0, 60.0)
+    assert lay.radius(-1.0) == pytest.approx(140 * 0.04)
+    assert lay.radius(0.0) == pytest.approx(21.0)
+
+
+def test_window_draws_target_and_dot_at_their_pixels(window):
+    from adr.task.window import COLORS
+
+    window.draw(view())
+    px = window.pixels()
+    assert px.shape[:2] == (SIZE, SIZE)
+    # The target (-0.4, -0.4) at (144, 144), the dot (0.5, 0.5) at (270, 270): radius 21 px.
+    assert rgb(px, 144, 144) == COLORS["target"]
+    assert rgb(px, 144 + 18, 144) == COLORS["target"]
+    assert rgb(px, 144 + 25, 144) == COLORS["background"]
+    assert rgb(px, 270, 270) == COLORS["dot"]
+    assert rgb(px, 270 + 20, 270) == COLORS["dot"]  # the ring at the dot's size
+    assert rgb(px, 270 + 10, 270) == COLORS["background"]  # the ring is hollow
+    assert rgb(px, 270 + 25, 270) == COLORS["background"]
+    assert rgb(px, 100, 300) == COLORS["background"]
+
+
+def test_dot_size_follows_twist(window):
+    from adr.task.window import COLORS
+
+    window.draw(view(shown=np.array([0.5, 0.5, 1.0])))  # radius 140 * 0.26 = 36.4 px
+    px = window.pixels()
+    assert rgb(px, 270 + 35, 270) == COLORS["dot"]
+    assert rgb(px, 270 + 20, 270) == COLORS["background"]
+
+
+def test_on_target_turns_green_and_the_hold_ring_grows_clockwise(window):
+    from adr.task.window import COLORS
+
+    window.draw(view(on_target=True, hold_progress=0.5, state="holding"))
+    px = window.pixels()
+    assert rgb(px, 144, 144) == COLORS["target_on"]
+    # The ring (radius 31 px) starts at 12 o'clock; half done covers the right side only.
+    assert rgb(px, 144 + 31, 144) == COLORS["hold"]
+    assert rgb(px, 144 - 31, 144) == COLORS["background"]
+
+
+def test_break_screen_shows_neither_target_nor_dot(window):
+    from adr.task.window import COLORS
+
+    window.draw(view(status="break", state=None, message="Take a rest"))
+    px = window.pixels()
+    assert rgb(px, 144, 144) == COLORS["background"]
+    assert rgb(px, 270, 270) == COLORS["background"]
+
+
+class Constant:
+    """Neutral for the first read, then a fixed deflection."""
+
+    def __init__(self, u):
+        self.u, self.reads = np.asarray(u, float), 0
+
+    def read(self):
+        self.reads += 1
+        return 0.0, (np.zeros(3) if self.reads == 1 else self.u.copy())
+
+    def close(self):
+        pass
+
+
+def test_a_bounded_real_time_run_draws_the_command_and_stops(window, tmp_path, monkeypatch):
+    from adr.task.window import COLORS, Layout
+
+    opts = TaskOptions("P01", targets=3, timeout=5.0)
+    with Session(tmp_path, opts) as s:
+        runner = PhaseRunner(s, "baseline", Constant([0.8, -0.4, 0.4]))
+        monkeypatch.setattr(window, "_button_pressed", lambda source: True)
+        window.run(runner, max_frames=20, min_break=0.0)
+        assert runner.status == "stopped" and "20 frames" in runner.stop_reason
+        v = window.last_view
+        np.testing.assert_allclose(v.shown, [0.8, -0.4, 0.4])
+        assert v.target is not None
+        window.draw(v)
+        px = window.pixels()
+    lay = Layout(SIZE, SIZE)
+    assert rgb(px, *lay.position(0.8, -0.4)) == COLORS["dot"]
+    tx, ty = lay.position(v.target[0], v.target[1])
+    if np.hypot(tx - lay.position(0.8, -0.4)[0], ty - lay.position(0.8, -0.4)[1]) > 45:
+        assert rgb(px, tx, ty) == COLORS["target"]
+    assert len(read_trials(tmp_path / "trials.csv")["trial"]) == 0  # the cut trial is not logged
+
+
+def test_window_runs_a_phase_to_the_end(window, tmp_path, monkeypatch):
+    opts = TaskOptions("P01", training_targets=2, hold=0.2, timeout=3.0)
+    with Session(tmp_path, opts) as s:
+        runner = PhaseRunner(s, "training", ScriptedSource(max_step=0.2, gain=0.5))
+        monkeypatch.setattr(window, "_button_pressed", lambda source: True)
+        window.run(runner, max_frames=600, min_break=0.0)
+        assert runner.status == "finished"
+    tr = read_trials(tmp_path / "trials.csv")
+    assert tr["trial"].tolist() == [0, 1] and tr["completed"].tolist() == [1, 1]
+
+
+def test_break_waits_for_a_press(window, tmp_path):
+    with Session(tmp_path, TaskOptions("P01", training_targets=2)) as s:
+        runner = PhaseRunner(s, "training", ScriptedSource())
+        window.run(runner, max_frames=10)
+        assert runner.stop_reason == "stopped after 10 frames" and runner.index == 0
+        assert window.last_view.status == "break" and "Press a button" in window.last_view.message
