@@ -54,9 +54,16 @@ def _add_build(sub: argparse._SubParsersAction) -> None:
 
 
 def parser() -> argparse.ArgumentParser:
+    from adr import live
+    from adr.analysis import cli as analysis_cli
+    from adr.task import cli as task_cli
+
     ap = argparse.ArgumentParser(prog="adr", description="Fit a joystick to the person who uses it.")
     sub = ap.add_subparsers(dest="command", required=True)
     _add_build(sub)
+    live.add_command(sub)
+    task_cli.add_command(sub)
+    analysis_cli.add_command(sub)
     return ap
 
 
