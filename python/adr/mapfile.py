@@ -11,7 +11,6 @@ import hashlib
 import io
 import json
 import os
-import zipfile
 from os import PathLike
 from typing import TYPE_CHECKING, Any
 
@@ -75,7 +74,7 @@ def _read(path: str) -> dict[str, np.ndarray]:
             return {k: z[k] for k in z.files}
     except FileNotFoundError:
         raise
-    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as e:
+    except Exception as e:  # a damaged zip or .npy can raise almost any error type
         raise ValueError(f"{path}: not a readable adr map file ({type(e).__name__}: {e})") from None
 
 
@@ -93,7 +92,7 @@ def load_map(path: str | PathLike[str]) -> "RemapSet":
 
     if str(field("format")) != FORMAT:
         raise ValueError(f"{p}: not an adr map file (format {str(field('format'))!r})")
-    version = int(field("version"))
+    version = field("version").tolist()  # any shape or type: compared, never converted
     if version != VERSION:
         raise ValueError(f"{p}: map file version {version}; this adr reads version {VERSION}")
     stored = str(field("checksum"))
