@@ -9,11 +9,8 @@ import pytest
 
 
 @pytest.fixture(scope="session")
-def x_display():
-    """A virtual X display (Xvfb) for window tests; DISPLAY names it while the tests run.
-
-    Skips only when Xvfb is not installed (CI installs it).
-    """
+def _xvfb():
+    """One virtual X server (Xvfb) for the whole run; its display name, e.g. ":3"."""
     exe = shutil.which("Xvfb")
     if exe is None:
         pytest.skip("Xvfb is not installed; window tests need a virtual display")
@@ -27,18 +24,21 @@ def x_display():
         number = os.read(read_end, 16).decode().strip() if ready else ""
         if not number.isdigit():
             raise RuntimeError("Xvfb did not report a display number within 20 s")
-        old = os.environ.get("DISPLAY")
-        os.environ["DISPLAY"] = f":{number}"
-        yield os.environ["DISPLAY"]
+        yield f":{number}"
     finally:
         os.close(read_end)
         proc.terminate()
         proc.wait(timeout=10)
-        if "old" in locals():
-            if old is None:
-                os.environ.pop("DISPLAY", None)
-            else:
-                os.environ["DISPLAY"] = old
+
+
+@pytest.fixture
+def x_display(_xvfb, monkeypatch):
+    """A virtual X display for a window test: DISPLAY names it during that test only.
+
+    Skips only when Xvfb is not installed (CI installs it).
+    """
+    monkeypatch.setenv("DISPLAY", _xvfb)
+    return _xvfb
 
 
 # --------------------------------------------------------------------------------------------

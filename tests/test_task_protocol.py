@@ -193,7 +193,8 @@ def test_resume_with_the_same_options_continues(tmp_path):
     assert status["training"] == status["baseline"] == "done"
     session = json.loads((tmp_path / "session.json").read_text())
     assert [r["phase"] for r in session["runs"]] == ["training", "baseline"]
-    assert all(r["result"] == "completed" or r["ended"] for r in session["runs"])
+    assert [r["result"] for r in session["runs"]] == ["completed", "completed"]
+    assert all(r["ended"] for r in session["runs"])
 
 
 def test_damaged_session_file_is_named(tmp_path):
@@ -257,7 +258,8 @@ def test_an_exhausted_source_stops_the_phase_without_a_partial_trial(tmp_path):
     tr = read_trials(tmp_path / "trials.csv")
     tk = read_ticks(tmp_path / "ticks.csv")
     assert set(tk["trial"].tolist()) == set(tr["trial"].tolist())
-    assert json.loads((tmp_path / "session.json").read_text())["runs"][-1]["result"] == "stopped"
+    result = json.loads((tmp_path / "session.json").read_text())["runs"][-1]["result"]
+    assert result == "stopped: the input source has no more samples"
 
 
 def test_hidden_condition_shows_only_the_part(tmp_path):

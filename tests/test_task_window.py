@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from adr.task import PhaseRunner, Session, TaskOptions, TaskView, read_trials
+from adr.task import PhaseRunner, Session, TaskOptions, TaskView, read_trials, target
 from adr.task.scripted import ScriptedSource
 
 # 400 x 400 window, 60 px margins: the control square is 280 px, centred at (200, 200).
@@ -109,20 +109,21 @@ def test_a_bounded_real_time_run_draws_the_command_and_stops(window, tmp_path, m
 
     opts = TaskOptions("P01", targets=3, timeout=5.0)
     with Session(tmp_path, opts) as s:
-        runner = PhaseRunner(s, "baseline", Constant([0.8, -0.4, 0.4]))
+        tgt = target(s.targets("baseline")[0])
+        # A command at least 0.9 away from the target on both axes: the two never overlap.
+        cmd = np.array([-0.9 if tgt[0] > 0 else 0.9, -0.9 if tgt[1] > 0 else 0.9, 0.4])
+        runner = PhaseRunner(s, "baseline", Constant(cmd))
         monkeypatch.setattr(window, "_button_pressed", lambda source: True)
         window.run(runner, max_frames=20, min_break=0.0)
         assert runner.status == "stopped" and "20 frames" in runner.stop_reason
         v = window.last_view
-        np.testing.assert_allclose(v.shown, [0.8, -0.4, 0.4])
-        assert v.target is not None
+        np.testing.assert_allclose(v.shown, cmd)
+        np.testing.assert_array_equal(v.target, tgt)
         window.draw(v)
         px = window.pixels()
     lay = Layout(SIZE, SIZE)
-    assert rgb(px, *lay.position(0.8, -0.4)) == COLORS["dot"]
-    tx, ty = lay.position(v.target[0], v.target[1])
-    if np.hypot(tx - lay.position(0.8, -0.4)[0], ty - lay.position(0.8, -0.4)[1]) > 45:
-        assert rgb(px, tx, ty) == COLORS["target"]
+    assert rgb(px, *lay.position(cmd[0], cmd[1])) == COLORS["dot"]
+    assert rgb(px, *lay.position(tgt[0], tgt[1])) == COLORS["target"]
     assert len(read_trials(tmp_path / "trials.csv")["trial"]) == 0  # the cut trial is not logged
 
 

@@ -245,9 +245,9 @@ def _parse_column(name: str, column: str, fields: Sequence[str]) -> np.ndarray:
     """Parse one column; the first bad field is reported with its line (data starts on 2)."""
     kind, choices = _KINDS.get(column, (_FINITE, ()))
     if kind == _TEXT:
-        for i, v in enumerate(fields):
-            if not v:
-                raise _bad(name, i + 2, column, v, "must not be empty")
+        if "" in fields:
+            i = fields.index("")
+            raise _bad(name, i + 2, column, "", "must not be empty")
         return np.array(fields, dtype=str)
     if kind == _CHOICE:
         arr = np.array(fields, dtype=str)
@@ -257,10 +257,16 @@ def _parse_column(name: str, column: str, fields: Sequence[str]) -> np.ndarray:
             raise _bad(name, i + 2, column, fields[i], f"must be one of {', '.join(choices)}")
         return arr
     if kind in (_INT, _FLAG):
+        try:
+            ints = np.array(fields, dtype=np.int64)
+        except (ValueError, OverflowError):
+            ints = None
+        if ints is not None and (ints >= 0).all() and (kind == _INT or (ints <= 1).all()):
+            return ints
         for i, v in enumerate(fields):
             if kind == _FLAG and v not in ("0", "1"):
                 raise _bad(name, i + 2, column, v, "must be 0 or 1")
-            if not (v.isascii() and v.isdigit()):
+            if not (v.isascii() and v.isdigit() and len(v) <= 18):
                 raise _bad(name, i + 2, column, v, "must be a whole number")
         return np.array(fields, dtype=np.int64)
     return _float_column(name, column, fields, kind)
@@ -302,13 +308,13 @@ def _read_table(path: PathLike, columns: Sequence[str]) -> dict[str, np.ndarray]
     name = os.fspath(path)
     lines = _lines(name, columns)
     n = len(columns)
-    rows = [line.split(",") for line in lines]
-    for i, r in enumerate(rows):
-        if len(r) != n:
-            raise ValueError(
-                f"{name}: line {i + 2}: {len(r)} fields, expected {n} ({','.join(columns)})")
-    cols = list(zip(*rows)) if rows else [()] * n
-    table = {c: _parse_column(name, c, list(v)) for c, v in zip(columns, cols)}
+    for i, line in enumerate(lines):
+        if line.count(",") != n - 1:
+            raise ValueError(f"{name}: line {i + 2}: {line.count(',') + 1} fields, expected "
+                             f"{n} ({','.join(columns)})")
+    # Every line has n fields, so one split of the whole body lays them out row by row.
+    flat = ",".join(lines).split(",") if lines else []
+    table = {c: _parse_column(name, c, flat[j::n]) for j, c in enumerate(columns)}
     _check_keys(name, table)
     return table
 

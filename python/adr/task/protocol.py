@@ -203,6 +203,8 @@ class Session:
         self._lock = _FolderLock(self.folder)
         self._writer: LogWriter | None = None
         self._remap: Any = None
+        #: How this sitting ended, recorded in session.json's runs on close.
+        self.result = "stopped"
         try:
             self._open(map_path, dict(run or {}))
         except BaseException:
@@ -230,6 +232,10 @@ class Session:
                                           "use an empty folder for a new session")
             self.record = self._new_record(resolved)
             self.resumed = False
+        seeds = self.record["seeds"]
+        self._targets = {
+            p: training_draw(seeds[p], self.options.training_targets) if p == "training"
+            else presentation_order(seeds[p], self.options.targets) for p in PHASES}
         self.repaired = logs.repair_logs(self.folder)
         self._done = self._count_done()
         self._writer = LogWriter(self.folder)  # creates the logs with their headers
@@ -329,10 +335,7 @@ class Session:
 
     def targets(self, phase: str) -> list[int]:
         """The target ids of a phase, in presentation order."""
-        seed = self.record["seeds"][phase]
-        if phase == "training":
-            return training_draw(seed, self.options.training_targets)
-        return presentation_order(seed, self.options.targets)
+        return list(self._targets[phase])
 
     def done(self, phase: str) -> int:
         """How many trials of a phase are finished and logged."""
@@ -449,7 +452,7 @@ class Session:
 
     def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> None:
         if exc_type is None:
-            self.close("completed" if self.record["ended"] else "stopped")
+            self.close(self.result)
         else:
             self.close(f"error: {exc_type.__name__}: {exc}")
 
@@ -524,7 +527,8 @@ class PhaseRunner:
 
     Each tick: tell the source what is on screen (``observe``, if it has it), read the stick,
     turn the sample into a command with the phase's controller, advance the trial, keep the
-    tick for the log. A finished trial is committed to the logs at once. After every
+    tick for the log. The runner's clock (the ``t`` given to :meth:`tick`) times everything;
+    the time a source returns with its sample is not used. A finished trial is committed to the logs at once. After every
     ``break_every`` targets, and at the start, the runner waits in ``"break"`` until
     :meth:`resume` is called.
 
@@ -783,6 +787,9 @@ def run_protocol(
                 say(f"map built from the baseline: {session.remap!r}")
             if runner.status == "stopped":
                 say(f"{p} stopped: {runner.stop_reason}; run the same command to resume")
+                session.result = f"stopped: {runner.stop_reason}"
                 break
+        else:
+            session.result = "completed"
         return {p: session.phase_status(p) for p in PHASES}
 

@@ -214,7 +214,8 @@ class TaskWindow:
         self._message.position = (cx, cy if not running else max(cy - half - 24.0, 20.0), 0.0)
 
         self.window.switch_to()
-        self._pyglet.gl.glClearColor(*(c / 255.0 for c in COLORS["background"]), 1.0)
+        r, g, b = (c / 255.0 for c in COLORS["background"])
+        self._pyglet.gl.glClearColor(r, g, b, 1.0)
         self.window.clear()
         self.batch.draw()
 
