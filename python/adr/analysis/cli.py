@@ -1,0 +1,68 @@
+"""``adr analyze DIR... --out REPORT``: the study report from the command line.
+
+The main ``adr`` command adds the subcommand with :func:`add_command`; its handler is stored
+as the parser default ``func`` and returns the exit status.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+from adr.analysis.metrics import OUTCOMES
+
+__all__ = ["add_command", "run_command"]
+
+
+def add_command(subparsers: Any) -> argparse.ArgumentParser:
+    """Add ``analyze`` to an ``argparse`` subparsers object; returns its parser."""
+    p = subparsers.add_parser(
+        "analyze",
+        help="report on study folders: target tallies, path length, time to first reach",
+        description="Analyse one or more study folders written by 'adr task' (or 'adr "
+                    "simulate') and write report.html, tallies.csv, per_target.csv and "
+                    "summary.json. A folder whose subfolders are studies counts as all of them. "
+                    "Missing or damaged files are listed in the report, not fatal.",
+    )
+    p.add_argument("dirs", nargs="+", metavar="DIR", help="study folder(s)")
+    p.add_argument("--out", required=True, metavar="REPORT",
+                   help="folder to write the report into (created if needed)")
+    p.add_argument("--outcome", choices=OUTCOMES, default="completed",
+                   help="what counts as reaching a target: completed (held for the hold "
+                        "time; the default, as in the paper) or reached (entered once)")
+    p.add_argument("--no-figures", action="store_true",
+                   help="write the tables only (faster)")
+    p.add_argument("--quiet", action="store_true", help="print only the report's path")
+    p.set_defaults(func=run_command)
+    return p
+
+
+def run_command(args: argparse.Namespace) -> int:
+    """Run ``adr analyze``; 0 when the report was written and has some result, 1 when no
+    study gave any trial to analyse (the report still says why)."""
+    from adr.analysis.report import analyze, tally_table_text
+
+    def progress(text: str) -> None:
+        if not args.quiet:
+            print(text, file=sys.stderr)
+
+    report = analyze(args.dirs, args.out, outcome=args.outcome, figures=not args.no_figures,
+                     progress=progress)
+    if not args.quiet:
+        if report.analyses:
+            print(tally_table_text(report.analyses))
+        if report.problems:
+            print(f"\ncould not compute ({len(report.problems)}):")
+            for p in report.problems:
+                print(f"  {p}")
+    print(report.html)
+    return 0 if any(pa.study.n_trials for pa in report.analyses) else 1
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m adr.analysis``: the subcommand on its own."""
+    parser = argparse.ArgumentParser(prog="adr")
+    add_command(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(argv)
+    return int(args.func(args))

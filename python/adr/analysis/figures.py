@@ -1,0 +1,369 @@
+"""The report's figures, drawn with matplotlib's object API (no pyplot state, no display).
+
+- :func:`target_effects_figure`: per twist level a 5×5 grid of targets coloured by the effect of
+  remapping (green / blue / red / gray), and the path length change of the blue ones, delivered
+  and raw (the paper's Fig. 3 idea).
+- :func:`time_figure`: time to first reach per participant and condition with significance
+  marks (the paper's Fig. 4 idea).
+- :func:`tally_figure`: the colour tallies as stacked bars.
+- :func:`reach_profile_figure`: the polar reach profile against the gate.
+- :func:`reach_hulls_figure`: per twist bin, the baseline samples, the reach hull, the map's
+  level sets and rays (the paper's Fig. 1 idea).
+- :func:`displacement_figure`: where the map moves points, per twist bin, and its twist curve.
+
+Every function returns a :class:`matplotlib.figure.Figure`; :func:`png` renders one.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from typing import Any, Sequence
+
+import numpy as np
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import LinearSegmentedColormap, TwoSlopeNorm
+from matplotlib.figure import Figure
+from matplotlib.patches import Polygon, Rectangle
+from numpy.typing import NDArray
+
+from adr.analysis.metrics import (
+    COLOURS,
+    LEVELS,
+    REFERENCE,
+    REMAPPED,
+    ParticipantAnalysis,
+    target_levels,
+)
+
+__all__ = [
+    "COLOUR_HEX",
+    "CONDITION_LABELS",
+    "displacement_figure",
+    "png",
+    "reach_hulls_figure",
+    "reach_profile_figure",
+    "tally_figure",
+    "target_effects_figure",
+    "time_figure",
+]
+
+COLOUR_HEX = {"green": "#2ca02c", "blue": "#1f77b4", "red": "#d62728", "gray": "#a0a0a0"}
+CONDITION_LABELS = {"noADR": "¬ADR", "ADR": "ADR", "ADR_s": "ADR$_s$"}
+_CONDITION_HEX = {"noADR": "#7f7f7f", "ADR": "#1f77b4", "ADR_s": "#ff7f0e"}
+# Decrease blue, increase orange, as in the paper; black marks targets not reached both ways.
+_CHANGE_CMAP = LinearSegmentedColormap.from_list("change", ["#2166ac", "#f7f7f7", "#e66101"])
+
+
+def png(fig: Figure, dpi: int = 90) -> bytes:
+    """The figure as PNG bytes."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return buf.getvalue()
+
+
+# A row of the target figure is one image: five 5x5 blocks (one per twist level) with a blank
+# column between them; drawing one axes per row instead of one per panel keeps it fast.
+_BLOCK = 6
+
+
+def _cell(target_id: int) -> tuple[int, int]:
+    """(row, column) of a target in a row image."""
+    ix, iy, iz = target_levels(target_id)
+    return iy, iz * _BLOCK + ix
+
+
+def _rgb(hex_colour: str) -> tuple[float, float, float]:
+    h = hex_colour.lstrip("#")
+    return tuple(int(h[i:i + 2], 16) / 255.0 for i in (0, 2, 4))  # type: ignore[return-value]
+
+
+def target_effects_figure(pa: ParticipantAnalysis) -> Figure | None:
+    """Rows per remapped condition: colours, delivered path change, raw path change; in each
+    row the five twist levels side by side, x right and y up within each. None when no
+    condition could be compared."""
+    conds = [c for c in REMAPPED if c in pa.comparisons]
+    if not conds:
+        return None
+    rows = [(c, kind) for c in conds for kind in ("colour", "path", "raw")]
+    changes = [v for c in conds for cmp in pa.comparisons[c]
+               for v in (cmp.path_change, cmp.raw_path_change) if math.isfinite(v)]
+    vmax = max([abs(v) for v in changes] + [1e-6])
+    norm = TwoSlopeNorm(vcenter=0.0, vmin=-vmax, vmax=vmax)
+    label = {"colour": "reaching", "path": "Δ delivered\npath", "raw": "Δ raw path"}
+    width = 5 * _BLOCK - 1
+    fig = Figure(figsize=(8.0, 1.45 * len(rows) + 0.9))
+    fig.subplots_adjust(left=0.12, right=0.86, top=1 - 0.55 / fig.get_figheight(),
+                        bottom=0.5 / fig.get_figheight(), hspace=0.25)
+    axes = fig.subplots(len(rows), 1, squeeze=False)[:, 0]
+    for r, (cond, kind) in enumerate(rows):
+        img = np.ones((5, width, 3))
+        missing = set(range(125))
+        for cmp in pa.comparisons[cond]:
+            missing.discard(cmp.target_id)
+            i, j = _cell(cmp.target_id)
+            if kind == "colour":
+                img[i, j] = _rgb(COLOUR_HEX[cmp.colour])
+            else:
+                v = cmp.path_change if kind == "path" else cmp.raw_path_change
+                img[i, j] = _CHANGE_CMAP(norm(v))[:3] if math.isfinite(v) else (0.0, 0.0, 0.0)
+        ax = axes[r]
+        ax.imshow(img, origin="lower", interpolation="nearest", aspect="equal")
+        for tid in sorted(missing):
+            i, j = _cell(tid)
+            ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch="////",
+                                   edgecolor="#bbbbbb", linewidth=0))
+        for iz in range(1, 5):
+            ax.axvspan(iz * _BLOCK - 1.5, iz * _BLOCK - 0.5, color="white")
+        ax.set_yticks([0, 2, 4], [f"{LEVELS[k]:g}" for k in (0, 2, 4)], fontsize=6)
+        ax.set_ylabel(f"{CONDITION_LABELS[cond]}\n{label[kind]}", fontsize=8)
+        for side in ("top", "right", "bottom", "left"):
+            ax.spines[side].set_visible(False)
+        if r == len(rows) - 1:
+            ticks = [iz * _BLOCK + ix for iz in range(5) for ix in (0, 2, 4)]
+            ax.set_xticks(ticks, [f"{LEVELS[t % _BLOCK]:g}" for t in ticks], fontsize=6)
+            ax.set_xlabel("x within each twist level; y up", fontsize=7)
+        else:
+            ax.set_xticks([])
+        if r == 0:
+            for iz in range(5):
+                ax.text(iz * _BLOCK + 2, 5.0, f"twist {LEVELS[iz]:g}", ha="center",
+                        va="bottom", fontsize=8)
+    handles = [Rectangle((0, 0), 1, 1, color=COLOUR_HEX[c]) for c in COLOURS]
+    handles += [Rectangle((0, 0), 1, 1, color="black"),
+                Rectangle((0, 0), 1, 1, fill=False, hatch="////", edgecolor="#bbbbbb")]
+    fig.legend(handles, ["only remapped", "both", "only ¬ADR", "neither",
+                         "Δ: not reached both ways", "not compared"],
+               loc="lower center", ncol=6, fontsize=7, frameon=False,
+               bbox_to_anchor=(0.5, 0.0))
+    cax = fig.add_axes((0.89, 0.2, 0.018, 0.6))
+    bar = fig.colorbar(ScalarMappable(norm=norm, cmap=_CHANGE_CMAP), cax=cax)
+    bar.set_label("path length change, remapped − ¬ADR", fontsize=7)
+    bar.ax.tick_params(labelsize=6)
+    fig.suptitle(f"{pa.participant}: effect of remapping per target", fontsize=10)
+    return fig
+
+
+def time_figure(analyses: Sequence[ParticipantAnalysis]) -> Figure | None:
+    """Mean ± sd time to first reach per participant and condition; marks of Welch's test."""
+    rows = [pa for pa in analyses if pa.times]
+    if not rows:
+        return None
+    conds = (REFERENCE,) + REMAPPED
+    fig = Figure(figsize=(max(4.5, 1.4 * len(rows) + 2.5), 3.4), layout="constrained")
+    ax = fig.subplots()
+    width = 0.26
+    top = 0.0
+    labelled: set[str] = set()
+    for i, pa in enumerate(rows):
+        for j, cond in enumerate(conds):
+            ts = pa.times.get(cond)
+            if ts is None:
+                continue
+            sd = ts.sd if math.isfinite(ts.sd) else 0.0
+            ax.bar(i + (j - 1) * width, ts.mean, width, yerr=sd, color=_CONDITION_HEX[cond],
+                   capsize=2, label=None if cond in labelled else CONDITION_LABELS[cond])
+            labelled.add(cond)
+            top = max(top, ts.mean + sd)
+    # Brackets from ¬ADR to each remapped bar, above everything drawn so far.
+    for i, pa in enumerate(rows):
+        for j, cond in enumerate(REMAPPED, start=1):
+            test = pa.tests.get(cond)
+            if test is None:
+                continue
+            y = top * (1.05 + 0.12 * (j - 1))
+            x0, x1 = i - width, i + (j - 1) * width
+            ax.plot([x0, x0, x1, x1], [y * 0.98, y, y, y * 0.98], color="black", linewidth=0.8)
+            ax.text((x0 + x1) / 2, y, test.stars, ha="center", va="bottom", fontsize=8)
+    ax.set_ylim(0, top * 1.35 if top > 0 else 1.0)
+    ax.set_xticks(range(len(rows)), [pa.participant for pa in rows], fontsize=8)
+    ax.set_ylabel("time to first reach (s)")
+    ax.legend(fontsize=8, frameon=False, loc="upper left", bbox_to_anchor=(1.0, 1.0),
+              title="Welch's t-test\nvs ¬ADR:\n* p<.05\n** p<.01\n*** p<.001",
+              title_fontsize=7, alignment="left")
+    ax.set_title("Time to first reach (mean ± sd)", fontsize=9)
+    return fig
+
+
+def tally_figure(analyses: Sequence[ParticipantAnalysis]) -> Figure | None:
+    """Stacked bars of the colour tallies, one bar per participant and remapped condition."""
+    bars = [(pa.participant, c, pa.tallies[c]) for pa in analyses for c in REMAPPED
+            if c in pa.tallies]
+    if not bars:
+        return None
+    fig = Figure(figsize=(7.0, 0.32 * len(bars) + 1.0), layout="constrained")
+    ax = fig.subplots()
+    y = np.arange(len(bars))[::-1]
+    left = np.zeros(len(bars))
+    for colour_name in COLOURS:
+        v = np.array([getattr(t, colour_name) for _, _, t in bars], dtype=float)
+        ax.barh(y, v, left=left, color=COLOUR_HEX[colour_name], label=colour_name)
+        left += v
+    ax.set_yticks(y, [f"{p} {CONDITION_LABELS[c]}" for p, c, _ in bars], fontsize=8)
+    ax.set_xlabel("targets")
+    ax.legend(fontsize=8, frameon=False, ncol=4, loc="lower center", bbox_to_anchor=(0.5, 1.0))
+    return fig
+
+
+def _gate_radius(theta: NDArray[np.float64], gate: str) -> NDArray[np.float64]:
+    if gate == "circle":
+        return np.ones_like(theta)
+    return 1.0 / np.maximum(np.abs(np.cos(theta)), np.abs(np.sin(theta)))
+
+
+def reach_profile_figure(profile: Any, title: str = "") -> Figure:
+    """The person's reach R_H(θ) (from ``profile.reach``, the ratio to the gate) against the
+    gate R_U(θ), in polar form."""
+    theta = np.asarray(profile.reach_angles)
+    gate = _gate_radius(theta, profile.gate)
+    reach = np.asarray(profile.reach) * gate
+    closed = np.append(theta, theta[0])
+    fig = Figure(figsize=(3.6, 3.8), layout="constrained")
+    ax = fig.add_subplot(projection="polar")
+    ax.plot(closed, np.append(gate, gate[0]), color="black", linewidth=1, label="gate")
+    ax.fill(closed, np.append(reach, reach[0]), color="#1f77b4", alpha=0.35)
+    ax.plot(closed, np.append(reach, reach[0]), color="#1f77b4", linewidth=1.5, label="reach")
+    ax.set_rmax(float(gate.max()) * 1.02)
+    ax.set_rticks([0.5, 1.0])
+    ax.tick_params(labelsize=7)
+    ax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(-0.15, -0.15), frameon=False)
+    zm, zp = (float(v) for v in profile.z_reach)
+    ax.set_title(f"{title}\ncoverage {profile.coverage:.0%}, twist Z- {zm:.2f}, Z+ {zp:.2f}",
+                 fontsize=8)
+    return fig
+
+
+def _bin_twists(remap: Any) -> list[tuple[float, float, float]]:
+    """(low edge, centre, high edge) of raw twist for each bin."""
+    if remap.columns == 2:
+        return [(0.0, 0.0, 0.0)]
+    e = np.asarray(remap.bin_edges, dtype=float)
+    return [(float(e[b]), float((e[b] + e[b + 1]) / 2), float(e[b + 1])) for b in range(len(e) - 1)]
+
+
+def _apply(remap: Any, xy: NDArray[np.float64], z: float) -> NDArray[np.float64]:
+    if remap.columns == 2:
+        return np.asarray(remap(xy))
+    u = np.column_stack([xy, np.full(len(xy), z)])
+    return np.asarray(remap(u))
+
+
+def _gate_level(out_xy: NDArray[np.float64], gate: str) -> NDArray[np.float64]:
+    """How far out a command is, as a fraction of the gate in its direction (1 = the edge)."""
+    if gate == "circle":
+        return np.hypot(out_xy[:, 0], out_xy[:, 1])
+    return np.max(np.abs(out_xy[:, :2]), axis=1)
+
+
+def _draw_gate(ax: Any, gate: str) -> None:
+    if gate == "circle":
+        t = np.linspace(0, 2 * np.pi, 200)
+        ax.plot(np.cos(t), np.sin(t), color="black", linewidth=0.8)
+    else:
+        ax.plot([-1, 1, 1, -1, -1], [-1, -1, 1, 1, -1], color="black", linewidth=0.8)
+
+
+def _square_axes(ax: Any, title: str, first: bool = True) -> None:
+    # Few tick labels: laying out text is most of the drawing time.
+    ax.set_xlim(-1.08, 1.08)
+    ax.set_ylim(-1.08, 1.08)
+    ax.set_xticks([-1, 0, 1])
+    ax.set_yticks([-1, 0, 1])
+    ax.set_aspect("equal")
+    ax.set_title(title, fontsize=8)
+    ax.tick_params(labelsize=6, labelleft=first)
+
+
+def reach_hulls_figure(remap: Any, samples: NDArray[np.float64] | None = None,
+                       title: str = "", n_rays: int = 16) -> Figure:
+    """Per twist bin: baseline samples in the bin, its reach hull, the map's level sets (the
+    stick positions sent to 25/50/75/100 % of the way to the gate) and rays (solid up to where
+    the map reaches the gate, dashed beyond, where it saturates)."""
+    profile = remap.profile
+    gate = profile.gate
+    bins = _bin_twists(remap)
+    fig = Figure(figsize=(2.2 * len(bins) + 0.4, 2.8), layout="constrained")
+    axes = fig.subplots(1, len(bins), squeeze=False, sharex=True, sharey=True)[0]
+    n = 121
+    g = np.linspace(-1.0, 1.0, n)
+    gx, gy = np.meshgrid(g, g)
+    grid_xy = np.column_stack([gx.ravel(), gy.ravel()])
+    angles = np.linspace(0.0, 2 * np.pi, n_rays, endpoint=False)
+    for b, (lo, zc, hi) in enumerate(bins):
+        ax = axes[b]
+        if samples is not None and len(samples):
+            if samples.shape[1] == 3 and len(bins) > 1:
+                z = samples[:, 2]
+                inside = (z >= lo) & ((z < hi) | (b == len(bins) - 1) & (z <= hi))
+            else:
+                inside = np.ones(len(samples), dtype=bool)
+            pts = samples[inside]
+            if len(pts) > 4000:  # enough to show the cloud; keeps the image small
+                pts = pts[np.linspace(0, len(pts) - 1, 4000).astype(int)]
+            ax.scatter(pts[:, 0], pts[:, 1], s=1, color="#999999", alpha=0.4, linewidths=0)
+        level = _gate_level(_apply(remap, grid_xy, zc), gate).reshape(n, n)
+        cs = ax.contour(gx, gy, level, levels=[0.25, 0.5, 0.75, 0.995],
+                        colors=["#9ecae1", "#6baed6", "#3182bd", "#08519c"], linewidths=0.9)
+        ax.clabel(cs, fmt=lambda v: f"{min(v, 1.0):.0%}", fontsize=5)
+        hull = np.asarray(profile.bin_hulls[b] if b < len(profile.bin_hulls) else profile.hull)
+        ax.add_patch(Polygon(hull, closed=True, fill=False, edgecolor="#d62728", linewidth=1.2))
+        # Each ray: solid up to where the map first sends it to the gate, dotted beyond.
+        solid, dotted = [], []
+        for a in angles:
+            d = np.array([math.cos(a), math.sin(a)])
+            r_gate = float(_gate_radius(np.array([a]), gate)[0])
+            r = np.linspace(0.0, r_gate, 200)
+            lv = _gate_level(_apply(remap, r[:, None] * d, zc), gate)
+            full = np.flatnonzero(lv >= 0.995)
+            r_end = float(r[full[0]]) if full.size else r_gate
+            solid += [(0.0, 0.0), tuple(r_end * d), (np.nan, np.nan)]
+            dotted += [tuple(r_end * d), tuple(r_gate * d), (np.nan, np.nan)]
+        ax.plot(*np.array(solid).T, color="#555555", linewidth=0.6)
+        ax.plot(*np.array(dotted).T, color="#555555", linewidth=0.6, linestyle=":")
+        _draw_gate(ax, gate)
+        label = f"twist {lo:+.2f}…{hi:+.2f}" if len(bins) > 1 else "x–y"
+        if b in getattr(profile, "fallback_bins", ()):
+            label += " (pooled hull)"
+        _square_axes(ax, label, first=b == 0)
+    fig.suptitle(f"{title}: reach hull (red), level sets of the map (blue), rays; grey: "
+                 "baseline samples", fontsize=9)
+    return fig
+
+
+def displacement_figure(remap: Any, title: str = "", n: int = 13) -> Figure:
+    """Arrows from stick positions to the commands the map sends them to, per twist bin, and
+    the twist curve (raw twist -> command twist)."""
+    profile = remap.profile
+    gate = profile.gate
+    bins = _bin_twists(remap)
+    panels = len(bins) + (remap.columns == 3)
+    fig = Figure(figsize=(2.2 * panels + 0.4, 2.8), layout="constrained")
+    axes = fig.subplots(1, panels, squeeze=False)[0]
+    g = np.linspace(-0.9, 0.9, n)
+    gx, gy = np.meshgrid(g, g)
+    xy = np.column_stack([gx.ravel(), gy.ravel()])
+    for b, (lo, zc, hi) in enumerate(bins):
+        ax = axes[b]
+        out = _apply(remap, xy, zc)[:, :2]
+        move = out - xy
+        size = np.hypot(move[:, 0], move[:, 1])
+        ax.quiver(xy[:, 0], xy[:, 1], move[:, 0], move[:, 1], size, cmap="viridis",
+                  angles="xy", scale_units="xy", scale=1.0, width=0.006)
+        hull = np.asarray(profile.bin_hulls[b] if b < len(profile.bin_hulls) else profile.hull)
+        ax.add_patch(Polygon(hull, closed=True, fill=False, edgecolor="#d62728", linewidth=1.0))
+        _draw_gate(ax, gate)
+        _square_axes(ax, f"twist {zc:+.2f}" if len(bins) > 1 else "x–y", first=b == 0)
+    if remap.columns == 3:
+        ax = axes[-1]
+        z = np.linspace(-1.0, 1.0, 401)
+        out = np.asarray(remap(np.column_stack([np.zeros_like(z), np.zeros_like(z), z])))
+        ax.plot([-1, 1], [-1, 1], color="#bbbbbb", linewidth=0.8, linestyle="--")
+        ax.plot(z, out[:, 2], color="#08519c", linewidth=1.5)
+        zm, zp = (float(v) for v in profile.z_reach)
+        ax.axvline(-zm, color="#d62728", linewidth=0.8)
+        ax.axvline(zp, color="#d62728", linewidth=0.8)
+        ax.set_xlabel("raw twist", fontsize=7)
+        _square_axes(ax, "twist: raw → command (red: reach)")
+    fig.suptitle(f"{title}: where the map moves each stick position (arrow: stick → command)",
+                 fontsize=9)
+    return fig
