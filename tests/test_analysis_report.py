@@ -174,7 +174,7 @@ def test_command_adds_to_a_parser_and_prints_the_table(study_root, tmp_path, cap
     add_command(parser.add_subparsers(dest="command"))
     args = parser.parse_args(["analyze", str(study_root), "--out", str(tmp_path / "r"),
                               "--no-figures"])
-    assert args.func(args) == 0
+    assert args.run(args) == 0
     out = capsys.readouterr().out
     assert "Participant" in out and "report.html" in out
 

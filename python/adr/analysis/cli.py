@@ -1,7 +1,7 @@
 """``adr analyze DIR... --out REPORT``: the study report from the command line.
 
 The main ``adr`` command adds the subcommand with :func:`add_command`; its handler is stored
-as the parser default ``func`` and returns the exit status.
+as the parser default ``run`` and returns the exit status.
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ def add_command(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--no-figures", action="store_true",
                    help="write the tables only (faster)")
     p.add_argument("--quiet", action="store_true", help="print only the report's path")
-    p.set_defaults(func=run_command)
+    p.set_defaults(run=run_command)
     return p
 
 
@@ -65,4 +65,4 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="adr")
     add_command(parser.add_subparsers(dest="command", required=True))
     args = parser.parse_args(argv)
-    return int(args.func(args))
+    return int(args.run(args))
