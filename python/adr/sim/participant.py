@@ -359,9 +359,9 @@ class SimulatedParticipant(_ContextSource):
         tt = float(t)
         tgt = None if target is None else _triple(target)
         dot = _triple(shown)
-        if not all(math.isfinite(v) for v in dot):
+        if not _finite(dot):
             dot = self._seen[-1].shown if self._seen else (0.0, 0.0, 0.0)
-        if tgt is not None and not all(math.isfinite(v) for v in tgt):
+        if tgt is not None and not _finite(tgt):
             tgt = None
         if self._seen and tt <= self._seen[-1].t:
             self._seen.pop()  # a repeated time replaces the earlier view of it
@@ -431,8 +431,10 @@ class SimulatedParticipant(_ContextSource):
         tau = self._params.adaptation
         if tau is None:
             return
-        dsx, dsy, dsz = (b.shown[i] - a.shown[i] for i in range(3))
-        dux, duy, duz = (b.stick[i] - a.stick[i] for i in range(3))
+        (sx0, sy0, sz0), (sx1, sy1, sz1) = a.shown, b.shown
+        (ux0, uy0, uz0), (ux1, uy1, uz1) = a.stick, b.stick
+        dsx, dsy, dsz = sx1 - sx0, sy1 - sy0, sz1 - sz0
+        dux, duy, duz = ux1 - ux0, uy1 - uy0, uz1 - uz0
         lam = min(1.0, (b.t - a.t) / tau)
         # A least-squares slope of dot motion on stick motion with exponential forgetting: when
         # the stick is still both sums shrink together and the estimate keeps its value.
@@ -449,7 +451,8 @@ class SimulatedParticipant(_ContextSource):
         """Stick velocity: proportional to the displayed error, speed-limited, noisy."""
         p = self._params
         assert seen.target is not None
-        ex, ey, ez = (seen.target[i] - seen.shown[i] for i in range(3))
+        (tx, ty, tz), (sx, sy, sz) = seen.target, seen.shown
+        ex, ey, ez = tx - sx, ty - sy, tz - sz
         vx = p.gain * ex / self._gain[0]
         vy = p.gain * ey / self._gain[0]
         vz = p.twist_gain * ez / self._gain[1]
@@ -511,5 +514,12 @@ class SimulatedParticipant(_ContextSource):
 
 
 def _triple(v: ArrayLike) -> tuple[float, float, float]:
-    x, y, z = np.asarray(v, dtype=np.float64).reshape(3).tolist()
-    return x, y, z
+    if isinstance(v, np.ndarray) and v.shape == (3,):
+        x, y, z = v.tolist()  # the task's own arrays: skip the conversions
+    else:
+        x, y, z = np.asarray(v, dtype=np.float64).reshape(3).tolist()
+    return float(x), float(y), float(z)
+
+
+def _finite(v: tuple[float, float, float]) -> bool:
+    return math.isfinite(v[0]) and math.isfinite(v[1]) and math.isfinite(v[2])
