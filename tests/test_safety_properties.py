@@ -308,3 +308,47 @@ def test_twist_side_without_reach_is_identity():
     xyz = np.array(random_cloud(8, 800, z_range=(0.1, 0.4)))  # never twisted to the minus side
     remap = adr.build_map(xyz, omit_unstable=False, resolution=8)
     np.testing.assert_allclose(remap([0.1, 0.1, -0.35])[2], -0.35, rtol=0, atol=1e-12)
+
+
+# ------------------------------------------------------------- a built map cannot be changed
+
+
+def test_table_is_read_only():
+    remap = cloud_map(9, resolution=8)
+    before = remap.table.copy()
+    with pytest.raises(ValueError):
+        remap.table[0, 0, 0, 0] = 0.5
+    with pytest.raises(ValueError):
+        remap.table.setflags(write=True)
+    with pytest.raises(ValueError):
+        np.asarray(remap.table)[...] = 0.0
+    np.testing.assert_array_equal(remap.table, before)
+
+
+@pytest.mark.parametrize("name", ["table", "profile", "_table", "_engine", "lookup", "anything"])
+def test_map_attributes_cannot_be_set_or_deleted(name):
+    remap = cloud_map(9, resolution=8)
+    with pytest.raises(AttributeError):
+        setattr(remap, name, None)
+    with pytest.raises(AttributeError):
+        delattr(remap, name)
+
+
+def test_changing_the_options_dict_does_not_change_the_map():
+    remap = cloud_map(9, resolution=8, lookup="nearest")
+    u = probe_inputs(2, n=200)
+    before = remap(u)
+    options = remap.options
+    options["lookup"] = "exact"
+    options["deadzone"] = 0.5
+    assert remap.options["lookup"] == "nearest" and remap.options["deadzone"] == 0.0
+    np.testing.assert_array_equal(remap(u), before)
+
+
+def test_changing_an_output_does_not_change_the_map():
+    remap = cloud_map(9, resolution=8)
+    u = probe_inputs(3, n=100)
+    out = remap(u)
+    out[...] = 7.0
+    np.testing.assert_array_equal(remap(u), cloud_map(9, resolution=8)(u))
+    assert np.abs(remap.table).max() <= 1.0
