@@ -1,0 +1,109 @@
+"""Runtime speed from Python: `Remapper.step` latency and `Remapper.run` throughput.
+
+Run with ``python benches/bench_runtime.py`` (optionally ``--calls N --samples N``). Prints a
+Markdown table with the machine it ran on. Targets: step ≤ 10 µs median, run ≥ 5 M samples/s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+
+import numpy as np
+
+import adr
+from adr.example import synthetic_recording
+
+
+def cpu_model() -> str:
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            for line in f:
+                if line.lower().startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine() or "unknown CPU"
+
+
+def live_signal(n: int, rate: float = 250.0) -> tuple[np.ndarray, np.ndarray]:
+    """A replay of the example person's play (reaches, rests, tremor bursts), n ticks at `rate`,
+    starting at neutral so the interlock lets go at once."""
+    xyz, _ = synthetic_recording(seconds=60.0, rate=rate)
+    reps = -(-n // len(xyz))
+    rows = np.tile(xyz, (reps, 1))[:n]
+    return np.ascontiguousarray(rows), np.arange(n) / rate
+
+
+def step_latency(remap: adr.RemapSet, options: dict, xyz: np.ndarray, t: np.ndarray) -> tuple[float, float, float]:
+    """Median and 99th percentile of one `step` call (each call timed on its own, the timer's
+    own cost taken off), and the mean per call of a plain loop of calls, all in µs."""
+    r = adr.Remapper(remap, **options)
+    step, clock = r.step, time.perf_counter_ns
+    for u, ti in zip(xyz[:2000], t[:2000]):  # warm up
+        step(u, ti)
+    r.reset()
+    rows, times = list(xyz), t.tolist()
+    ns = np.empty(len(rows))
+    for i in range(len(rows)):
+        u, ti = rows[i], times[i]
+        a = clock()
+        step(u, ti)
+        ns[i] = clock() - a
+    # The timer's own cost, measured the same way, is taken off.
+    overhead = np.median([-(clock() - clock()) for _ in range(10000)])
+    ns -= overhead
+    r.reset()
+    a = time.perf_counter()
+    for u, ti in zip(rows, times):
+        step(u, ti)
+    loop = (time.perf_counter() - a) / len(rows)
+    return float(np.median(ns)) / 1e3, float(np.percentile(ns, 99)) / 1e3, loop * 1e6
+
+
+def run_throughput(remap: adr.RemapSet, options: dict, xyz: np.ndarray, t: np.ndarray, repeats: int = 5) -> float:
+    """Samples per second of `run` over the whole signal (median of `repeats` runs)."""
+    r = adr.Remapper(remap, **options)
+    rates = []
+    for _ in range(repeats):
+        r.reset()
+        a = time.perf_counter()
+        r.run(xyz, t)
+        rates.append(len(t) / (time.perf_counter() - a))
+    return float(np.median(rates))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--calls", type=int, default=200_000, help="step calls timed per configuration")
+    ap.add_argument("--samples", type=int, default=2_000_000, help="samples per run() call")
+    args = ap.parse_args()
+
+    xyz, t = synthetic_recording(seconds=180.0)
+    maps = {lookup: adr.build_map(xyz, t, lookup=lookup) for lookup in ("nearest", "exact")}
+    configs = [
+        ("ADR_s + guard", dict(smoothing=True, guard=True)),
+        ("ADR + guard", dict(smoothing=False, guard=True)),
+        ("ADR, no guard", dict(smoothing=False, guard=False)),
+    ]
+    live = live_signal(args.calls)
+    replay = live_signal(args.samples)
+
+    print(f"Machine: {cpu_model()}, {os.cpu_count()} logical cores; Python {platform.python_version()}, "
+          f"NumPy {np.__version__}, adr {adr.__version__}")
+    print(f"step: {args.calls:,} calls per row, each timed alone; run: {args.samples:,} samples per call, "
+          f"median of 5")
+    print()
+    print("| runtime | lookup | step median (µs) | step p99 (µs) | step loop mean (µs) | run (M samples/s) |")
+    print("|---|---|---:|---:|---:|---:|")
+    for lookup, remap in maps.items():
+        for name, options in configs:
+            median, p99, loop = step_latency(remap, options, *live)
+            throughput = run_throughput(remap, options, *replay)
+            print(f"| {name} | {lookup} | {median:.2f} | {p99:.2f} | {loop:.2f} | {throughput / 1e6:.1f} |")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,59 @@
+"""Bad constructor arguments are refused with an error that names the argument."""
+
+import numpy as np
+import pytest
+
+import adr
+from test_runtime_support import person_map, two_axis_map
+
+
+@pytest.mark.parametrize("options, name", [
+    (dict(smoothing=True, k=0), r"\bk\b"),
+    (dict(smoothing=True, f_lower=20.0, f_upper=20.0), "f_lower"),
+    (dict(smoothing=True, f_lower=25.0, f_upper=20.0), "f_upper"),
+    (dict(smoothing=True, f_lower=-1.0), "f_lower"),
+    (dict(max_hold=-0.1), "max_hold"),
+    (dict(max_hold=0.0), "max_hold"),
+    (dict(max_hold=float("nan")), "max_hold"),
+    (dict(decay=0.0), "decay"),
+    (dict(decay=-1.0), "decay"),
+    (dict(speed_margin=0.0), "speed_margin"),
+    (dict(f_rate=0.0), "f_rate"),
+    (dict(window=0), "window"),
+    (dict(turn_deg=0.0), "turn_deg"),
+    (dict(turn_deg=200.0), "turn_deg"),
+])
+def test_bad_option_is_a_value_error_naming_it(options, name):
+    with pytest.raises(ValueError, match=name):
+        adr.Remapper(person_map(), **options)
+
+
+def test_negative_k_is_a_value_error_naming_it():
+    with pytest.raises(ValueError, match=r"\bk\b"):
+        adr.Remapper(person_map(), smoothing=True, k=-1)
+
+
+@pytest.mark.parametrize("remap", [None, 42, "home", [0.1, 0.2], np.zeros(3)], ids=repr)
+def test_non_remapset_is_a_type_error_saying_what_is_needed(remap):
+    with pytest.raises(TypeError, match="RemapSet"):
+        adr.Remapper(remap)
+
+
+def test_non_remapset_context_is_a_type_error_naming_the_context():
+    with pytest.raises(TypeError, match="'street'.*RemapSet"):
+        adr.Remapper({"home": person_map(), "street": "not a map"})
+
+
+def test_no_maps_is_a_value_error():
+    with pytest.raises(ValueError, match="at least one map"):
+        adr.Remapper({})
+
+
+def test_maps_with_different_axes_are_refused():
+    with pytest.raises(ValueError, match="axes"):
+        adr.Remapper({"home": person_map(), "flat": two_axis_map()})
+
+
+def test_single_map_is_the_default_context():
+    r = adr.Remapper(person_map())
+    assert r.context == "default" and list(r.contexts) == ["default"]
