@@ -13,21 +13,8 @@ import sys
 import numpy as np
 import pytest
 
-try:
-    import adr.input as ai
-    import adr.recording as rec
-except ImportError:
-    # Before the compiled core is built, ``import adr`` fails. These two modules need nothing
-    # compiled, so load them as a stand-alone package from the source tree.
-    import importlib
-    import pathlib
-    import types
-
-    _pkg = types.ModuleType("adr_input_standalone")
-    _pkg.__path__ = [str(pathlib.Path(__file__).resolve().parents[1] / "python" / "adr")]
-    sys.modules[_pkg.__name__] = _pkg
-    ai = importlib.import_module("adr_input_standalone.input")
-    rec = importlib.import_module("adr_input_standalone.recording")
+import adr.input as ai
+import adr.recording as rec
 
 KEY_BRACKETRIGHT, KEY_E, KEY_Q, KEY_R = ai.KEY_BRACKETRIGHT, ai.KEY_E, ai.KEY_Q, ai.KEY_R
 InputSource, JoystickSource, NoJoystickError = ai.InputSource, ai.JoystickSource, ai.NoJoystickError

@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
-from _reference_loader import reference as ref
+from adr import reference as ref
 
 
 # ------------------------------------------------------------------------- helpers
