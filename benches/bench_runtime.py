@@ -63,16 +63,20 @@ def step_latency(remap: adr.RemapSet, options: dict, xyz: np.ndarray, t: np.ndar
     return float(np.median(ns)) / 1e3, float(np.percentile(ns, 99)) / 1e3, loop * 1e6
 
 
-def run_throughput(remap: adr.RemapSet, options: dict, xyz: np.ndarray, t: np.ndarray, repeats: int = 5) -> float:
-    """Samples per second of `run` over the whole signal (median of `repeats` runs)."""
+def run_throughput(
+    remap: adr.RemapSet, options: dict, xyz: np.ndarray, t: np.ndarray, repeats: int = 5
+) -> tuple[float, float]:
+    """Samples per second of `run` over the whole signal (median of `repeats` runs), by wall
+    clock and by the thread's CPU time (the latter shows the code's speed on a busy machine)."""
     r = adr.Remapper(remap, **options)
-    rates = []
+    wall, cpu = [], []
     for _ in range(repeats):
         r.reset()
-        a = time.perf_counter()
+        a, b = time.perf_counter(), time.thread_time()
         r.run(xyz, t)
-        rates.append(len(t) / (time.perf_counter() - a))
-    return float(np.median(rates))
+        wall.append(len(t) / (time.perf_counter() - a))
+        cpu.append(len(t) / (time.thread_time() - b))
+    return float(np.median(wall)), float(np.median(cpu))
 
 
 def main() -> None:
@@ -91,18 +95,20 @@ def main() -> None:
     live = live_signal(args.calls)
     replay = live_signal(args.samples)
 
-    print(f"Machine: {cpu_model()}, {os.cpu_count()} logical cores; Python {platform.python_version()}, "
+    load = f"; load average {os.getloadavg()[0]:.1f}" if hasattr(os, "getloadavg") else ""
+    print(f"Machine: {cpu_model()}, {os.cpu_count()} logical cores{load}; Python {platform.python_version()}, "
           f"NumPy {np.__version__}, adr {adr.__version__}")
     print(f"step: {args.calls:,} calls per row, each timed alone; run: {args.samples:,} samples per call, "
           f"median of 5")
     print()
-    print("| runtime | lookup | step median (µs) | step p99 (µs) | step loop mean (µs) | run (M samples/s) |")
-    print("|---|---|---:|---:|---:|---:|")
+    print("| runtime | lookup | step median (µs) | step p99 (µs) | step loop mean (µs) "
+          "| run, wall (M samples/s) | run, CPU time (M samples/s) |")
+    print("|---|---|---:|---:|---:|---:|---:|")
     for lookup, remap in maps.items():
         for name, options in configs:
             median, p99, loop = step_latency(remap, options, *live)
-            throughput = run_throughput(remap, options, *replay)
-            print(f"| {name} | {lookup} | {median:.2f} | {p99:.2f} | {loop:.2f} | {throughput / 1e6:.1f} |")
+            wall, cpu = run_throughput(remap, options, *replay)
+            print(f"| {name} | {lookup} | {median:.2f} | {p99:.2f} | {loop:.2f} | {wall / 1e6:.1f} | {cpu / 1e6:.1f} |")
 
 
 if __name__ == "__main__":
