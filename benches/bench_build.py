@@ -1,0 +1,234 @@
+"""Benchmarks of adr's build and lookups, against adr.reference in the same run (not a test).
+
+    python benches/bench_build.py [--quick] [--json PATH]
+
+Times `adr.build_map` (the Rust engine) and `adr.reference.build_map` (NumPy) over table sizes
+and sample counts, batch lookups per mode, and single `remap(u)` calls from Python. Every figure
+is a median; ratios compare calls interleaved in this run, so load from other processes hits
+both sides alike. Prints Markdown tables with DESIGN.md's targets beside the figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import json
+import os
+import platform
+import statistics
+import sys
+import time
+from typing import Any, Callable
+
+import numpy as np
+
+import adr
+from adr import _core, reference
+from adr.example import synthetic_recording
+
+RATE = 60.0
+SEED = 2
+Z_BINS = 5
+#: A reference call slower than this is not repeated, and larger sizes skip the reference.
+REFERENCE_LIMIT_S = 60.0
+
+TARGET_BUILD_S = 5e-3
+TARGET_SPEEDUP = 50.0
+TARGET_NEAREST = 50e6
+TARGET_EXACT = 10e6
+TARGET_CALL_S = 2e-6
+#: Growth exponent of build time in cells between the two largest tables that still counts as linear.
+LINEAR_EXPONENT = 1.1
+
+
+def recording(n: int) -> tuple[np.ndarray, np.ndarray]:
+    xyz, t = synthetic_recording(seconds=n / RATE, rate=RATE, seed=SEED)
+    return xyz[:n], t[:n]
+
+
+def timed(fn: Callable[[], Any], cpu: list[float] | None = None) -> float:
+    """Wall seconds of one call; appends the process CPU seconds (every thread) to `cpu`."""
+    start, start_cpu = time.perf_counter_ns(), time.process_time_ns()
+    fn()
+    wall = (time.perf_counter_ns() - start) * 1e-9
+    if cpu is not None:
+        cpu.append((time.process_time_ns() - start_cpu) * 1e-9)
+    return wall
+
+
+def compare_builds(xyz: np.ndarray, t: np.ndarray, m: int, rounds: int, with_reference: bool) -> dict[str, Any]:
+    """Interleaved rounds: one reference call, then Rust calls for at least as long (≥ 3)."""
+    options = dict(resolution=m, z_bins=Z_BINS)
+    rust = lambda: adr.build_map(xyz, t, **options)  # noqa: E731
+    core = lambda: _core.build_map(xyz, t, options)  # noqa: E731
+    ref = lambda: reference.build_map(xyz, t, **options)  # noqa: E731
+    rust()  # warm-up
+    res: dict[str, Any] = {"n": len(t), "resolution": m, "cells": m * m * Z_BINS}
+    for key in ("rust", "core", "reference", "rust_cpu", "reference_cpu"):
+        res[key] = []
+    gc.collect()
+    for _ in range(rounds):
+        budget = 0.0
+        if with_reference:
+            budget = timed(ref, res["reference_cpu"])
+            res["reference"].append(budget)
+            if budget > REFERENCE_LIMIT_S:
+                with_reference = False
+        k, spent = 0, 0.0
+        while k < 3 or (spent < min(budget, 1.0) and k < 50):
+            spent += (dt := timed(rust, res["rust_cpu"]))
+            res["rust"].append(dt)
+            res["core"].append(timed(core))
+            k += 1
+    for key in ("rust", "core", "reference", "rust_cpu", "reference_cpu"):
+        res[key + "_median"] = statistics.median(res[key]) if res[key] else None
+    res["ratio"] = res["reference_median"] / res["rust_median"] if res["reference_median"] else None
+    return res
+
+
+def lookup_rates(xyz: np.ndarray, t: np.ndarray, n: int, repeats: int) -> dict[str, Any]:
+    """Samples/s of one batch call on n inputs uniform over U, per lookup mode (160×160×5)."""
+    u = np.random.default_rng(SEED).uniform(-1.0, 1.0, (n, 3))
+    out: dict[str, Any] = {"n": n}
+    for mode in ("nearest", "bilinear", "exact"):
+        remap = adr.build_map(xyz, t, lookup=mode)
+        remap(u)
+        times = [timed(lambda: remap(u)) for _ in range(repeats)]
+        out[mode] = {"times": times, "median": statistics.median(times), "rate": n / statistics.median(times)}
+    return out
+
+
+def call_latency(remap: adr.RemapSet, u: Any, blocks: int, calls: int) -> dict[str, Any]:
+    """Median over blocks of the mean time of one call (a block of calls hides the timer's cost)."""
+    per_call = []
+    for _ in range(blocks):
+        start = time.perf_counter_ns()
+        for _ in range(calls):
+            remap(u)
+        per_call.append((time.perf_counter_ns() - start) * 1e-9 / calls)
+    return {"per_call": per_call, "median": statistics.median(per_call)}
+
+
+def machine() -> str:
+    model = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as f:
+            model = next(line.split(":", 1)[1].strip() for line in f if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    return f"{model}, {os.cpu_count()} cores"
+
+
+def ms(s: float | None) -> str:
+    if s is None:
+        return "skipped"
+    return f"{s * 1e3:.2f} ms" if s < 0.1 else f"{s * 1e3:.0f} ms" if s < 1 else f"{s:.2f} s"
+
+
+def ok(met: bool) -> str:
+    return "yes" if met else "**no**"
+
+
+def report(r: dict[str, Any]) -> str:
+    builds = r["builds"]
+    main = next(b for b in builds if b["n"] == 50_000 and b["resolution"] == 160)
+    res_series = sorted((b for b in builds if b["n"] == 50_000), key=lambda b: b["cells"])
+    top, below = res_series[-1], res_series[-2]
+    exponent = np.log(top["rust_median"] / below["rust_median"]) / np.log(top["cells"] / below["cells"])
+    marginal = (top["rust_median"] - below["rust_median"]) / (top["cells"] - below["cells"])
+    lk, call_a, call_l = r["lookup"], r["call_array"]["median"], r["call_list"]["median"]
+    lines = [
+        f"Machine: {r['machine']} (shared; medians, ratios from interleaved calls in one run). "
+        f"Python {r['python']}, NumPy {r['numpy']}, adr {r['adr']}.",
+        "",
+        "| measure | adr | target (DESIGN.md) | met |",
+        "| --- | ---: | ---: | :---: |",
+        f"| `build_map`, 50k samples, 160×160×5 (wall; CPU over all threads) | {ms(main['rust_median'])} "
+        f"({ms(main['rust_cpu_median'])} CPU) | ≤ 5 ms | {ok(main['rust_median'] <= TARGET_BUILD_S)} |",
+        f"| speed-up over `adr.reference` (same data, same run) | {main['ratio']:.1f}× "
+        f"({ms(main['reference_median'])}) | ≥ 50× | {ok(main['ratio'] >= TARGET_SPEEDUP)} |",
+        f"| batch lookup, nearest ({lk['n'] // 1000}k samples) | {lk['nearest']['rate'] / 1e6:.1f} M/s | ≥ 50 M/s "
+        f"| {ok(lk['nearest']['rate'] >= TARGET_NEAREST)} |",
+        f"| batch lookup, bilinear | {lk['bilinear']['rate'] / 1e6:.1f} M/s | — | |",
+        f"| batch lookup, exact | {lk['exact']['rate'] / 1e6:.1f} M/s | ≥ 10 M/s | {ok(lk['exact']['rate'] >= TARGET_EXACT)} |",
+        f"| one `remap(u)` call, u a (3,) float64 array | {call_a * 1e6:.2f} µs | ≤ 2 µs | {ok(call_a <= TARGET_CALL_S)} |",
+        f"| one `remap(u)` call, u a list of 3 floats | {call_l * 1e6:.2f} µs | ≤ 2 µs | {ok(call_l <= TARGET_CALL_S)} |",
+        f"| build growth in cells, {below['resolution']}² → {top['resolution']}² | exponent {exponent:.2f}, "
+        f"{marginal * 1e9:.1f} ns per added cell | linear (≤ {LINEAR_EXPONENT}) | {ok(exponent <= LINEAR_EXPONENT)} |",
+        "",
+        "| samples | table | cells | adr | adr CPU | of which engine | adr.reference | ratio | adr per cell |",
+        "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for b in builds:
+        ratio = "—" if b["ratio"] is None else f"{b['ratio']:.1f}×"
+        lines.append(
+            f"| {b['n']:,} | {b['resolution']}×{b['resolution']}×{Z_BINS} | {b['cells']:,} | {ms(b['rust_median'])} "
+            f"| {ms(b['rust_cpu_median'])} "
+            f"| {ms(b['core_median'])} | {ms(b['reference_median'])} | {ratio} | {b['rust_median'] / b['cells'] * 1e9:.1f} ns |"
+        )
+    if r["skipped"]:
+        lines += ["", f"Reference skipped for {', '.join(r['skipped'])}: one call took over {REFERENCE_LIMIT_S:.0f} s."]
+    lines += [
+        "",
+        "\"adr\" is wall time; \"adr CPU\" is the process CPU time of the same calls, over every thread (the "
+        "table fill uses all cores), which load from other processes does not inflate. \"of which engine\" is "
+        "`adr._core.build_map` alone; the rest is Python-side conversion (profile dict, table copy). "
+        "Lookups: inputs uniform over U = [-1, 1]³.",
+    ]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="fewer sizes and repeats (a smoke test)")
+    ap.add_argument("--json", metavar="PATH", help="also save the raw numbers to PATH")
+    args = ap.parse_args(argv)
+
+    resolutions = (40, 160) if args.quick else (40, 80, 160, 320, 640)
+    counts = (5_000, 50_000) if args.quick else (5_000, 50_000, 500_000)
+    rounds = 2 if args.quick else 5
+    lookup_n = 200_000 if args.quick else 1_000_000
+
+    data = {n: recording(n) for n in counts}
+    # Resolutions at 50k first, then sample counts at 160 (the 50k point is shared).
+    plan = [(50_000, m) for m in resolutions] + [(n, 160) for n in counts if n != 50_000]
+    builds, skipped = [], []
+    with_reference = {"resolution": True, "samples": True}
+    for n, m in plan:
+        series = "resolution" if n == 50_000 else "samples"
+        xyz, t = data[n]
+        b = compare_builds(xyz, t, m, rounds if m * m * n <= 160 * 160 * 50_000 else max(2, rounds - 2), with_reference[series])
+        if b["reference"] and max(b["reference"]) > REFERENCE_LIMIT_S:
+            with_reference[series] = False
+        if not b["reference"]:
+            skipped.append(f"{n:,} samples at {m}×{m}×{Z_BINS}")
+        builds.append(b)
+        print(f"build n={n:>7,} m={m:>4}: adr {ms(b['rust_median'])}, reference {ms(b['reference_median'])}", file=sys.stderr)
+
+    xyz, t = data[50_000]
+    lookup = lookup_rates(xyz, t, lookup_n, 5 if args.quick else 15)
+    remap = adr.build_map(xyz, t)
+    blocks, calls = (50, 1000) if args.quick else (200, 2000)
+    call_array = call_latency(remap, np.array([0.3, -0.2, 0.1]), blocks, calls)
+    call_list = call_latency(remap, [0.3, -0.2, 0.1], blocks, calls)
+
+    result = {
+        "machine": machine(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "adr": adr.__version__,
+        "quick": args.quick,
+        "builds": builds,
+        "skipped": skipped,
+        "lookup": lookup,
+        "call_array": call_array,
+        "call_list": call_list,
+    }
+    print(report(result))
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(result, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
