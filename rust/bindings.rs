@@ -396,11 +396,11 @@ impl PyRuntime {
         speed_bounds: Vec<f64>,
         active: usize,
         smoothing: bool,
-        k: usize,
+        k: i64,
         f_lower: f64,
         f_upper: f64,
         f_rate: f64,
-        window: usize,
+        window: i64,
         turn_deg: f64,
         min_step: f64,
         guard: bool,
@@ -421,9 +421,15 @@ impl PyRuntime {
             .zip(speed_bounds)
             .map(|((m, name), speed_bound)| Context { name, map: m.model.clone(), speed_bound })
             .collect();
+        let ticks = |name: &str, v: i64| {
+            usize::try_from(v).ok().filter(|&n| n >= 1).ok_or_else(|| value_error(format!("{name} must be at least 1, got {v}")))
+        };
+        // Checked even when smoothing is off, so a typo does not wait for the day it is turned on.
+        let smoothing_params = SmoothingParams { k: ticks("k", k)?, f_lower, f_upper };
+        smoothing_params.validate().map_err(value_error)?;
         let p = RuntimeParams {
-            smoothing: smoothing.then_some(SmoothingParams { k, f_lower, f_upper }),
-            inflection: InflectionParams { f_rate, window, turn_deg, min_step },
+            smoothing: smoothing.then_some(smoothing_params),
+            inflection: InflectionParams { f_rate, window: ticks("window", window)?, turn_deg, min_step },
             guard_enabled: guard,
             max_hold,
             decay,

@@ -113,8 +113,11 @@ impl Guard {
         }
         let c = [u[0].clamp(-1.0, 1.0), u[1].clamp(-1.0, 1.0), u[2].clamp(-1.0, 1.0)];
         if let Some((t0, g)) = self.last_good {
-            let d = [c[0] - g[0], c[1] - g[1], c[2] - g[2]];
-            if (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() > self.p.speed_limit * (t - t0) {
+            let norm = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            let jump = norm([c[0] - g[0], c[1] - g[1], c[2] - g[2]]);
+            // Only a jump away from neutral is suspect: a released stick springs back faster
+            // than the person moves, and less deflection is never the dangerous direction.
+            if jump > self.p.speed_limit * (t - t0) && norm(c) > norm(g) {
                 return Err(Fault::TooFast);
             }
         }
@@ -135,6 +138,11 @@ impl Guard {
         let time_ok = t.is_finite() && self.last_time.is_none_or(|last| t > last);
         match self.classify(u, t) {
             Ok(c) => {
+                // A silence as long as max_hold is a dropout nobody reported: treat it like one
+                // that reached neutral, so a stalled loop cannot resume into a deflected stick.
+                if self.last_good.is_some_and(|(t0, _)| t - t0 >= self.p.max_hold - 1e-9) {
+                    self.interlocked = true;
+                }
                 self.note_period(t);
                 self.last_time = Some(t);
                 self.fault_elapsed = None;
@@ -149,6 +157,14 @@ impl Guard {
                 } else {
                     Verdict::Good(c)
                 }
+            }
+            Err(Fault::TimeNotAdvancing) if self.interlocked => {
+                // The output is neutral and waits for the stick anyway: take the new clock as a
+                // fresh start rather than staying neutral until it passes the old one.
+                self.last_time = None;
+                self.last_good = None;
+                self.fault_elapsed = None;
+                self.check(u, t)
             }
             Err(fault) => {
                 let elapsed = match (time_ok, self.last_good) {
@@ -246,8 +262,11 @@ mod tests {
         // 0.9 in 1/60 s is 54 units/s, over the limit of 10.
         let v = g.check(Some([0.9, 0.0, 0.0]), 1.0 / 60.0);
         assert!(matches!(v, Verdict::Fault { fault: Fault::TooFast, .. }), "{v:?}");
-        // The same displacement over a second is fine.
-        assert!(matches!(g.check(Some([0.9, 0.0, 0.0]), 1.0), Verdict::Good(_)));
+        // The same displacement over 0.2 s (4.5 units/s) is fine.
+        assert!(matches!(g.check(Some([0.9, 0.0, 0.0]), 0.2), Verdict::Good(_)));
+        g.accept(0.2, [0.9, 0.0, 0.0], [0.9, 0.0, 0.0]);
+        // Springing back to neutral at once is not a fault either.
+        assert!(matches!(g.check(Some([0.0, 0.0, 0.0]), 0.2 + 1.0 / 60.0), Verdict::Good(_)));
     }
 
     #[test]
@@ -271,6 +290,38 @@ mod tests {
         }
         assert!(reached);
         assert!(matches!(g.check(Some([0.0; 3]), f64::NAN), Verdict::Fault { fault: Fault::TimeNotFinite, .. }));
+    }
+
+    #[test]
+    fn a_clock_that_restarts_earlier_is_followed_once_the_output_is_neutral() {
+        let mut g = Guard::new(params());
+        centred(&mut g);
+        g.check(Some([0.0; 3]), 100.0);
+        g.accept(100.0, [0.0; 3], [0.0; 3]);
+        let mut t = 0.0;
+        let mut faults = 0;
+        for _ in 0..60 {
+            t += 1.0 / 60.0;
+            match g.check(Some([0.0; 3]), t) {
+                Verdict::Fault { .. } => faults += 1,
+                Verdict::Good(c) => g.accept(t, c, [0.0; 3]),
+                Verdict::Interlocked(_) => {}
+            }
+        }
+        // Faults until the hold ran out (about max_hold of ticks), then the new clock is used.
+        assert!((17..=20).contains(&faults), "{faults} faults");
+        assert!(matches!(g.check(Some([0.0; 3]), t + 1.0 / 60.0), Verdict::Good(_)));
+    }
+
+    #[test]
+    fn a_stalled_loop_resumes_interlocked() {
+        let mut g = Guard::new(params());
+        centred(&mut g);
+        g.check(Some([0.1, 0.0, 0.0]), 0.02);
+        g.accept(0.02, [0.1, 0.0, 0.0], [0.3, 0.0, 0.0]);
+        // Nothing for two seconds, then a deflected sample: not trusted to drive.
+        assert!(matches!(g.check(Some([0.4, 0.0, 0.0]), 2.0), Verdict::Interlocked(_)));
+        assert!(matches!(g.check(Some([0.0, 0.0, 0.0]), 2.02), Verdict::Good(_)));
     }
 
     #[test]

@@ -78,6 +78,9 @@ impl InflectionCounter {
     /// Feeds one raw sample and returns the frequency at the latest resampled instant at or
     /// before `t`. Samples whose time does not advance are ignored.
     pub fn push(&mut self, t: f64, xy: [f64; 2]) -> f64 {
+        if !(t.is_finite() && xy[0].is_finite() && xy[1].is_finite()) {
+            return self.frequency();
+        }
         let Some((t_prev, p_prev)) = self.last_raw else {
             self.t0 = t;
             self.emitted = 1;
@@ -89,12 +92,31 @@ impl InflectionCounter {
             return self.frequency();
         }
         // Resampled instants up to t (a hair of slack so that t exactly on an instant counts).
-        let last_index = ((t - self.t0) * self.p.f_rate + 1e-9).floor() as u64;
+        let position = (t - self.t0) * self.p.f_rate + 1e-9;
+        if position >= 2f64.powi(52) {
+            // Past where instants are countable exactly: no history can matter, start afresh.
+            self.reset();
+            return self.push(t, xy);
+        }
+        let last_index = position.floor() as u64;
+        let (t0, rate) = (self.t0, self.p.f_rate);
+        let instant = |j: u64| t0 + j as f64 / rate;
+        // Across a long gap every step but the first lies on one straight segment: after two
+        // steps the rest repeat the second and turn by nothing, so once a window's worth of
+        // them has passed no inflection is left in the window. Skip to that point instead of
+        // stepping through (a clock jump of days would otherwise stall the loop).
+        let mut steps_here = 0u64;
         while self.emitted <= last_index {
-            let s = self.t0 + self.emitted as f64 / self.p.f_rate;
-            let q = interpolate(t_prev, p_prev, t, xy, s);
+            if steps_here == 2 && last_index - self.emitted > self.p.window as u64 {
+                self.flags.clear();
+                self.count = 0;
+                self.emitted = last_index;
+                self.last_resampled = interpolate(t_prev, p_prev, t, xy, instant(last_index - 1));
+            }
+            let q = interpolate(t_prev, p_prev, t, xy, instant(self.emitted));
             self.step_to(q);
             self.emitted += 1;
+            steps_here += 1;
         }
         self.last_raw = Some((t, xy));
         self.frequency()
@@ -204,6 +226,48 @@ mod tests {
         };
         let (a, b) = (run(600.0), run(1200.0));
         assert!((a - b).abs() <= 2.0 + 1e-9, "{a} vs {b}");
+    }
+
+    #[test]
+    fn a_long_gap_gives_the_same_frequency_as_stepping_through_it() {
+        // Zig-zag, then a 100 s straight glide, then zig-zag again: compare with a recording
+        // that has the glide spelled out sample by sample at the resampling rate.
+        let p = InflectionParams::default();
+        let zig = |i: usize| [0.01 * ((i + 1) / 2) as f64, 0.01 * (i / 2) as f64];
+        let mut t: Vec<f64> = (0..30).map(|i| i as f64 / 40.0).collect();
+        let mut xy: Vec<[f64; 2]> = (0..30).map(zig).collect();
+        let (t_end, end) = (t[29] + 100.0, [0.5, -0.3]);
+        let mut t_dense = t.clone();
+        let mut xy_dense = xy.clone();
+        for j in 1..=4000 {
+            let a = j as f64 / 4000.0;
+            t_dense.push(t[29] + 100.0 * a);
+            xy_dense.push([xy[29][0] + a * (end[0] - xy[29][0]), xy[29][1] + a * (end[1] - xy[29][1])]);
+        }
+        t.push(t_end);
+        xy.push(end);
+        for k in 1..30 {
+            let q = zig(k);
+            t.push(t_end + k as f64 / 40.0);
+            xy.push([end[0] + q[0], end[1] + q[1]]);
+            t_dense.push(t_end + k as f64 / 40.0);
+            xy_dense.push([end[0] + q[0], end[1] + q[1]]);
+        }
+        let sparse = frequency_per_sample(&xy, &t, p);
+        let dense = frequency_per_sample(&xy_dense, &t_dense, p);
+        assert_eq!(&sparse[31..], &dense[dense.len() - 29..]);
+        assert_eq!(sparse[30], 0.0);
+    }
+
+    #[test]
+    fn huge_and_non_finite_times_return_at_once() {
+        let mut c = InflectionCounter::new(InflectionParams::default());
+        c.push(-1e300, [0.0, 0.0]);
+        c.push(0.0, [0.1, 0.0]);
+        c.push(1e300, [0.2, 0.0]);
+        c.push(f64::INFINITY, [0.3, 0.0]);
+        c.push(f64::NAN, [0.3, 0.0]);
+        assert_eq!(c.frequency(), 0.0);
     }
 
     #[test]

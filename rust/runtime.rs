@@ -43,12 +43,7 @@ impl RuntimeParams {
             }
         };
         if let Some(s) = self.smoothing {
-            if s.k == 0 {
-                return Err("k must be at least 1 tick".into());
-            }
-            if !(s.f_lower.is_finite() && s.f_upper.is_finite() && 0.0 <= s.f_lower && s.f_lower < s.f_upper) {
-                return Err(format!("need 0 <= f_lower < f_upper, got f_lower = {}, f_upper = {}", s.f_lower, s.f_upper));
-            }
+            s.validate()?;
         }
         positive("f_rate", self.inflection.f_rate)?;
         if self.inflection.window == 0 {

@@ -14,6 +14,19 @@ pub struct SmoothingParams {
 }
 
 impl SmoothingParams {
+    pub fn validate(&self) -> Result<(), String> {
+        if self.k == 0 {
+            return Err("k must be at least 1 tick".into());
+        }
+        if !(self.f_lower.is_finite() && self.f_upper.is_finite() && 0.0 <= self.f_lower && self.f_lower < self.f_upper) {
+            return Err(format!(
+                "need 0 <= f_lower < f_upper, got f_lower = {}, f_upper = {}",
+                self.f_lower, self.f_upper
+            ));
+        }
+        Ok(())
+    }
+
     /// α(f): 0 below f_lower, 1 at or above f_upper, linear between.
     #[inline]
     pub fn alpha(&self, f: f64) -> f64 {

@@ -142,13 +142,41 @@ def test_single_sample_spike_is_rejected_and_the_next_normal_sample_accepted():
 @pytest.mark.parametrize("factor, accepted", [(0.98, True), (1.02, False)])
 def test_speed_limit_is_the_profile_bound_times_the_margin(margin, factor, accepted):
     limit = person_map().profile.speed_bound * margin
-    r, t_good, _ = holding(pose=(-0.1, 0.0, 0.0), speed_margin=margin)
+    r, t_good, _ = holding(pose=(0.1, 0.0, 0.0), speed_margin=margin)
     dt = 0.02
-    u = np.array([-0.1 + factor * limit * dt, 0.0, 0.0])
+    u = np.array([0.1 + factor * limit * dt, 0.0, 0.0])
     r.step(u, t_good + dt)
     assert r.state.fault is not accepted
     if not accepted:
         assert r.state.fault_reason == "too_fast"
+
+
+def test_a_fast_return_towards_neutral_is_not_a_fault():
+    # A released stick springs back faster than the person moves; that is never the danger.
+    r, t_good, _ = holding(pose=(0.3, 0.0, 0.0))
+    limit = person_map().profile.speed_bound * 1.5
+    assert 0.3 > 2 * limit * DT
+    out = r.step([0.0, 0.0, 0.0], t_good + DT)
+    assert not r.state.fault
+    np.testing.assert_array_equal(out, [0.0, 0.0, 0.0])
+
+
+def test_a_loop_that_stalled_longer_than_max_hold_resumes_interlocked():
+    r, t_good, _ = holding()
+    out = r.step(POSE, t_good + 1.0)
+    assert r.state.interlocked and not r.state.fault
+    np.testing.assert_array_equal(out, [0.0, 0.0, 0.0])
+
+
+def test_a_clock_that_restarts_earlier_is_followed_after_the_hold_runs_out():
+    r, t_good, _ = holding()
+    t = t_good - 100.0
+    for _ in range(int(math.ceil(0.3 * RATE)) + 1):
+        t += DT
+        r.step([0.0, 0.0, 0.0], t)
+    assert np.all(r.state.output == 0.0)
+    r.step([0.0, 0.0, 0.0], t + DT)
+    assert not r.state.fault and not r.state.interlocked
 
 
 def test_repeated_time_is_a_fault_that_holds_the_output():

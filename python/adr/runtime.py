@@ -85,7 +85,13 @@ class Remapper:
         decay: float = 0.1,
         speed_margin: float = 1.5,
     ) -> None:
-        maps = {"default": remap} if isinstance(remap, RemapSet) else dict(remap)
+        if isinstance(remap, RemapSet):
+            maps = {"default": remap}
+        elif isinstance(remap, Mapping):
+            maps = dict(remap)
+        else:
+            raise TypeError(f"remap must be a RemapSet or a mapping of context names to RemapSets, "
+                            f"got {type(remap).__name__}")
         if not maps:
             raise ValueError("Remapper needs at least one map")
         for name, m in maps.items():
