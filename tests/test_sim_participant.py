@@ -160,6 +160,18 @@ def test_without_observations_time_advances_at_the_tick_rate_and_stick_rests():
     np.testing.assert_array_equal(np.array(sticks), 0.0)
 
 
+def test_a_clock_that_starts_again_is_a_new_phase_not_a_freeze():
+    participant = make_participant("full", 1)
+    target = np.array([0.6, 0.0, 0.0])
+    play(participant, target, 3.0)
+    before = participant.state.stick
+    # The task starts each phase's clock at 0 again.
+    t, sticks = play(participant, None, 1.5)
+    assert t[0] == 0.0
+    np.testing.assert_allclose(sticks[0], before, atol=0.1)  # one tick on, not a jump
+    assert np.abs(sticks[-1]).max() < 0.02  # let go and returned: time went on
+
+
 # --- the controller -------------------------------------------------------------------------
 
 
@@ -173,7 +185,7 @@ def test_full_reach_participant_gets_to_an_easy_target_and_stays():
 
 
 def test_limited_participant_cannot_reach_beyond_its_reach_but_presses_against_it():
-    participant = make_participant("limited", 1)
+    participant = make_participant("severe", 1)
     reach = participant.params.reach
     target = np.array([-0.8, -0.8, 0.0])
     t, sticks = play(participant, target, 6.0)
@@ -315,7 +327,7 @@ def test_params_make_new_participants():
 def test_presets_span_the_population():
     cover = {name: p.reach.coverage() for name, p in PRESETS.items()}
     assert cover["full"] > 0.99
-    assert cover["limited"] < 0.6
+    assert cover["severe"] < cover["limited"] < 0.8
     biased = PRESETS["twist_biased"].reach
     assert biased.twist_minus < 0.75 * biased.twist_plus
     assert PRESETS["tremor"].tremor_amplitude > 0 and PRESETS["spasm"].spasm_rate > 0

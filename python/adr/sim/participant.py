@@ -41,6 +41,8 @@ GATES = ("square", "circle")
 # Gain estimates outside this range mean the estimate is confused (e.g. the runtime's guard held
 # the dot while the stick moved), not that the map has such a gain.
 _GAIN_RANGE = (0.25, 6.0)
+# Span (s) over which dot motion is compared with stick motion to learn the display gain.
+_GAIN_SPAN = 0.5
 
 
 @dataclass(frozen=True)
@@ -189,6 +191,10 @@ class ParticipantParams:
         gain: x–y feedback gain (1/s): stick speed per unit of displayed error, after dividing by
             the learned display gain. ``twist_gain`` the same for twist.
         delay: visual reaction delay (s): the controller acts on what it saw this long ago.
+        aim: how close to the target is close enough (display units, x–y and twist alike): the
+            controller corrects only the error beyond it, so it holds still on the target
+            instead of chasing its own delayed corrections (people aim at a target, not its
+            exact centre).
         max_speed: x–y stick speed limit (units/s); ``max_twist_speed`` for twist.
         adaptation: time constant (s) of the learned display gain; None keeps it at 1 (a
             participant who does not adapt to a map's gain).
@@ -211,6 +217,7 @@ class ParticipantParams:
     gain: float = 4.0
     twist_gain: float = 4.0
     delay: float = 0.15
+    aim: float = 0.03
     max_speed: float = 1.6
     max_twist_speed: float = 1.6
     adaptation: float | None = 0.5
@@ -233,7 +240,7 @@ class ParticipantParams:
         for name in positive:
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
-        nonneg = ("delay", "motor_noise", "noise_floor", "tremor_hz", "tremor_amplitude",
+        nonneg = ("delay", "aim", "motor_noise", "noise_floor", "tremor_hz", "tremor_amplitude",
                   "tremor_twist", "rest_tremor", "spasm_rate", "spasm_amplitude")
         for name in nonneg:
             if not getattr(self, name) >= 0.0:
@@ -300,8 +307,10 @@ class SimulatedParticipant(_ContextSource):
     Each tick, ``observe(t, target, shown)`` tells it what is on screen and ``read()`` returns
     ``(t, u)``: ``t`` the time of the latest observation (or the previous ``t`` plus
     ``1 / params.rate`` when nothing was observed since the last read) and ``u`` the stick,
-    shape (3,), always within :attr:`ParticipantParams.reach`. A ``t`` that is not after the
-    previous read's returns the previous sample again (call :meth:`reset` to start a new clock).
+    shape (3,), always within :attr:`ParticipantParams.reach`. Observing the same ``t`` again
+    replaces that view and ``read()`` returns the same sample. A ``t`` earlier than the last one
+    is a new clock (the task starts each phase's clock at 0): the person carries on from where
+    they were, one tick later.
     """
 
     def __init__(self, params: ParticipantParams, seed: int = 0) -> None:
@@ -326,12 +335,17 @@ class SimulatedParticipant(_ContextSource):
         self._normals: list[list[float]] = []
         self._uniforms: list[list[float]] = []
         self._draw = _BLOCK
+        # Internal time runs on across clock restarts: caller's t + _offset.
         self._t: float | None = None
+        self._offset = 0.0
         self._pending_t: float | None = None
+        self._caller_t = 0.0  # the caller's clock, returned as is (no round trip via _offset)
+        self._pending_caller_t = 0.0
         self._closed = False
         self._intended = (0.0, 0.0, 0.0)
         self._stick = (0.0, 0.0, 0.0)
         self._seen: deque[_Seen] = deque()
+        self._past: deque[_Seen] = deque()  # views already acted on, for learning the gain
         # Running sums for the display gain (dot motion per stick motion), x–y and twist.
         self._gain_num = [0.0, 0.0]
         self._gain_den = [0.0, 0.0]
@@ -356,7 +370,10 @@ class SimulatedParticipant(_ContextSource):
         """What is on screen at time ``t``: the target (None when there is none) and the dot."""
         if self._closed:
             return
-        tt = float(t)
+        tt = float(t) + self._offset
+        if self._t is not None and tt < self._t - 1e-9:
+            self._offset += self._t - tt + 1.0 / self._params.rate
+            tt = float(t) + self._offset
         tgt = None if target is None else _triple(target)
         dot = _triple(shown)
         if not _finite(dot):
@@ -367,21 +384,24 @@ class SimulatedParticipant(_ContextSource):
             self._seen.pop()  # a repeated time replaces the earlier view of it
         self._seen.append(_Seen(tt, tgt, dot, self._stick))
         self._pending_t = tt
+        self._pending_caller_t = float(t)
 
     def read(self) -> tuple[float, NDArray[np.float64] | None]:
         """Advance the body to the latest observed time and return ``(t, u)``."""
         if self._closed:
-            return (self._t if self._t is not None else 0.0), None
+            return self._caller_t, None
         p = self._params
         if self._pending_t is not None:
-            t = self._pending_t
+            t, caller_t = self._pending_t, self._pending_caller_t
+        elif self._t is None:
+            t = caller_t = 0.0
         else:
-            t = 0.0 if self._t is None else self._t + 1.0 / p.rate
+            t, caller_t = self._t + 1.0 / p.rate, self._caller_t + 1.0 / p.rate
         self._pending_t = None
         dt = 0.0 if self._t is None else t - self._t
         if self._t is not None and dt <= 0.0:
-            return self._t, np.array(self._stick)
-        self._t = t
+            return self._caller_t, np.array(self._stick)
+        self._t, self._caller_t = t, caller_t
 
         seen = self._catch_up(t - p.delay)
         if self._draw == _BLOCK:
@@ -406,7 +426,7 @@ class SimulatedParticipant(_ContextSource):
         tx, ty, tz = self._tremor(t)
         ox, oy, oz = self._spasm_offset
         self._stick = p.reach.project_point(ix + tx + ox, iy + ty + oy, iz + tz + oz)
-        return t, np.array(self._stick)
+        return caller_t, np.array(self._stick)
 
     def close(self) -> None:
         """Stop: later reads return no sample."""
@@ -418,24 +438,35 @@ class SimulatedParticipant(_ContextSource):
     # -- the controller ------------------------------------------------------------------
 
     def _catch_up(self, horizon: float) -> _Seen | None:
-        """Drop views older than ``horizon``, learning the display gain from each step seen."""
+        """The latest view at or before ``horizon``; each view that becomes visible teaches the
+        display gain."""
         seen = self._seen
         while len(seen) >= 2 and seen[1].t <= horizon + 1e-12:
-            before = seen.popleft()
-            self._learn_gain(before, seen[0])
+            self._past.append(seen.popleft())
+            self._learn_gain(seen[0])
         if seen and seen[0].t <= horizon + 1e-12:
             return seen[0]
         return None
 
-    def _learn_gain(self, a: _Seen, b: _Seen) -> None:
+    def _learn_gain(self, b: _Seen) -> None:
         tau = self._params.adaptation
         if tau is None:
             return
+        # Compare motion over a span longer than any display lag (a smoothing runtime delays
+        # the dot): over single ticks a lagging dot looks like a weak gain, and a controller
+        # believing that would push harder and oscillate.
+        past = self._past
+        while len(past) >= 2 and b.t - past[1].t >= _GAIN_SPAN:
+            past.popleft()
+        a = past[0]
+        if b.t - a.t < _GAIN_SPAN - 1e-9:
+            return
+        dt = b.t - self._past[-1].t
         (sx0, sy0, sz0), (sx1, sy1, sz1) = a.shown, b.shown
         (ux0, uy0, uz0), (ux1, uy1, uz1) = a.stick, b.stick
         dsx, dsy, dsz = sx1 - sx0, sy1 - sy0, sz1 - sz0
         dux, duy, duz = ux1 - ux0, uy1 - uy0, uz1 - uz0
-        lam = min(1.0, (b.t - a.t) / tau)
+        lam = min(1.0, dt / tau)
         # A least-squares slope of dot motion on stick motion with exponential forgetting: when
         # the stick is still both sums shrink together and the estimate keeps its value.
         num = (dsx * dux + dsy * duy, dsz * duz)
@@ -453,6 +484,10 @@ class SimulatedParticipant(_ContextSource):
         assert seen.target is not None
         (tx, ty, tz), (sx, sy, sz) = seen.target, seen.shown
         ex, ey, ez = tx - sx, ty - sy, tz - sz
+        exy = math.hypot(ex, ey)
+        shrink = max(exy - p.aim, 0.0) / exy if exy > 0.0 else 0.0
+        ex, ey = ex * shrink, ey * shrink
+        ez = math.copysign(max(abs(ez) - p.aim, 0.0), ez)
         vx = p.gain * ex / self._gain[0]
         vy = p.gain * ey / self._gain[0]
         vz = p.twist_gain * ez / self._gain[1]

@@ -3,12 +3,15 @@
 The paper's six participants fell into a few kinds: near-full reach with little to gain (S1–S3),
 reach limited unevenly across directions (S6), twist stronger to one side than the other (S4),
 and movement disturbed by tremor or spasms (what ADR_s's smoothing is for). Each preset is one
-of those kinds; none is fitted to a real person.
+of those kinds; none is fitted to a real person. "severe" goes past the paper's population
+(about a third of the targets within reach), "nonconvex" past its method (a reach with a dent,
+which a convex hull fills in).
 
 | preset         | x–y reach                          | twist (Z-, Z+) | disturbance              |
 |----------------|------------------------------------|----------------|--------------------------|
 | "full"         | the whole square gate              | 0.95, 0.95     | mild noise               |
-| "limited"      | 0.65–0.9, uneven, shrinks w/ twist | 0.75, 0.80     | noise, slow              |
+| "limited"      | 0.8–1.2, uneven, shrinks w/ twist  | 0.85, 0.90     | noise                    |
+| "severe"       | 0.65–0.9, uneven, shrinks w/ twist | 0.75, 0.80     | noise, slow              |
 | "twist_biased" | near full                          | 0.60, 0.90     | noise                    |
 | "tremor"       | near full                          | 0.85, 0.85     | 5 Hz tremor              |
 | "nonconvex"    | 0.8–0.95, a notch up-left to 0.4   | 0.80, 0.80     | noise                    |
@@ -32,6 +35,15 @@ PRESETS: dict[str, ParticipantParams] = {
     ),
     "limited": ParticipantParams(
         name="limited",
+        reach=ReachRegion(
+            radius=(1.0, 0.12, -0.1, 0.04, 0.0),
+            twist_minus=0.85, twist_plus=0.9, twist_shrink=0.15,
+        ),
+        gain=3.2, twist_gain=3.2, delay=0.18, max_speed=1.1, max_twist_speed=1.1,
+        motor_noise=0.2,
+    ),
+    "severe": ParticipantParams(
+        name="severe",
         reach=ReachRegion(
             radius=(0.78, 0.1, -0.05, 0.03, 0.0),
             twist_minus=0.75, twist_plus=0.8, twist_shrink=0.25,
