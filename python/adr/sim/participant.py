@@ -351,6 +351,7 @@ class SimulatedParticipant(_ContextSource):
         self._gain_den = [0.0, 0.0]
         self._gain = [1.0, 1.0]
         self._engaged = False
+        self._at_edge = False  # the intended position is pressed against the reach's edge
         self._spasm_left = 0.0
         self._spasm_next_jerk = 0.0
         self._spasm_offset = (0.0, 0.0, 0.0)
@@ -416,10 +417,13 @@ class SimulatedParticipant(_ContextSource):
             self._engaged = False
             k = math.exp(-dt / p.release_time)
             ix, iy, iz = ix * k, iy * k, iz * k
+            self._at_edge = False
         else:
             self._engaged = True
             vx, vy, vz = self._velocity(seen, normals)
-            ix, iy, iz = p.reach.project_point(ix + vx * dt, iy + vy * dt, iz + vz * dt)
+            nx, ny = ix + vx * dt, iy + vy * dt
+            ix, iy, iz = p.reach.project_point(nx, ny, iz + vz * dt)
+            self._at_edge = ix != nx or iy != ny
         self._intended = (ix, iy, iz)
 
         self._spasm(dt, uniforms, normals)
@@ -503,13 +507,13 @@ class SimulatedParticipant(_ContextSource):
         return vx + sxy * normals[0], vy + sxy * normals[1], vz + sz * normals[2]
 
     def _moving_part(self, vx: float, vy: float) -> tuple[float, float]:
-        ix, iy, iz = self._intended
+        if not self._at_edge:
+            return vx, vy
+        ix, iy, _ = self._intended
         rho = math.hypot(ix, iy)
         if rho == 0.0:
             return vx, vy
         cx, cy = ix / rho, iy / rho
-        if rho < self._params.reach.limit(cx, cy, iz) - 1e-9:
-            return vx, vy
         out = vx * cx + vy * cy
         if out <= 0.0:
             return vx, vy

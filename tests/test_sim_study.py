@@ -1,0 +1,71 @@
+"""Whole simulated studies: planning, parallel runs with progress, the demo, the commands."""
+
+from __future__ import annotations
+
+import pytest
+
+pytest.importorskip("adr.task", reason="the task is not installed")
+
+from adr.analysis import load_study  # noqa: E402
+from adr.sim.cli import main  # noqa: E402
+from adr.sim.study import DEMO_PRESETS, demo, plan, simulate  # noqa: E402
+
+TINY = {"targets": 3, "training_targets": 1, "timeout": 4.0}
+
+
+def test_plan_names_seeds_and_folders(tmp_path):
+    planned = plan(["full", "tremor", "full"], tmp_path, seed=10)
+    assert [p.participant for p in planned] == ["full", "tremor", "full-2"]
+    assert [p.seed for p in planned] == [10, 11, 12]
+    assert planned[2].folder == tmp_path / "full-2"
+
+
+def test_plan_refuses_unknown_presets_naming_the_known_ones(tmp_path):
+    with pytest.raises(ValueError, match="'athlete'.*choose from full"):
+        plan(["full", "athlete"], tmp_path)
+    with pytest.raises(ValueError, match="no participants"):
+        plan([], tmp_path)
+
+
+def test_bad_options_fail_before_anything_runs(tmp_path):
+    with pytest.raises(ValueError, match="timeout"):
+        simulate(["full"], tmp_path / "x", options={"timeout": -1.0})
+    with pytest.raises(ValueError, match="participant"):
+        simulate(["full"], tmp_path / "x", options={"participant": "me"})
+    assert not (tmp_path / "x" / "full").exists()
+
+
+def test_parallel_participants_each_run_the_whole_protocol(tmp_path):
+    lines = []
+    results = simulate(["full", "severe"], tmp_path, jobs=2, options=TINY,
+                       progress=lines.append)
+    for r in results:
+        assert r.error is None
+        assert r.phases == {"training": "done", "baseline": "done", "ADR": "done",
+                            "ADR_s": "done"}
+        study = load_study(r.planned.folder)
+        assert study.remap is not None and study.n_trials == 9
+    assert lines and "100%" in lines[-1] and "2/2 participants" in lines[-1]
+
+
+def test_demo_simulates_six_and_reports(tmp_path):
+    d = demo(tmp_path, jobs=2, options=TINY)
+    assert [r.planned.preset for r in d.results] == list(DEMO_PRESETS)
+    assert len(set(DEMO_PRESETS)) == 6
+    assert d.report.html.is_file()
+    assert {pa.participant for pa in d.report.analyses} == set(DEMO_PRESETS)
+
+
+def test_simulate_command(tmp_path, capsys):
+    code = main(["simulate", "--participants", "full", "--out", str(tmp_path), "--jobs", "1",
+                 "--targets", "2", "--training-targets", "1", "--timeout", "4"])
+    assert code == 0
+    out = capsys.readouterr().out
+    assert "full" in out and "adr analyze" in out
+    assert (tmp_path / "full" / "trials.csv").is_file()
+
+
+def test_simulate_command_lists_presets_for_a_wrong_name(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        main(["simulate", "--participants", "nobody", "--out", str(tmp_path)])
+    assert "choose from full" in capsys.readouterr().err
