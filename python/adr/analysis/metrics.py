@@ -374,13 +374,16 @@ def analyse_study(study: Study, *, outcome: str = "completed") -> ParticipantAna
             continue
         cmp = compare_targets(pa.targets[REFERENCE], pa.targets[cond], cond)
         if not cmp:
-            pa.note(cond, "no target was presented in both ¬ADR and this condition")
-            continue
-        pa.comparisons[cond] = cmp
-        pa.tallies[cond] = tally(cmp, who, cond)
-        pa.paths[cond] = path_change(cmp, who, cond)
-        if pa.paths[cond].n == 0:
-            pa.note(cond, "no target was reached in both conditions: no path length change")
+            pa.note(cond, "no target was presented in both ¬ADR and this condition: no "
+                          "colours or path length change")
+        else:
+            pa.comparisons[cond] = cmp
+            pa.tallies[cond] = tally(cmp, who, cond)
+            pa.paths[cond] = path_change(cmp, who, cond)
+            if pa.paths[cond].n == 0:
+                pa.note(cond, "no target was reached in both conditions: no path length "
+                              "change")
+        # The times compare trials, not targets: they need no target in common.
         test = time_test(ref_times, times_to_first_reach(study.trials, cond), who, cond)
         if test is None:
             pa.note(cond, f"time-to-first-reach t-test undefined (needs at least 2 reaching "
