@@ -55,6 +55,8 @@ impl Default for Options {
 /// sensibly, which is a typo rather than a wish.
 pub const MAX_RESOLUTION: usize = 4096;
 pub const MAX_Z_BINS: usize = 256;
+/// Largest table in cells (z_bins × resolution²): 256 MiB of values.
+pub const MAX_TABLE_CELLS: usize = 1 << 24;
 
 /// Area below which a hull counts as degenerate.
 pub const MIN_HULL_AREA: f64 = 1e-6;
@@ -87,6 +89,13 @@ impl Options {
         })?;
         check((1..=MAX_Z_BINS).contains(&self.z_bins), || {
             format!("z_bins must be between 1 and {MAX_Z_BINS}, got {}", self.z_bins)
+        })?;
+        let cells = self.z_bins * self.resolution * self.resolution;
+        check(cells <= MAX_TABLE_CELLS, || {
+            format!(
+                "the tables would hold {cells} cells (z_bins {} x resolution {}^2); at most {MAX_TABLE_CELLS}",
+                self.z_bins, self.resolution
+            )
         })?;
         unit("deadzone", self.deadzone)?;
         unit("anti_deadzone", self.anti_deadzone)?;
@@ -412,6 +421,7 @@ mod tests {
             Options { blend: 1.5, ..Options::default() },
             Options { gamma: 0.0, ..Options::default() },
             Options { deadzone: 1.0, ..Options::default() },
+            Options { resolution: 4096, z_bins: 256, ..Options::default() },
         ];
         for o in bad {
             assert!(o.validate().is_err(), "{o:?}");

@@ -39,6 +39,17 @@ pub struct Curve {
     pub anti_deadzone: f64,
 }
 
+/// |u|: the fast form where it is exact enough, hypot where the squares would underflow.
+#[inline]
+fn radius(u: P2) -> f64 {
+    let r2 = u[0] * u[0] + u[1] * u[1];
+    if r2 > 1e-300 {
+        r2.sqrt()
+    } else {
+        u[0].hypot(u[1])
+    }
+}
+
 /// The direction-only part of φ at one input: shared by every bin.
 #[derive(Clone, Copy, Debug)]
 pub struct Ray {
@@ -52,7 +63,7 @@ impl Curve {
     /// The ray through u (already clipped to [-1, 1]²); None inside the deadzone or at 0.
     #[inline]
     pub fn ray(&self, u: P2) -> Option<Ray> {
-        let r = (u[0] * u[0] + u[1] * u[1]).sqrt();
+        let r = radius(u);
         if r == 0.0 || r <= self.deadzone {
             return None;
         }
@@ -244,7 +255,7 @@ impl MapModel {
         }
         let c = [u[0].clamp(-1.0, 1.0), u[1].clamp(-1.0, 1.0), u[2].clamp(-1.0, 1.0)];
         let xy = [c[0], c[1]];
-        let r = (xy[0] * xy[0] + xy[1] * xy[1]).sqrt();
+        let r = radius(xy);
         let out_xy = if r == 0.0 || r <= self.curve.deadzone {
             [0.0, 0.0]
         } else {

@@ -272,3 +272,10 @@ def test_three_column_input_is_refused_by_a_two_axis_map():
     remap = adr.build_map(xyz, t, resolution=8)
     with pytest.raises(ValueError, match=r"shape \(2,\) or \(n, 2\)"):
         remap(np.zeros(3))
+
+
+def test_tables_too_large_to_allocate_are_refused_before_any_work(recording):
+    # 4096^2 x 256 cells would be 68 GB: refused by its size, not by the allocator aborting.
+    xyz, t = recording
+    message = refused(adr.build_map, xyz, t, match="cells", resolution=4096, z_bins=256)
+    assert "4096" in message and "256" in message
