@@ -88,7 +88,9 @@ def target_effects_figure(pa: ParticipantAnalysis) -> Figure | None:
     rows = [(c, kind) for c in conds for kind in ("colour", "path", "raw")]
     changes = [v for c in conds for cmp in pa.comparisons[c]
                for v in (cmp.path_change, cmp.raw_path_change) if math.isfinite(v)]
-    vmax = max([abs(v) for v in changes] + [1e-6])
+    # A robust scale: one trial that wandered for its whole time limit would wash out the rest.
+    vmax = float(np.percentile(np.abs(changes), 95)) if changes else 0.0
+    vmax = max(vmax, 1e-6)
     norm = TwoSlopeNorm(vcenter=0.0, vmin=-vmax, vmax=vmax)
     label = {"colour": "reaching", "path": "Δ delivered\npath", "raw": "Δ raw path"}
     width = 5 * _BLOCK - 1
@@ -106,7 +108,8 @@ def target_effects_figure(pa: ParticipantAnalysis) -> Figure | None:
                 img[i, j] = _rgb(COLOUR_HEX[cmp.colour])
             else:
                 v = cmp.path_change if kind == "path" else cmp.raw_path_change
-                img[i, j] = _CHANGE_CMAP(norm(v))[:3] if math.isfinite(v) else (0.0, 0.0, 0.0)
+                img[i, j] = (_CHANGE_CMAP(norm(min(max(v, -vmax), vmax)))[:3]
+                             if math.isfinite(v) else (0.0, 0.0, 0.0))
         ax = axes[r]
         ax.imshow(img, origin="lower", interpolation="nearest", aspect="equal")
         for tid in sorted(missing):
@@ -137,8 +140,9 @@ def target_effects_figure(pa: ParticipantAnalysis) -> Figure | None:
                loc="lower center", ncol=6, fontsize=7, frameon=False,
                bbox_to_anchor=(0.5, 0.0))
     cax = fig.add_axes((0.89, 0.2, 0.018, 0.6))
-    bar = fig.colorbar(ScalarMappable(norm=norm, cmap=_CHANGE_CMAP), cax=cax)
-    bar.set_label("path length change, remapped − ¬ADR", fontsize=7)
+    bar = fig.colorbar(ScalarMappable(norm=norm, cmap=_CHANGE_CMAP), cax=cax, extend="both")
+    bar.set_label("path length change, remapped − ¬ADR (control units; ends: 95th "
+                  "percentile of |change|)", fontsize=6)
     bar.ax.tick_params(labelsize=6)
     fig.suptitle(f"{pa.participant}: effect of remapping per target", fontsize=10)
     return fig
@@ -300,13 +304,16 @@ def reach_hulls_figure(remap: Any, samples: NDArray[np.float64] | None = None,
             pts = samples[inside]
             if len(pts) > 4000:  # enough to show the cloud; keeps the image small
                 pts = pts[np.linspace(0, len(pts) - 1, 4000).astype(int)]
-            ax.scatter(pts[:, 0], pts[:, 1], s=1, color="#999999", alpha=0.4, linewidths=0)
+            ax.scatter(pts[:, 0], pts[:, 1], s=3, color="#777777", alpha=0.3, linewidths=0,
+                       zorder=1)
         level = _gate_level(_apply(remap, grid_xy, zc), gate).reshape(n, n)
         cs = ax.contour(gx, gy, level, levels=[0.25, 0.5, 0.75, 0.995],
-                        colors=["#9ecae1", "#6baed6", "#3182bd", "#08519c"], linewidths=0.9)
+                        colors=["#9ecae1", "#6baed6", "#3182bd", "#08519c"], linewidths=0.9,
+                        linestyles=["solid", "solid", "solid", "dashed"], zorder=2)
         ax.clabel(cs, fmt=lambda v: f"{min(v, 1.0):.0%}", fontsize=5)
         hull = np.asarray(profile.bin_hulls[b] if b < len(profile.bin_hulls) else profile.hull)
-        ax.add_patch(Polygon(hull, closed=True, fill=False, edgecolor="#d62728", linewidth=1.2))
+        ax.add_patch(Polygon(hull, closed=True, fill=False, edgecolor="#d62728", linewidth=1.2,
+                             zorder=4))
         # Each ray: solid up to where the map first sends it to the gate, dotted beyond.
         solid, dotted = [], []
         for a in angles:
