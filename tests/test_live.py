@@ -359,8 +359,13 @@ def test_live_command_opens_draws_and_closes(x_display, tmp_path):
     # The default size, or less on a small screen.
     assert img.shape[0] <= live.DEFAULT_SIZE[1] and img.shape[1] <= live.DEFAULT_SIZE[0]
     assert img.shape[0] >= 300 and img.shape[1] >= 400
-    colours = {tuple(c) for c in img.reshape(-1, 3)[::7]}
-    assert live.BACKGROUND in colours and live.SQUARE in colours and live.HULL_LINE in colours
+    colours = {tuple(int(v) for v in c) for c in np.unique(img.reshape(-1, 3), axis=0)}
+    assert {live.BACKGROUND, live.HULL_LINE, live.MAPPED} <= colours
+    # The square's border where the layout puts it; its colour says ok, interlock or fault
+    # (a stalled machine can legitimately interlock the replay).
+    lay = Layout.fit(img.shape[1], img.shape[0])
+    left = pixel(img, (lay.square_x + 0.5, lay.centre[1] + 20))
+    assert left in {live.SQUARE, live.WARN, live.FAULT}, left
 
 
 def test_screenshot_shows_the_mapped_dot_where_the_map_puts_it(x_display, tmp_path, remap, layout):

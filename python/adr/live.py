@@ -688,6 +688,11 @@ class LiveWindow:
         self._limit = frames
         self._screenshot = Path(screenshot) if screenshot is not None else None
         pyglet = self._pyglet
+        # Draw once before the first sample: the first frame compiles shaders and renders
+        # glyphs, which can take longer than the guard's max_hold, and a gap that long after
+        # the first sample would (rightly) start the run interlocked.
+        self.show(self.session.view())
+        self.window.draw(0.0)
         pyglet.clock.schedule_interval(self.frame, 1.0 / self.rate)
         pyglet.app.run(interval=None)  # frame() draws, so each drawn frame is exactly one tick
         return self.frames
