@@ -223,7 +223,7 @@ def reach_profile_figure(profile: Any, title: str = "") -> Figure:
     reach = np.asarray(profile.reach) * gate
     closed = np.append(theta, theta[0])
     fig = Figure(figsize=(3.6, 3.8), layout="constrained")
-    ax = fig.add_subplot(projection="polar")
+    ax: Any = fig.add_subplot(projection="polar")  # a PolarAxes
     ax.plot(closed, np.append(gate, gate[0]), color="black", linewidth=1, label="gate")
     ax.fill(closed, np.append(reach, reach[0]), color="#1f77b4", alpha=0.35)
     ax.plot(closed, np.append(reach, reach[0]), color="#1f77b4", linewidth=1.5, label="reach")

@@ -490,7 +490,7 @@ def _html(analyses: Sequence[ParticipantAnalysis], problems: Sequence[Problem],
     import adr
 
     created = _dt.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M")
-    fig_of = {}
+    fig_of: dict[str, list[Figure]] = {}
     for f in figures:
         fig_of.setdefault(f.section, []).append(f)
     reached = ("completed: the dot held on the target for the whole hold time"
