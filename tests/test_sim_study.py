@@ -4,11 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-pytest.importorskip("adr.task", reason="the task is not installed")
-
-from adr.analysis import load_study  # noqa: E402
-from adr.sim.cli import main  # noqa: E402
-from adr.sim.study import DEMO_PRESETS, demo, plan, simulate  # noqa: E402
+from adr.analysis import load_study
+from adr.sim.cli import main
+from adr.sim.study import DEMO_PRESETS, demo, plan, simulate
 
 TINY = {"targets": 3, "training_targets": 1, "timeout": 4.0}
 

@@ -10,10 +10,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-task = pytest.importorskip("adr.task", reason="the task is not installed")
-
-from adr.analysis import analyze, load_study  # noqa: E402
-from adr.sim import make_participant  # noqa: E402
+from adr import task
+from adr.analysis import analyze, load_study
+from adr.sim import make_participant
 
 TARGETS = 40
 

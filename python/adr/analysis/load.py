@@ -22,6 +22,10 @@ from typing import Any, Iterable
 import numpy as np
 from numpy.typing import NDArray
 
+# The layout is the task's: its own names, so the two cannot drift apart.
+from adr.task.logs import CONDITION_OF_PHASE, TICK_COLUMNS, TRIAL_COLUMNS
+from adr.task.targets import N_TARGETS
+
 __all__ = [
     "ANALYSED_PHASES",
     "CONDITION_OF_PHASE",
@@ -33,21 +37,9 @@ __all__ = [
     "load_study",
 ]
 
-#: The condition each phase runs under.
-CONDITION_OF_PHASE: dict[str, str] = {
-    "training": "noADR", "baseline": "noADR", "ADR": "ADR", "ADR_s": "ADR_s",
-}
 #: Phases the analysis uses (training is practice).
 ANALYSED_PHASES: tuple[str, ...] = ("baseline", "ADR", "ADR_s")
 
-_KEYS = ("participant", "phase", "condition", "trial", "target_id",
-         "target_x", "target_y", "target_z")
-TRIAL_COLUMNS: tuple[str, ...] = _KEYS + (
-    "completed", "time_to_first_reach", "time_to_complete", "path_length", "raw_path_length")
-TICK_COLUMNS: tuple[str, ...] = _KEYS + (
-    "t", "raw_x", "raw_y", "raw_z", "cmd_x", "cmd_y", "cmd_z", "state", "fault")
-
-N_TARGETS = 125
 # At most this many row problems are listed per file; the rest are counted.
 _MAX_ROW_PROBLEMS = 5
 

@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 from scipy import stats
 
 from adr.analysis.load import Problem, Study
+from adr.task.targets import LEVELS as _TASK_LEVELS
 
 __all__ = [
     "COLOURS",
@@ -58,8 +59,8 @@ REFERENCE = "noADR"
 REMAPPED: tuple[str, ...] = ("ADR", "ADR_s")
 COLOURS: tuple[str, ...] = ("green", "blue", "red", "gray")
 OUTCOMES: tuple[str, ...] = ("completed", "reached")
-#: Target grid levels per axis; target_id = 25 iz + 5 iy + ix.
-LEVELS: tuple[float, ...] = (-0.8, -0.4, 0.0, 0.4, 0.8)
+#: Target grid levels per axis (the task's); target_id = 25 iz + 5 iy + ix.
+LEVELS: tuple[float, ...] = tuple(float(v) for v in _TASK_LEVELS)
 
 
 def target_levels(target_id: int) -> tuple[int, int, int]:
