@@ -13,7 +13,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from adr.analysis import analyze, tally_table_text
+from adr.analysis.report import analyze, tally_table_text
 from adr.analysis.cli import add_command, main
 from test_analysis_studydir import write_study
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from adr.analysis import load_study
+from adr.analysis.load import load_study
 from adr.sim.cli import main
 from adr.sim.study import DEMO_PRESETS, demo, plan, simulate
 

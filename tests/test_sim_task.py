@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from adr import task
-from adr.analysis import analyze, load_study
+from adr.analysis.load import load_study
+from adr.analysis.report import analyze
 from adr.sim import make_participant
 
 TARGETS = 40

@@ -56,6 +56,7 @@ def _add_build(sub: argparse._SubParsersAction) -> None:
 def parser() -> argparse.ArgumentParser:
     from adr import live
     from adr.analysis import cli as analysis_cli
+    from adr.sim import cli as sim_cli
     from adr.task import cli as task_cli
 
     ap = argparse.ArgumentParser(prog="adr", description="Fit a joystick to the person who uses it.")
@@ -64,6 +65,7 @@ def parser() -> argparse.ArgumentParser:
     live.add_command(sub)
     task_cli.add_command(sub)
     analysis_cli.add_command(sub)
+    sim_cli.add_commands(sub)
     return ap
 
 

@@ -25,7 +25,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import stats
 
 from adr.analysis.load import Problem, Study
 from adr.task.targets import LEVELS as _TASK_LEVELS
@@ -316,6 +315,8 @@ def time_test(reference: NDArray[np.float64], other: NDArray[np.float64], partic
         return None
     if np.ptp(reference) == 0.0 and np.ptp(other) == 0.0:
         return None
+    from scipy import stats  # SciPy loads only when a test is run, not for the command line
+
     res = stats.ttest_ind(other, reference, equal_var=False)
     return TimeTest(participant, condition, float(res.statistic), float(res.pvalue),
                     float(res.df), int(reference.size), int(other.size))

@@ -99,7 +99,7 @@ def run_simulate(args: argparse.Namespace) -> int:
 
 def run_demo(args: argparse.Namespace) -> int:
     """Run ``adr demo``; 0 when every participant finished and the report was written."""
-    from adr.analysis import tally_table_text
+    from adr.analysis.report import tally_table_text
     from adr.sim.study import demo
 
     d = demo(args.out, jobs=args.jobs, seed=args.seed, options=_options(args), progress=True)

@@ -224,7 +224,7 @@ def demo(
         jobs: processes (default: the number of CPUs).
         seed, options, progress: as for :func:`simulate`.
     """
-    from adr.analysis import analyze
+    from adr.analysis.report import analyze
 
     jobs = jobs or os.cpu_count() or 1
     root = Path(out)
