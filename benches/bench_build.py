@@ -18,6 +18,7 @@ import platform
 import statistics
 import sys
 import time
+from functools import partial
 from typing import Any, Callable
 
 import numpy as np
@@ -58,7 +59,7 @@ def timed(fn: Callable[[], Any], cpu: list[float] | None = None) -> float:
 
 def compare_builds(xyz: np.ndarray, t: np.ndarray, m: int, rounds: int, with_reference: bool) -> dict[str, Any]:
     """Interleaved rounds: one reference call, then Rust calls for at least as long (≥ 3)."""
-    options = dict(resolution=m, z_bins=Z_BINS)
+    options: dict[str, Any] = {"resolution": m, "z_bins": Z_BINS}
     rust = lambda: adr.build_map(xyz, t, **options)  # noqa: E731
     core = lambda: _core.build_map(xyz, t, options)  # noqa: E731
     ref = lambda: reference.build_map(xyz, t, **options)  # noqa: E731
@@ -87,14 +88,21 @@ def compare_builds(xyz: np.ndarray, t: np.ndarray, m: int, rounds: int, with_ref
 
 
 def lookup_rates(xyz: np.ndarray, t: np.ndarray, n: int, repeats: int) -> dict[str, Any]:
-    """Samples/s of one batch call on n inputs uniform over U, per lookup mode (160×160×5)."""
+    """Samples/s of one batch call on n inputs uniform over U, per lookup mode (160×160×5), and of
+    a plain copy of the input (what any array-in, array-out call pays for memory)."""
     u = np.random.default_rng(SEED).uniform(-1.0, 1.0, (n, 3))
     out: dict[str, Any] = {"n": n}
+    calls: dict[str, Callable[[], Any]] = {"copy": u.copy}
     for mode in ("nearest", "bilinear", "exact"):
-        remap = adr.build_map(xyz, t, lookup=mode)
-        remap(u)
-        times = [timed(lambda: remap(u)) for _ in range(repeats)]
-        out[mode] = {"times": times, "median": statistics.median(times), "rate": n / statistics.median(times)}
+        calls[mode] = partial(adr.build_map(xyz, t, lookup=mode), u)
+    for name, call in calls.items():
+        call()
+        cpu: list[float] = []
+        times = [timed(call, cpu) for _ in range(repeats)]
+        wall = statistics.median(times)
+        out[name] = {
+            "times": times, "cpu": cpu, "median": wall, "rate": n / wall, "cpu_rate": n / statistics.median(cpu),
+        }
     return out
 
 
@@ -125,6 +133,10 @@ def ms(s: float | None) -> str:
     return f"{s * 1e3:.2f} ms" if s < 0.1 else f"{s * 1e3:.0f} ms" if s < 1 else f"{s:.2f} s"
 
 
+def rate(r: dict[str, Any]) -> str:
+    return f"{r['rate'] / 1e6:.1f} M/s ({r['cpu_rate'] / 1e6:.1f} M/s CPU)"
+
+
 def ok(met: bool) -> str:
     return "yes" if met else "**no**"
 
@@ -134,8 +146,10 @@ def report(r: dict[str, Any]) -> str:
     main = next(b for b in builds if b["n"] == 50_000 and b["resolution"] == 160)
     res_series = sorted((b for b in builds if b["n"] == 50_000), key=lambda b: b["cells"])
     top, below = res_series[-1], res_series[-2]
-    exponent = np.log(top["rust_median"] / below["rust_median"]) / np.log(top["cells"] / below["cells"])
-    marginal = (top["rust_median"] - below["rust_median"]) / (top["cells"] - below["cells"])
+    # Growth judged on CPU time, which load from other processes does not inflate.
+    exponent = np.log(top["rust_cpu_median"] / below["rust_cpu_median"]) / np.log(top["cells"] / below["cells"])
+    wall_exponent = np.log(top["rust_median"] / below["rust_median"]) / np.log(top["cells"] / below["cells"])
+    marginal = (top["rust_cpu_median"] - below["rust_cpu_median"]) / (top["cells"] - below["cells"])
     lk, call_a, call_l = r["lookup"], r["call_array"]["median"], r["call_list"]["median"]
     lines = [
         f"Machine: {r['machine']} (shared; medians, ratios from interleaved calls in one run). "
@@ -147,24 +161,31 @@ def report(r: dict[str, Any]) -> str:
         f"({ms(main['rust_cpu_median'])} CPU) | ≤ 5 ms | {ok(main['rust_median'] <= TARGET_BUILD_S)} |",
         f"| speed-up over `adr.reference` (same data, same run) | {main['ratio']:.1f}× "
         f"({ms(main['reference_median'])}) | ≥ 50× | {ok(main['ratio'] >= TARGET_SPEEDUP)} |",
-        f"| batch lookup, nearest ({lk['n'] // 1000}k samples) | {lk['nearest']['rate'] / 1e6:.1f} M/s | ≥ 50 M/s "
+        f"| batch lookup, nearest ({lk['n']:,} samples; wall, and per CPU second) | {rate(lk['nearest'])} | ≥ 50 M/s "
         f"| {ok(lk['nearest']['rate'] >= TARGET_NEAREST)} |",
-        f"| batch lookup, bilinear | {lk['bilinear']['rate'] / 1e6:.1f} M/s | — | |",
-        f"| batch lookup, exact | {lk['exact']['rate'] / 1e6:.1f} M/s | ≥ 10 M/s | {ok(lk['exact']['rate'] >= TARGET_EXACT)} |",
-        f"| one `remap(u)` call, u a (3,) float64 array | {call_a * 1e6:.2f} µs | ≤ 2 µs | {ok(call_a <= TARGET_CALL_S)} |",
-        f"| one `remap(u)` call, u a list of 3 floats | {call_l * 1e6:.2f} µs | ≤ 2 µs | {ok(call_l <= TARGET_CALL_S)} |",
-        f"| build growth in cells, {below['resolution']}² → {top['resolution']}² | exponent {exponent:.2f}, "
-        f"{marginal * 1e9:.1f} ns per added cell | linear (≤ {LINEAR_EXPONENT}) | {ok(exponent <= LINEAR_EXPONENT)} |",
+        f"| batch lookup, bilinear | {rate(lk['bilinear'])} | — | |",
+        f"| batch lookup, exact | {rate(lk['exact'])} | ≥ 10 M/s | {ok(lk['exact']['rate'] >= TARGET_EXACT)} |",
+        f"| for scale: `u.copy()` of the same input | {rate(lk['copy'])} | — | |",
+        f"| one `remap(u)` call, u a (3,) float64 array | {call_a * 1e6:.2f} µs | ≤ 2 µs "
+        f"| {ok(call_a <= TARGET_CALL_S)} |",
+        f"| one `remap(u)` call, u a list of 3 floats | {call_l * 1e6:.2f} µs | ≤ 2 µs "
+        f"| {ok(call_l <= TARGET_CALL_S)} |",
+        f"| build growth in cells, {below['resolution']}² → {top['resolution']}² (CPU; wall) "
+        f"| exponent {exponent:.2f} "
+        f"({wall_exponent:.2f} wall), {marginal * 1e9:.1f} ns CPU per added cell | linear (≤ {LINEAR_EXPONENT}) "
+        f"| {ok(exponent <= LINEAR_EXPONENT)} |",
         "",
         "| samples | table | cells | adr | adr CPU | of which engine | adr.reference | ratio | adr per cell |",
         "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
     for b in builds:
         ratio = "—" if b["ratio"] is None else f"{b['ratio']:.1f}×"
+        # Per cell only along the resolution series (same samples), where it shows the growth.
+        per_cell = f"{b['rust_median'] / b['cells'] * 1e9:.1f} ns" if b["n"] == 50_000 else "—"
         lines.append(
             f"| {b['n']:,} | {b['resolution']}×{b['resolution']}×{Z_BINS} | {b['cells']:,} | {ms(b['rust_median'])} "
             f"| {ms(b['rust_cpu_median'])} "
-            f"| {ms(b['core_median'])} | {ms(b['reference_median'])} | {ratio} | {b['rust_median'] / b['cells'] * 1e9:.1f} ns |"
+            f"| {ms(b['core_median'])} | {ms(b['reference_median'])} | {ratio} | {per_cell} |"
         )
     if r["skipped"]:
         lines += ["", f"Reference skipped for {', '.join(r['skipped'])}: one call took over {REFERENCE_LIMIT_S:.0f} s."]
@@ -197,13 +218,16 @@ def main(argv: list[str] | None = None) -> None:
     for n, m in plan:
         series = "resolution" if n == 50_000 else "samples"
         xyz, t = data[n]
-        b = compare_builds(xyz, t, m, rounds if m * m * n <= 160 * 160 * 50_000 else max(2, rounds - 2), with_reference[series])
+        # Fewer rounds for the largest sizes, where one reference call takes seconds.
+        big = m * m * n > 160 * 160 * 50_000
+        b = compare_builds(xyz, t, m, max(2, rounds - 2) if big else rounds, with_reference[series])
         if b["reference"] and max(b["reference"]) > REFERENCE_LIMIT_S:
             with_reference[series] = False
         if not b["reference"]:
             skipped.append(f"{n:,} samples at {m}×{m}×{Z_BINS}")
         builds.append(b)
-        print(f"build n={n:>7,} m={m:>4}: adr {ms(b['rust_median'])}, reference {ms(b['reference_median'])}", file=sys.stderr)
+        progress = f"build n={n:>7,} m={m:>4}: adr {ms(b['rust_median'])}, reference {ms(b['reference_median'])}"
+        print(progress, file=sys.stderr)
 
     xyz, t = data[50_000]
     lookup = lookup_rates(xyz, t, lookup_n, 5 if args.quick else 15)

@@ -1,5 +1,7 @@
 //! Criterion benches of the plain-Rust engine (no Python): the whole build, each of its stages,
-//! the geometry it rests on, and batch lookups per mode.
+//! the geometry it rests on, and batch lookups per mode. After criterion's own report, `cargo
+//! bench` prints the medians of this run as a Markdown table, then a stage-by-stage breakdown of
+//! one build in wall and CPU time (`cargo bench -- breakdown` for the breakdown alone).
 //!
 //! Data: a seeded center-out recording at 60 Hz by a person whose reach is limited and
 //! asymmetric (the same model as `adr.example`), with a little sensor noise and one tremor burst.
@@ -10,7 +12,9 @@ use std::hint::black_box;
 use std::path::PathBuf;
 use std::time::{Duration, Instant, SystemTime};
 
-use adr::build::{build, map_from_hulls, Omission, Options, Profile, Samples};
+use adr::build::{
+    build, map_from_hulls, Omission, Options, Profile, Samples, SPEED_QUANTILE, VERTEX_SUPPORT_RADIUS,
+};
 use adr::hull::{convex_hull_ccw, P2};
 use adr::mapping::Bins;
 use adr::radial::Reach;
@@ -96,6 +100,10 @@ fn recording(n: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {
     (xyz, t)
 }
 
+fn unit(angle: f64) -> P2 {
+    [angle.cos(), angle.sin()]
+}
+
 fn samples(n: usize) -> Samples {
     let (xyz, t) = recording(n, SEED);
     Samples::new(&xyz, 3, Some(&t), RATE).expect("valid recording")
@@ -112,13 +120,17 @@ fn bench_build(c: &mut Criterion) {
             b.iter(|| Samples::new(black_box(&xyz), 3, Some(&t), RATE).unwrap())
         });
         let s = Samples::new(&xyz, 3, Some(&t), RATE).unwrap();
-        g.bench_with_input(BenchmarkId::new("build_160x160x5", n), &s, |b, s| b.iter(|| build(black_box(s), &o).unwrap()));
+        g.bench_with_input(BenchmarkId::new("build_160x160x5", n), &s, |b, s| {
+            b.iter(|| build(black_box(s), &o).unwrap())
+        });
     }
     let s = samples(50_000);
     for &m in &[40usize, 80, 160, 320, 640] {
         let o = Options { resolution: m, ..Options::default() };
         g.throughput(Throughput::Elements((m * m * o.z_bins) as u64));
-        g.bench_with_input(BenchmarkId::new("build_50k_cells", m), &o, |b, o| b.iter(|| build(black_box(&s), o).unwrap()));
+        g.bench_with_input(BenchmarkId::new("build_50k_cells", m), &o, |b, o| {
+            b.iter(|| build(black_box(&s), o).unwrap())
+        });
     }
     g.finish();
 }
@@ -135,11 +147,11 @@ fn bench_stages(c: &mut Criterion) {
     g.throughput(Throughput::Elements(s.len() as u64));
     g.bench_function("omission_50k", |b| b.iter(|| Omission::new(black_box(&s), &o)));
     g.bench_function("profile_50k", |b| b.iter(|| Profile::new(black_box(&s), &om, &o).unwrap()));
-    // Parts of the profile: vertex support (grid + counts) and the speed quantile.
+    // Parts of the profile, redone from public pieces: vertex support (grid + counts), hulls, speed bound.
     g.bench_function("profile_part_vertex_weights_pooled", |b| {
         b.iter(|| {
-            let grid = PointGrid::new(black_box(&kept), 0.05);
-            p.hull.iter().map(|&v| grid.count_within(v, 0.05)).sum::<usize>()
+            let grid = PointGrid::new(black_box(&kept), VERTEX_SUPPORT_RADIUS);
+            p.hull.iter().map(|&v| grid.count_within(v, VERTEX_SUPPORT_RADIUS)).sum::<usize>()
         })
     });
     // The per-bin hulls (each bin's kept points plus the origin) and the pooled hull over them.
@@ -158,15 +170,15 @@ fn bench_stages(c: &mut Criterion) {
         b.iter(|| {
             let mut n = 0;
             for (pts, h) in per_bin.iter().zip(&p.bin_hulls) {
-                let grid = PointGrid::new(black_box(&pts[1..]), 0.05);
-                n += h.iter().map(|&v| grid.count_within(v, 0.05)).sum::<usize>();
+                let grid = PointGrid::new(black_box(&pts[1..]), VERTEX_SUPPORT_RADIUS);
+                n += h.iter().map(|&v| grid.count_within(v, VERTEX_SUPPORT_RADIUS)).sum::<usize>();
             }
             n
         })
     });
     let speeds: Vec<f64> = kept.windows(2).map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]) * RATE).collect();
     g.bench_function("profile_part_speed_quantile", |b| {
-        b.iter_batched_ref(|| speeds.clone(), |v| quantile(v, 0.999), BatchSize::LargeInput)
+        b.iter_batched_ref(|| speeds.clone(), |v| quantile(v, SPEED_QUANTILE), BatchSize::LargeInput)
     });
     for &m in &[40usize, 160, 640] {
         let o = Options { resolution: m, ..Options::default() };
@@ -191,12 +203,14 @@ fn bench_geometry(c: &mut Criterion) {
     for &n in &[10_000usize, kept.len()] {
         let pts = &kept[kept.len() - n..];
         g.throughput(Throughput::Elements(n as u64));
-        g.bench_with_input(BenchmarkId::new("convex_hull_ccw", n), pts, |b, pts| b.iter(|| convex_hull_ccw(black_box(pts))));
+        g.bench_with_input(BenchmarkId::new("convex_hull_ccw", n), pts, |b, pts| {
+            b.iter(|| convex_hull_ccw(black_box(pts)))
+        });
     }
     let reach = Reach::from_hull(&p.hull);
     g.throughput(Throughput::Elements(1));
     g.bench_function("reach_from_hull", |b| b.iter(|| Reach::from_hull(black_box(&p.hull))));
-    let dirs: Vec<P2> = (0..1000).map(|k| [(TAU * k as f64 / 1000.0).cos(), (TAU * k as f64 / 1000.0).sin()]).collect();
+    let dirs: Vec<P2> = (0..1000).map(|k| unit(TAU * k as f64 / 1000.0)).collect();
     g.throughput(Throughput::Elements(dirs.len() as u64));
     g.bench_function("reach_distance_x1000", |b| {
         b.iter(|| dirs.iter().map(|&d| reach.distance(black_box(d))).sum::<f64>())
@@ -226,7 +240,10 @@ fn bench_lookup(c: &mut Criterion) {
 }
 
 fn config() -> Criterion {
-    Criterion::default().sample_size(20).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2))
+    Criterion::default()
+        .sample_size(20)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2))
 }
 
 criterion_group! {
@@ -266,11 +283,12 @@ fn print_medians(since: SystemTime) {
                 stack.push(path);
                 continue;
             }
-            if !path.ends_with("new/estimates.json") || e.metadata().and_then(|m| m.modified()).map_or(true, |t| t < since) {
+            let fresh = e.metadata().and_then(|m| m.modified()).is_ok_and(|t| t >= since);
+            if !path.ends_with("new/estimates.json") || !fresh {
                 continue;
             }
-            let (Ok(est), Ok(meta)) = (fs::read_to_string(&path), fs::read_to_string(path.with_file_name("benchmark.json")))
-            else {
+            let meta = fs::read_to_string(path.with_file_name("benchmark.json"));
+            let (Ok(est), Ok(meta)) = (fs::read_to_string(&path), meta) else {
                 continue;
             };
             let median = est.find("\"median\"").and_then(|i| json_after(&est[i..], "\"point_estimate\":"));
@@ -362,7 +380,8 @@ fn print_stage_breakdown() {
         "  part: polar reach (360 ray distances)",
         "map_from_hulls (5 reaches + 160×160×5 table)",
     ];
-    let (mut wall, mut cpu): (Vec<Vec<f64>>, Vec<Vec<f64>>) = (vec![Vec::new(); names.len()], vec![Vec::new(); names.len()]);
+    let mut wall: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    let mut cpu: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
     let started = Instant::now();
     while wall[0].len() < 20 || (started.elapsed().as_secs_f64() < 4.0 && wall[0].len() < 500) {
         let mut lap = |k: usize, start: Mark| {
@@ -406,8 +425,8 @@ fn print_stage_breakdown() {
         lap(5, t0);
         let t0 = Mark::now();
         let count = |pts: &[P2], hull: &[P2]| {
-            let grid = PointGrid::new(pts, 0.05);
-            hull.iter().map(|&v| grid.count_within(v, 0.05)).sum::<usize>()
+            let grid = PointGrid::new(pts, VERTEX_SUPPORT_RADIUS);
+            hull.iter().map(|&v| grid.count_within(v, VERTEX_SUPPORT_RADIUS)).sum::<usize>()
         };
         black_box(count(&pooled, &p.hull));
         for (pts, h) in per_bin.iter().zip(&p.bin_hulls) {
@@ -423,11 +442,11 @@ fn print_stage_breakdown() {
                 (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() / (s.t[j] - s.t[i])
             })
             .collect();
-        black_box(quantile(&mut speeds, 0.999));
+        black_box(quantile(&mut speeds, SPEED_QUANTILE));
         lap(7, t0);
         let t0 = Mark::now();
         let reach = Reach::from_hull(&p.hull);
-        black_box((0..360).map(|k| reach.distance([(TAU * k as f64 / 360.0).cos(), (TAU * k as f64 / 360.0).sin()])).sum::<f64>());
+        black_box((0..360).map(|k| reach.distance(unit(TAU * k as f64 / 360.0))).sum::<f64>());
         lap(8, t0);
 
         let t0 = Mark::now();
@@ -441,7 +460,7 @@ fn print_stage_breakdown() {
     };
     let wall: Vec<f64> = wall.iter_mut().map(|v| median(v).unwrap_or(f64::NAN)).collect();
     let cpu: Vec<Option<f64>> = cpu.iter_mut().map(median).collect();
-    println!("\nStage breakdown, 50,000 samples, 160×160×5 ({rounds} rounds; medians; CPU time counts every thread):\n");
+    println!("\nStage breakdown, 50,000 samples, 160×160×5 ({rounds} rounds; medians; CPU counts every thread):\n");
     println!("| stage | wall | CPU | share of build (CPU) |");
     println!("| --- | ---: | ---: | ---: |");
     for (k, name) in names.iter().enumerate() {
@@ -461,7 +480,8 @@ fn main() {
     // Only under `cargo bench` (not in test mode), and unless a filter leaves the build out.
     let args: Vec<String> = std::env::args().skip(1).collect();
     let filters: Vec<&String> = args.iter().filter(|a| !a.starts_with('-')).collect();
-    if args.iter().any(|a| a == "--bench") && (filters.is_empty() || filters.iter().any(|f| "breakdown".contains(f.as_str()))) {
+    let wanted = filters.is_empty() || filters.iter().any(|f| "breakdown".contains(f.as_str()));
+    if args.iter().any(|a| a == "--bench") && wanted {
         print_stage_breakdown();
     }
 }
