@@ -163,10 +163,7 @@ def bias_profile(
         ValueError: bad shape, non-finite or out-of-range values (with the row), t not
             increasing, too few usable samples, or an option out of range.
     """
-    options = dict(
-        gate=gate, z_bins=z_bins, deadzone=deadzone, omit_unstable=omit_unstable, f_rate=f_rate,
-        window=window, f_omit=f_omit, turn_deg=turn_deg, min_step=min_step,
-        sample_rate=sample_rate, min_bin_samples=min_bin_samples,
-    )
+    # Every keyword is an option, passed on by name (the engine refuses bad values).
+    options = {k: v for k, v in locals().items() if k not in ("xyz", "t")}
     x, tt = as_samples(xyz, t)
     return BiasProfile.from_dict(_core.bias_profile(x, tt, options))

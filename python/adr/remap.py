@@ -179,13 +179,8 @@ def build_map(
     Raises:
         ValueError: bad data (naming the row), too few usable samples, or a bad option value.
     """
-    options = dict(
-        resolution=resolution, z_bins=z_bins, gate=gate, lookup=lookup, deadzone=deadzone,
-        max_gain=max_gain, gamma=gamma, anti_deadzone=anti_deadzone, twist=twist,
-        twist_deadzone=twist_deadzone, blend=blend, omit_unstable=omit_unstable, f_rate=f_rate,
-        window=window, f_omit=f_omit, turn_deg=turn_deg, min_step=min_step,
-        sample_rate=sample_rate, min_bin_samples=min_bin_samples,
-    )
+    # Every keyword is a build option, passed on by name (the engine refuses bad values).
+    options = {k: v for k, v in locals().items() if k not in ("xyz", "t")}
     x, tt = as_samples(xyz, t)
     engine, profile = _core.build_map(x, tt, options)
     return RemapSet(engine, BiasProfile.from_dict(profile))

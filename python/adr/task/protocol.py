@@ -28,7 +28,7 @@ from .conditions import ControllerFactory, make_controller
 from .logs import CONDITION_OF_PHASE, PHASES, LogWriter, TrialKey
 from .targets import N_TARGETS, condition_order, derive_seed, presentation_order, target, \
     training_draw
-from .trial import Trial, TrialConfig
+from .trial import Trial, TrialConfig, finite_sample
 
 __all__ = [
     "SESSION_FILE",
@@ -628,7 +628,7 @@ class PhaseRunner:
         if u is None and getattr(self.source, "finished", False):
             self.stop("the input source has no more samples")
             return
-        raw = _sample(u)
+        raw = finite_sample(u)
         cmd = np.asarray(self.controller.step(raw, t), dtype=np.float64)
         state = trial.update(t, raw, cmd)
         fault = bool(getattr(self.controller.state, "fault", False))
@@ -677,16 +677,6 @@ class PhaseRunner:
             on_target=on_target, hold_progress=progress, message=message,
             position_tol=self._config.position_tol, size_tol=self._config.size_tol,
         )
-
-
-def _sample(u: Any) -> np.ndarray | None:
-    """The source's sample as a finite (3,) array, or None (missing or not a valid sample)."""
-    if u is None:
-        return None
-    a = np.asarray(u, dtype=np.float64)
-    if a.shape != (3,) or not np.all(np.isfinite(a)):
-        return None
-    return a
 
 
 def run_phase(

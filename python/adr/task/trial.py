@@ -67,7 +67,8 @@ class TrialConfig:
             )
 
 
-def _finite3(u: object) -> np.ndarray | None:
+def finite_sample(u: object) -> np.ndarray | None:
+    """A sample as a finite (3,) float array, or None (missing, or not a valid sample)."""
     if u is None:
         return None
     a = np.asarray(u, dtype=np.float64)
@@ -95,7 +96,7 @@ class Trial:
     """
 
     def __init__(self, target: np.ndarray, config: TrialConfig = TrialConfig()) -> None:
-        t = _finite3(target)
+        t = finite_sample(target)
         if t is None:
             raise ValueError(f"target must be 3 finite values, got {target!r}")
         self.target = t
@@ -136,7 +137,7 @@ class Trial:
 
     def is_neutral(self, raw: np.ndarray | None) -> bool:
         """Whether a raw sample counts as the stick at rest."""
-        r = _finite3(raw)
+        r = finite_sample(raw)
         c = self.config
         return r is not None and math.hypot(r[0], r[1]) <= c.neutral_tol \
             and abs(r[2]) <= c.twist_neutral_tol
@@ -163,7 +164,7 @@ class Trial:
             raise ValueError(f"time went back: tick at {t} s after one at {self._last_t} s")
         self._last_t = t
         cmd = np.asarray(command, dtype=np.float64)
-        raw_ok = _finite3(raw)
+        raw_ok = finite_sample(raw)
 
         if self.state == "waiting_neutral":
             if not self.is_neutral(raw_ok):
