@@ -13,14 +13,14 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant, SystemTime};
 
 use adr::build::{
-    build, map_from_hulls, Omission, Options, Profile, Samples, SPEED_QUANTILE, VERTEX_SUPPORT_RADIUS,
+    build, map_from_hulls, reach_hulls, speed_bound, split_by_bin, vertex_support, Omission, Options, Profile,
+    Samples,
 };
 use adr::hull::{convex_hull_ccw, P2};
 use adr::mapping::Bins;
 use adr::radial::Reach;
-use adr::stats::{quantile, PointGrid};
 use adr::table::Lookup;
-use criterion::{criterion_group, BatchSize, BenchmarkId, Criterion, Throughput};
+use criterion::{criterion_group, BenchmarkId, Criterion, Throughput};
 
 const RATE: f64 = 60.0;
 const SEED: u64 = 20221;
@@ -141,45 +141,21 @@ fn bench_stages(c: &mut Criterion) {
     let s = samples(50_000);
     let om = Omission::new(&s, &o);
     let p = Profile::new(&s, &om, &o).unwrap();
-    let kept: Vec<P2> = (0..s.len()).filter(|&i| om.kept(i)).map(|i| s.xy[i]).collect();
 
     let mut g = c.benchmark_group("stage");
     g.throughput(Throughput::Elements(s.len() as u64));
     g.bench_function("omission_50k", |b| b.iter(|| Omission::new(black_box(&s), &o)));
     g.bench_function("profile_50k", |b| b.iter(|| Profile::new(black_box(&s), &om, &o).unwrap()));
-    // Parts of the profile, redone from public pieces: vertex support (grid + counts), hulls, speed bound.
-    g.bench_function("profile_part_vertex_weights_pooled", |b| {
-        b.iter(|| {
-            let grid = PointGrid::new(black_box(&kept), VERTEX_SUPPORT_RADIUS);
-            p.hull.iter().map(|&v| grid.count_within(v, VERTEX_SUPPORT_RADIUS)).sum::<usize>()
-        })
-    });
-    // The per-bin hulls (each bin's kept points plus the origin) and the pooled hull over them.
+    // The profile's stages, each on its own.
+    let kept: Vec<usize> = (0..s.len()).filter(|&i| om.kept(i)).collect();
     let bins = Bins { count: o.z_bins, z_lo: -p.z_reach.0, z_hi: p.z_reach.1, blend: 0.0 };
-    let mut per_bin: Vec<Vec<P2>> = vec![vec![[0.0, 0.0]]; o.z_bins];
-    for i in (0..s.len()).filter(|&i| om.kept(i)) {
-        per_bin[bins.index(s.z[i])].push(s.xy[i]);
-    }
-    g.bench_function("profile_part_hulls", |b| {
-        b.iter(|| {
-            let hulls: Vec<Vec<P2>> = per_bin.iter().map(|pts| convex_hull_ccw(black_box(pts))).collect();
-            convex_hull_ccw(&hulls.concat())
-        })
+    let per_bin = split_by_bin(&s, &kept, &bins);
+    g.bench_function("profile_part_split_by_bin", |b| b.iter(|| split_by_bin(black_box(&s), &kept, &bins)));
+    g.bench_function("profile_part_hulls", |b| b.iter(|| reach_hulls(black_box(&per_bin))));
+    g.bench_function("profile_part_vertex_support", |b| {
+        b.iter(|| vertex_support(black_box(&s), &kept, &bins, &p.hull, &p.bin_hulls))
     });
-    g.bench_function("profile_part_vertex_weights_bins", |b| {
-        b.iter(|| {
-            let mut n = 0;
-            for (pts, h) in per_bin.iter().zip(&p.bin_hulls) {
-                let grid = PointGrid::new(black_box(&pts[1..]), VERTEX_SUPPORT_RADIUS);
-                n += h.iter().map(|&v| grid.count_within(v, VERTEX_SUPPORT_RADIUS)).sum::<usize>();
-            }
-            n
-        })
-    });
-    let speeds: Vec<f64> = kept.windows(2).map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]) * RATE).collect();
-    g.bench_function("profile_part_speed_quantile", |b| {
-        b.iter_batched_ref(|| speeds.clone(), |v| quantile(v, SPEED_QUANTILE), BatchSize::LargeInput)
-    });
+    g.bench_function("profile_part_speed_bound", |b| b.iter(|| speed_bound(black_box(&s), &kept)));
     for &m in &[40usize, 160, 640] {
         let o = Options { resolution: m, ..Options::default() };
         g.throughput(Throughput::Elements((m * m * o.z_bins) as u64));
@@ -375,7 +351,7 @@ fn print_stage_breakdown() {
         "Profile::new",
         "  part: split kept samples into bins",
         "  part: 5 bin hulls + pooled hull",
-        "  part: vertex support grids and counts (pooled + 5 bins)",
+        "  part: vertex support (one pass over the samples)",
         "  part: speed bound (speeds + quantile)",
         "  part: polar reach (360 ray distances)",
         "map_from_hulls (5 reaches + 160×160×5 table)",
@@ -406,43 +382,16 @@ fn print_stage_breakdown() {
         let t0 = Mark::now();
         let bins = Bins { count: o.z_bins, z_lo: -p.z_reach.0, z_hi: p.z_reach.1, blend: 0.0 };
         let kept: Vec<usize> = (0..s.len()).filter(|&i| om.kept(i)).collect();
-        let mut per_bin: Vec<Vec<P2>> = vec![Vec::new(); o.z_bins];
-        for &i in &kept {
-            per_bin[bins.index(s.z[i])].push(s.xy[i]);
-        }
-        let pooled: Vec<P2> = kept.iter().map(|&i| s.xy[i]).collect();
+        let per_bin = split_by_bin(&s, &kept, &bins);
         lap(4, t0);
         let t0 = Mark::now();
-        let hulls: Vec<Vec<P2>> = per_bin
-            .iter()
-            .map(|pts| {
-                let mut with_origin = pts.clone();
-                with_origin.push([0.0, 0.0]);
-                convex_hull_ccw(&with_origin)
-            })
-            .collect();
-        black_box(convex_hull_ccw(&hulls.concat()));
+        black_box(reach_hulls(&per_bin));
         lap(5, t0);
         let t0 = Mark::now();
-        let count = |pts: &[P2], hull: &[P2]| {
-            let grid = PointGrid::new(pts, VERTEX_SUPPORT_RADIUS);
-            hull.iter().map(|&v| grid.count_within(v, VERTEX_SUPPORT_RADIUS)).sum::<usize>()
-        };
-        black_box(count(&pooled, &p.hull));
-        for (pts, h) in per_bin.iter().zip(&p.bin_hulls) {
-            black_box(count(pts, h));
-        }
+        black_box(vertex_support(&s, &kept, &bins, &p.hull, &p.bin_hulls));
         lap(6, t0);
         let t0 = Mark::now();
-        let mut speeds: Vec<f64> = kept
-            .windows(2)
-            .map(|w| {
-                let (i, j) = (w[0], w[1]);
-                let d = [s.xy[j][0] - s.xy[i][0], s.xy[j][1] - s.xy[i][1], s.z[j] - s.z[i]];
-                (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() / (s.t[j] - s.t[i])
-            })
-            .collect();
-        black_box(quantile(&mut speeds, SPEED_QUANTILE));
+        black_box(speed_bound(&s, &kept));
         lap(7, t0);
         let t0 = Mark::now();
         let reach = Reach::from_hull(&p.hull);

@@ -299,9 +299,19 @@ impl MapEngine {
     /// Applies the map to a float64 array of shape (c,) or (n, c); c = `columns`.
     /// Raises TypeError for anything that is not a float64 NumPy array.
     fn apply<'py>(&self, py: Python<'py>, u: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-        let arr: PyReadonlyArrayDyn<'py, f64> =
-            u.extract().map_err(|_| PyTypeError::new_err("expected a float64 NumPy array"))?;
         let cols = self.columns();
+        let arr: PyReadonlyArrayDyn<'py, f64> = match u.extract() {
+            Ok(a) => a,
+            Err(_) => {
+                // One sample as a plain sequence of numbers: no NumPy round trip needed.
+                let v: Vec<f64> = u.extract().map_err(|_| PyTypeError::new_err("expected a float64 NumPy array"))?;
+                if v.len() != cols {
+                    return Err(value_error(format!("expected an input of shape ({cols},) or (n, {cols}), got ({},)", v.len())));
+                }
+                let out = self.model.apply([v[0], v[1], if cols == 3 { v[2] } else { 0.0 }]);
+                return Ok(Array1::from_vec(out[..cols].to_vec()).into_pyarray(py).into_any());
+            }
+        };
         let shape = arr.shape().to_vec();
         let ok = match shape.as_slice() {
             [c] => *c == cols,

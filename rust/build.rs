@@ -4,7 +4,7 @@ use crate::hull::{convex_hull_ccw, polygon_area, polygon_centroid, P2};
 use crate::inflection::{frequency_per_sample, InflectionParams};
 use crate::mapping::{Bins, Curve, MapModel, Twist, TwistMap};
 use crate::radial::{Gate, Reach};
-use crate::stats::{mean_std, quantile, PointGrid};
+use crate::stats::{mean_std, quantile, VertexGrid};
 use crate::table::Lookup;
 
 /// Every build option, with DESIGN.md's defaults.
@@ -239,13 +239,66 @@ pub struct Profile {
     pub gate: Gate,
 }
 
-fn with_origin(mut pts: Vec<P2>) -> Vec<P2> {
-    pts.push([0.0, 0.0]);
-    pts
+/// The kept samples' x–y, one list per twist bin, each starting with the origin (the stick's
+/// spring always brings it back to neutral, so neutral is always reachable).
+pub fn split_by_bin(s: &Samples, kept: &[usize], bins: &Bins) -> Vec<Vec<P2>> {
+    let mut counts = vec![0usize; bins.count];
+    let index: Vec<usize> = kept.iter().map(|&i| bins.index(s.z[i])).collect();
+    index.iter().for_each(|&b| counts[b] += 1);
+    let mut per_bin: Vec<Vec<P2>> = counts.iter().map(|&c| Vec::with_capacity(c + 1)).collect();
+    per_bin.iter_mut().for_each(|p| p.push([0.0, 0.0]));
+    for (&i, &b) in kept.iter().zip(&index) {
+        per_bin[b].push(s.xy[i]);
+    }
+    per_bin
 }
 
-fn weights(hull: &[P2], grid: &PointGrid) -> Vec<usize> {
-    hull.iter().map(|&v| grid.count_within(v, VERTEX_SUPPORT_RADIUS)).collect()
+/// Each bin's hull, and the pooled hull: since the bins partition the kept samples, the hull
+/// of the bins' hulls.
+pub fn reach_hulls(per_bin: &[Vec<P2>]) -> (Vec<Vec<P2>>, Vec<P2>) {
+    let hulls: Vec<Vec<P2>> = per_bin.iter().map(|p| convex_hull_ccw(p)).collect();
+    let pooled = convex_hull_ccw(&hulls.concat());
+    (hulls, pooled)
+}
+
+/// Support of each vertex: how many kept samples lie within VERTEX_SUPPORT_RADIUS of it, for the
+/// pooled hull (all kept samples) and for each bin's hull (that bin's samples). One pass over
+/// the samples against a grid of the few vertices.
+pub fn vertex_support(
+    s: &Samples,
+    kept: &[usize],
+    bins: &Bins,
+    pooled: &[P2],
+    bin_hulls: &[Vec<P2>],
+) -> (Vec<usize>, Vec<Vec<usize>>) {
+    let mut hulls: Vec<&[P2]> = vec![pooled];
+    hulls.extend(bin_hulls.iter().map(|h| h.as_slice()));
+    let grid = VertexGrid::new(&hulls, VERTEX_SUPPORT_RADIUS);
+    let mut support: Vec<Vec<usize>> = hulls.iter().map(|h| vec![0; h.len()]).collect();
+    for &i in kept {
+        let mut own = None;
+        grid.near(s.xy[i], VERTEX_SUPPORT_RADIUS, |h, v| {
+            let own = *own.get_or_insert_with(|| 1 + bins.index(s.z[i]));
+            if h == 0 || h == own {
+                support[h][v] += 1;
+            }
+        });
+    }
+    let pooled_support = support.remove(0);
+    (pooled_support, support)
+}
+
+/// The guard's speed bound: SPEED_QUANTILE of |Δu|/Δt between consecutive kept samples.
+pub fn speed_bound(s: &Samples, kept: &[usize]) -> f64 {
+    let mut speeds: Vec<f64> = kept
+        .windows(2)
+        .map(|w| {
+            let (i, j) = (w[0], w[1]);
+            let d = [s.xy[j][0] - s.xy[i][0], s.xy[j][1] - s.xy[i][1], s.z[j] - s.z[i]];
+            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() / (s.t[j] - s.t[i])
+        })
+        .collect();
+    quantile(&mut speeds, SPEED_QUANTILE)
 }
 
 impl Profile {
@@ -276,33 +329,28 @@ impl Profile {
         let z_bins = if s.two_axis { 1 } else { o.z_bins };
         let bins = Bins { count: z_bins, z_lo, z_hi, blend: o.blend };
 
-        let mut per_bin: Vec<Vec<P2>> = vec![Vec::new(); z_bins];
-        for &i in &kept {
-            per_bin[bins.index(s.z[i])].push(s.xy[i]);
-        }
-        let raw_hulls: Vec<Vec<P2>> = per_bin.iter().map(|p| convex_hull_ccw(&with_origin(p.clone()))).collect();
-        // Bins partition the kept samples, so the pooled hull is the hull of the bins' hulls.
-        let hull = convex_hull_ccw(&raw_hulls.concat());
+        let per_bin = split_by_bin(s, &kept, &bins);
+        let (raw_hulls, hull) = reach_hulls(&per_bin);
         let area = polygon_area(&hull);
         if area < MIN_HULL_AREA {
             return Err(too_few(format!("the kept samples span an area of {area:.3e}, under {MIN_HULL_AREA:.0e}")));
         }
 
-        let pooled_pts: Vec<P2> = kept.iter().map(|&i| s.xy[i]).collect();
-        let pooled_grid = PointGrid::new(&pooled_pts, VERTEX_SUPPORT_RADIUS);
-        let pooled_weights = weights(&hull, &pooled_grid);
         let mut fallback_bins = Vec::new();
         let mut bin_hulls = Vec::with_capacity(z_bins);
-        let mut bin_weights = Vec::with_capacity(z_bins);
         for (b, (pts, h)) in per_bin.iter().zip(raw_hulls).enumerate() {
-            if pts.len() < o.min_bin_samples || polygon_area(&h) < MIN_HULL_AREA {
+            // pts starts with the origin, which is not a sample.
+            if pts.len() - 1 < o.min_bin_samples || polygon_area(&h) < MIN_HULL_AREA {
                 fallback_bins.push(b);
                 bin_hulls.push(hull.clone());
-                bin_weights.push(pooled_weights.clone());
             } else {
-                bin_weights.push(weights(&h, &PointGrid::new(pts, VERTEX_SUPPORT_RADIUS)));
                 bin_hulls.push(h);
             }
+        }
+        let (pooled_weights, mut bin_weights) = vertex_support(s, &kept, &bins, &hull, &bin_hulls);
+        for &b in &fallback_bins {
+            // A fallback bin's hull is the pooled one, with the pooled support.
+            bin_weights[b] = pooled_weights.clone();
         }
 
         let stat = |axis: usize| {
@@ -318,15 +366,6 @@ impl Profile {
                 let a = 2.0 * std::f64::consts::PI * k as f64 / REACH_ANGLES as f64;
                 let d = [a.cos(), a.sin()];
                 pooled_reach.distance(d) / o.gate.radius(d)
-            })
-            .collect();
-
-        let mut speeds: Vec<f64> = kept
-            .windows(2)
-            .map(|w| {
-                let (i, j) = (w[0], w[1]);
-                let d = [s.xy[j][0] - s.xy[i][0], s.xy[j][1] - s.xy[i][1], s.z[j] - s.z[i]];
-                (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() / (s.t[j] - s.t[i])
             })
             .collect();
 
@@ -347,7 +386,7 @@ impl Profile {
             bin_hulls,
             bin_weights,
             fallback_bins,
-            speed_bound: quantile(&mut speeds, SPEED_QUANTILE),
+            speed_bound: speed_bound(s, &kept),
             gate: o.gate,
         })
     }
@@ -444,6 +483,21 @@ mod tests {
         assert!((out[0] - 1.0).abs() < 1e-9, "{out:?}");
         assert_eq!(m.apply([0.0, 0.0, 0.0]), [0.0, 0.0, 0.0]);
         assert_eq!(m.apply([f64::NAN, 0.0, 0.0]), [0.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn batch_lookup_split_across_threads_equals_one_sample_at_a_time() {
+        let (xyz, t) = sweep(4000);
+        let s = Samples::new(&xyz, 3, Some(&t), 60.0).unwrap();
+        for lookup in [Lookup::Nearest, Lookup::Bilinear, Lookup::Exact] {
+            let (_, m) = build(&s, &Options { lookup, blend: 0.5, ..Options::default() }).unwrap();
+            let rows: Vec<f64> = (0..3 * 100_003).map(|i| ((i as f64 * 0.618_033_988_7) % 2.2) - 1.1).collect();
+            let mut out = vec![0.0; rows.len()];
+            m.apply_rows(&rows, 3, &mut out);
+            for (r, o) in rows.chunks_exact(3).zip(out.chunks_exact(3)) {
+                assert_eq!(m.apply([r[0], r[1], r[2]]), [o[0], o[1], o[2]]);
+            }
+        }
     }
 
     #[test]

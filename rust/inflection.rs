@@ -98,7 +98,7 @@ impl InflectionCounter {
             self.reset();
             return self.push(t, xy);
         }
-        let last_index = position.floor() as u64;
+        let last_index = position as u64; // position >= 0: truncation is floor, and cheap
         let (t0, rate) = (self.t0, self.p.f_rate);
         let instant = |j: u64| t0 + j as f64 / rate;
         // Across a long gap every step but the first lies on one straight segment: after two

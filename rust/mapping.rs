@@ -57,6 +57,8 @@ pub struct Ray {
     d: P2,
     pseudo: f64,
     r_u: f64,
+    /// The least R_eff along this ray: the gain cap's R_U / max_gain, and just past the deadzone.
+    r_floor: f64,
 }
 
 impl Curve {
@@ -68,18 +70,16 @@ impl Curve {
             return None;
         }
         let d = [u[0] / r, u[1] / r];
-        Some(Ray { r, d, pseudo: pseudo_angle(d), r_u: self.gate.radius(d) })
+        let r_u = self.gate.radius(d);
+        let capped = self.max_gain.map_or(0.0, |g| r_u / g);
+        Some(Ray { r, d, pseudo: pseudo_angle(d), r_u, r_floor: capped.max(self.deadzone + 1e-9) })
     }
 
     /// φ_b along a ray, for one bin's reach.
     #[inline]
     pub fn along(&self, reach: &Reach, ray: &Ray) -> P2 {
-        let Ray { r, d, pseudo, r_u } = *ray;
-        let mut r_eff = reach.distance_at(d, pseudo);
-        if let Some(g) = self.max_gain {
-            r_eff = r_eff.max(r_u / g);
-        }
-        r_eff = r_eff.max(self.deadzone + 1e-9);
+        let Ray { r, d, pseudo, r_u, r_floor } = *ray;
+        let r_eff = reach.distance_at(d, pseudo).max(r_floor);
         let s = ((r - self.deadzone) / (r_eff - self.deadzone)).clamp(0.0, 1.0);
         let level = if s == 0.0 {
             0.0
@@ -165,8 +165,9 @@ impl Bins {
         if w <= 0.0 {
             return 0;
         }
-        let k = ((z.clamp(self.z_lo, self.z_hi) - self.z_lo) / w).floor();
-        (k.max(0.0) as usize).min(self.count - 1)
+        // The clamp makes the quotient >= 0, where truncation is floor (f64::floor is a library
+        // call on baseline x86-64).
+        (((z.clamp(self.z_lo, self.z_hi) - self.z_lo) / w) as usize).min(self.count - 1)
     }
 
     /// The bins and weights that make up the output at raw z: (lower, upper, weight of upper).
@@ -237,34 +238,38 @@ impl MapModel {
         self.curve.apply(&self.reaches[bin], u)
     }
 
-    /// x–y output of one bin under the map's lookup mode.
-    #[inline]
-    fn xy_of_bin(&self, bin: usize, u: P2) -> P2 {
-        match self.lookup {
-            Lookup::Exact => self.phi(bin, u),
-            Lookup::Nearest => self.tables.nearest(bin, u),
-            Lookup::Bilinear => self.tables.bilinear(bin, u),
-        }
-    }
-
     /// The map applied to one raw sample (x, y, z); never leaves U, neutral for non-finite input.
     #[inline]
     pub fn apply(&self, u: [f64; 3]) -> [f64; 3] {
+        match self.lookup {
+            Lookup::Exact => self.apply_with(u, |b, xy| self.phi(b, xy)),
+            Lookup::Nearest => self.apply_with(u, |b, xy| self.tables.nearest(b, xy)),
+            Lookup::Bilinear => self.apply_with(u, |b, xy| self.tables.bilinear(b, xy)),
+        }
+    }
+
+    /// `apply` with the lookup mode chosen by the caller, so a batch matches it once, not per row.
+    #[inline(always)]
+    fn apply_with(&self, u: [f64; 3], xy_of_bin: impl Fn(usize, P2) -> P2) -> [f64; 3] {
         if !(u[0].is_finite() && u[1].is_finite() && u[2].is_finite()) {
             return [0.0; 3];
         }
         let c = [u[0].clamp(-1.0, 1.0), u[1].clamp(-1.0, 1.0), u[2].clamp(-1.0, 1.0)];
         let xy = [c[0], c[1]];
-        let r = radius(xy);
-        let out_xy = if r == 0.0 || r <= self.curve.deadzone {
+        let neutral = if self.curve.deadzone > 0.0 {
+            radius(xy) <= self.curve.deadzone
+        } else {
+            xy == [0.0, 0.0]
+        };
+        let out_xy = if neutral {
             [0.0, 0.0]
         } else {
             let (lo, hi, lam) = self.bins.weights(c[2]);
-            let a = self.xy_of_bin(lo, xy);
+            let a = xy_of_bin(lo, xy);
             if lam == 0.0 {
                 a
             } else {
-                let b = self.xy_of_bin(hi, xy);
+                let b = xy_of_bin(hi, xy);
                 [(1.0 - lam) * a[0] + lam * b[0], (1.0 - lam) * a[1] + lam * b[1]]
             }
         };
@@ -273,10 +278,35 @@ impl MapModel {
     }
 
     /// Applies the map to rows of `cols` (2 or 3) values, writing the same layout into `out`.
+    /// Large batches are split across the cores.
     pub fn apply_rows(&self, input: &[f64], cols: usize, out: &mut [f64]) {
+        const ROWS_PER_THREAD: usize = 1 << 15;
+        let rows = input.len() / cols;
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(rows / ROWS_PER_THREAD).max(1);
+        if threads == 1 {
+            return self.apply_rows_here(input, cols, out);
+        }
+        let chunk = rows.div_ceil(threads) * cols;
+        std::thread::scope(|scope| {
+            for (src, dst) in input.chunks(chunk).zip(out.chunks_mut(chunk)) {
+                scope.spawn(move || self.apply_rows_here(src, cols, dst));
+            }
+        });
+    }
+
+    /// `apply_rows` on this thread.
+    fn apply_rows_here(&self, input: &[f64], cols: usize, out: &mut [f64]) {
+        match self.lookup {
+            Lookup::Exact => self.rows_with(input, cols, out, |b, xy| self.phi(b, xy)),
+            Lookup::Nearest => self.rows_with(input, cols, out, |b, xy| self.tables.nearest(b, xy)),
+            Lookup::Bilinear => self.rows_with(input, cols, out, |b, xy| self.tables.bilinear(b, xy)),
+        }
+    }
+
+    fn rows_with(&self, input: &[f64], cols: usize, out: &mut [f64], xy_of_bin: impl Fn(usize, P2) -> P2 + Copy) {
         for (row, dst) in input.chunks_exact(cols).zip(out.chunks_exact_mut(cols)) {
             let z = if cols == 3 { row[2] } else { 0.0 };
-            let v = self.apply([row[0], row[1], z]);
+            let v = self.apply_with([row[0], row[1], z], xy_of_bin);
             dst.copy_from_slice(&v[..cols]);
         }
     }

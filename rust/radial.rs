@@ -52,11 +52,13 @@ impl Gate {
 /// through is always listed, so the minimum over the listed edges is the minimum over all.
 #[derive(Clone, Debug)]
 pub struct Reach {
-    normals: Vec<P2>,
-    offsets: Vec<f64>,
-    /// Edges through the origin: they bound the directions the polygon does not reach at all.
-    through_origin: Vec<u32>,
-    /// Bucket b lists `listed[starts[b]..starts[b + 1]]`.
+    /// n / c for each edge clear of the origin: the ray leaves through the edge where
+    /// (n / c)·d is largest, at distance 1 / that (one division a query, not one an edge).
+    scaled: Vec<P2>,
+    /// Outward normals of edges through the origin: they bound the directions the polygon does
+    /// not reach at all.
+    through_origin: Vec<P2>,
+    /// Bucket b lists `listed[starts[b]..starts[b + 1]]` (indices into `scaled`).
     starts: Vec<u32>,
     listed: Vec<u32>,
 }
@@ -81,9 +83,9 @@ impl Reach {
     /// From counter-clockwise hull vertices that enclose the origin (it may lie on the boundary).
     pub fn from_hull(hull: &[P2]) -> Self {
         let n = hull.len();
-        let mut normals = Vec::with_capacity(n);
-        let mut offsets = Vec::with_capacity(n);
+        let mut scaled = Vec::with_capacity(n);
         let mut spans = Vec::with_capacity(n);
+        let mut through_origin = Vec::new();
         for i in 0..n {
             let (a, b) = (hull[i], hull[(i + 1) % n]);
             let e = [b[0] - a[0], b[1] - a[1]];
@@ -93,21 +95,19 @@ impl Reach {
             }
             // Counter-clockwise: the interior is on the left, so the outward normal points right.
             let nrm = [e[1] / len, -e[0] / len];
-            normals.push(nrm);
+            let c = nrm[0] * a[0] + nrm[1] * a[1];
             // Rounding can put the origin a hair outside an edge through it; it is on the edge.
-            let c = (nrm[0] * a[0] + nrm[1] * a[1]).max(0.0);
-            offsets.push(c);
-            spans.push((c > ON_ORIGIN).then(|| (pseudo_angle(a), pseudo_angle(b))));
+            if c <= ON_ORIGIN {
+                through_origin.push(nrm);
+            } else {
+                scaled.push([nrm[0] / c, nrm[1] / c]);
+                spans.push((pseudo_angle(a), pseudo_angle(b)));
+            }
         }
-        let buckets = (2 * normals.len()).clamp(64, 1 << 16);
+        let buckets = (2 * n).clamp(64, 1 << 16);
         let bucket = |p: f64| ((p * buckets as f64 / 4.0) as usize).min(buckets - 1);
-        let mut through_origin = Vec::new();
         let mut members: Vec<Vec<u32>> = vec![Vec::new(); buckets];
-        for (e, span) in spans.iter().enumerate() {
-            let Some((pa, pb)) = *span else {
-                through_origin.push(e as u32);
-                continue;
-            };
+        for (e, &(pa, pb)) in spans.iter().enumerate() {
             // One bucket of slack on each side absorbs rounding in the pseudo-angles.
             let first = bucket(pa) + buckets - 1;
             let mut last = bucket(pb) + buckets + 1;
@@ -125,18 +125,7 @@ impl Reach {
             listed.extend(m);
             starts.push(listed.len() as u32);
         }
-        Reach { normals, offsets, through_origin, starts, listed }
-    }
-
-    #[inline]
-    fn edge_distance(&self, e: u32, d: P2, best: f64) -> f64 {
-        let (nrm, c) = (self.normals[e as usize], self.offsets[e as usize]);
-        let nd = nrm[0] * d[0] + nrm[1] * d[1];
-        if nd > 0.0 {
-            best.min(c / nd)
-        } else {
-            best
-        }
+        Reach { scaled, through_origin, starts, listed }
     }
 
     /// R_H(d) for a unit direction d; 0 where the polygon has no extent along d.
@@ -148,17 +137,19 @@ impl Reach {
     /// R_H(d) when the caller already has `pseudo_angle(d)` (shared by every bin's table).
     #[inline]
     pub fn distance_at(&self, d: P2, pseudo: f64) -> f64 {
+        if self.through_origin.iter().any(|n| n[0] * d[0] + n[1] * d[1] > 0.0) {
+            return 0.0;
+        }
         let buckets = self.starts.len() - 1;
+        // pseudo ≥ 0, so truncation is floor (and much cheaper than f64::floor).
         let k = ((pseudo * buckets as f64 / 4.0) as usize).min(buckets - 1);
-        let mut best = f64::INFINITY;
-        for &e in &self.through_origin {
-            best = self.edge_distance(e, d, best);
-        }
+        let mut most = 0.0f64;
         for &e in &self.listed[self.starts[k] as usize..self.starts[k + 1] as usize] {
-            best = self.edge_distance(e, d, best);
+            let q = self.scaled[e as usize];
+            most = most.max(q[0] * d[0] + q[1] * d[1]);
         }
-        if best.is_finite() {
-            best
+        if most > 0.0 {
+            1.0 / most
         } else {
             0.0
         }
@@ -205,9 +196,21 @@ mod tests {
         assert!((r.distance([0.0, -1.0]) - 0.26).abs() < 1e-12);
     }
 
-    /// The definition itself: the minimum over every edge, for checking the index.
-    fn distance_by_scan(r: &Reach, d: P2) -> f64 {
-        let best = (0..r.normals.len() as u32).fold(f64::INFINITY, |b, e| r.edge_distance(e, d, b));
+    /// The definition itself, straight from the vertices: the nearest crossing of the ray with
+    /// any edge line it runs towards (c / (n·d) over edges facing d).
+    fn distance_by_scan(hull: &[P2], d: P2) -> f64 {
+        let n = hull.len();
+        let mut best = f64::INFINITY;
+        for i in 0..n {
+            let (a, b) = (hull[i], hull[(i + 1) % n]);
+            let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+            let len = ex.hypot(ey);
+            let nrm = [ey / len, -ex / len];
+            let nd = nrm[0] * d[0] + nrm[1] * d[1];
+            if nd > 0.0 {
+                best = best.min((nrm[0] * a[0] + nrm[1] * a[1]).max(0.0) / nd);
+            }
+        }
         if best.is_finite() { best } else { 0.0 }
     }
 
@@ -231,14 +234,15 @@ mod tests {
             let r = Reach::from_hull(&h);
             for k in 0..3600 {
                 let d = unit(k as f64 * std::f64::consts::PI / 1800.0 + 1e-4);
-                assert_eq!(r.distance(d), distance_by_scan(&r, d), "{} vertices, step {k}", h.len());
+                let (fast, scan) = (r.distance(d), distance_by_scan(&h, d));
+                assert!((fast - scan).abs() <= 1e-12 * scan.max(1.0), "{} vertices, step {k}: {fast} vs {scan}", h.len());
             }
             // Directions exactly at the vertices.
             for v in &h {
                 let len = v[0].hypot(v[1]);
                 if len > 0.0 {
                     let d = [v[0] / len, v[1] / len];
-                    assert!((r.distance(d) - distance_by_scan(&r, d)).abs() < 1e-12);
+                    assert!((r.distance(d) - distance_by_scan(&h, d)).abs() < 1e-12);
                 }
             }
         }

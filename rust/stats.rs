@@ -21,7 +21,7 @@ pub fn quantile(values: &mut [f64], q: f64) -> f64 {
         return 0.0;
     }
     let pos = q * (n - 1) as f64;
-    let k = pos.floor() as usize;
+    let k = pos as usize; // pos >= 0
     let frac = pos - k as f64;
     let (_, &mut lo, upper) = values.select_nth_unstable_by(k, f64::total_cmp);
     if frac == 0.0 || upper.is_empty() {
@@ -31,63 +31,75 @@ pub fn quantile(values: &mut [f64], q: f64) -> f64 {
     lo + (hi - lo) * frac
 }
 
-/// Points bucketed on a square grid over [-1, 1]², for counting points near a location.
-pub struct PointGrid<'a> {
-    points: &'a [P2],
+/// Hull vertices bucketed on a square grid over [-1, 1]², to count the samples near each vertex
+/// in one pass over the samples (there are few vertices and many samples, most far from any).
+pub struct VertexGrid {
     cell: f64,
     side: usize,
-    /// Start of each bucket in `order` (counting sort), one extra entry at the end.
+    /// Bucket b lists `entries[starts[b]..starts[b + 1]]`: (hull, vertex index, position).
     starts: Vec<usize>,
-    order: Vec<usize>,
+    entries: Vec<(usize, usize, P2)>,
+    /// Whether any vertex lies in the 3×3 buckets around bucket b: most samples are far from
+    /// every vertex and stop at this one look-up.
+    near_any: Vec<bool>,
 }
 
-impl<'a> PointGrid<'a> {
-    pub fn new(points: &'a [P2], cell: f64) -> Self {
+impl VertexGrid {
+    /// Buckets every vertex of every hull; `cell` must be at least the search radius.
+    pub fn new(hulls: &[&[P2]], cell: f64) -> Self {
         let side = (2.0 / cell).ceil() as usize;
         let bucket = |p: &P2| {
-            let c = |v: f64| (((v + 1.0) / cell).floor().max(0.0) as usize).min(side - 1);
+            let c = |v: f64| (((v + 1.0) / cell) as usize).min(side - 1); // v >= -1
             c(p[0]) * side + c(p[1])
         };
-        let mut starts = vec![0usize; side * side + 1];
-        for p in points {
-            starts[bucket(p) + 1] += 1;
-        }
-        for i in 0..side * side {
-            starts[i + 1] += starts[i];
-        }
-        let mut fill = starts.clone();
-        let mut order = vec![0usize; points.len()];
-        for (i, p) in points.iter().enumerate() {
-            let b = bucket(p);
-            order[fill[b]] = i;
-            fill[b] += 1;
-        }
-        PointGrid { points, cell, side, starts, order }
-    }
-
-    /// How many points lie within `radius` (≤ the grid cell) of `at`.
-    pub fn count_within(&self, at: P2, radius: f64) -> usize {
-        let c = |v: f64| ((v + 1.0) / self.cell).floor() as isize;
-        let (cx, cy) = (c(at[0]), c(at[1]));
-        let r2 = radius * radius;
-        let mut n = 0;
-        for gx in cx - 1..=cx + 1 {
-            for gy in cy - 1..=cy + 1 {
-                if gx < 0 || gy < 0 || gx >= self.side as isize || gy >= self.side as isize {
-                    continue;
-                }
-                let b = gx as usize * self.side + gy as usize;
-                n += self.order[self.starts[b]..self.starts[b + 1]]
-                    .iter()
-                    .filter(|&&i| {
-                        let p = self.points[i];
-                        let (dx, dy) = (p[0] - at[0], p[1] - at[1]);
-                        dx * dx + dy * dy <= r2
-                    })
-                    .count();
+        let mut members: Vec<Vec<(usize, usize, P2)>> = vec![Vec::new(); side * side];
+        for (h, hull) in hulls.iter().enumerate() {
+            for (v, p) in hull.iter().enumerate() {
+                members[bucket(p)].push((h, v, *p));
             }
         }
-        n
+        let mut near_any = vec![false; side * side];
+        for (b, m) in members.iter().enumerate() {
+            if m.is_empty() {
+                continue;
+            }
+            let (gx, gy) = (b / side, b % side);
+            for x in gx.saturating_sub(1)..=(gx + 1).min(side - 1) {
+                for y in gy.saturating_sub(1)..=(gy + 1).min(side - 1) {
+                    near_any[x * side + y] = true;
+                }
+            }
+        }
+        let mut starts = Vec::with_capacity(side * side + 1);
+        let mut entries = Vec::new();
+        starts.push(0);
+        for m in members {
+            entries.extend(m);
+            starts.push(entries.len());
+        }
+        VertexGrid { cell, side, starts, entries, near_any }
+    }
+
+    /// Calls `f(hull, vertex)` for every vertex within `radius` (≤ the cell) of `p`.
+    #[inline]
+    pub fn near(&self, p: P2, radius: f64, mut f: impl FnMut(usize, usize)) {
+        let c = |v: f64| (((v + 1.0) / self.cell) as isize).min(self.side as isize - 1); // v >= -1
+        let (cx, cy) = (c(p[0]), c(p[1]));
+        if !self.near_any[cx as usize * self.side + cy as usize] {
+            return;
+        }
+        let r2 = radius * radius;
+        for gx in (cx - 1).max(0)..=(cx + 1).min(self.side as isize - 1) {
+            for gy in (cy - 1).max(0)..=(cy + 1).min(self.side as isize - 1) {
+                let b = gx as usize * self.side + gy as usize;
+                for &(h, v, q) in &self.entries[self.starts[b]..self.starts[b + 1]] {
+                    let (dx, dy) = (p[0] - q[0], p[1] - q[1]);
+                    if dx * dx + dy * dy <= r2 {
+                        f(h, v);
+                    }
+                }
+            }
+        }
     }
 }
 
@@ -113,18 +125,31 @@ mod tests {
     }
 
     #[test]
-    fn grid_counts_match_a_brute_force_count() {
-        let pts: Vec<P2> = (0..2000)
-            .map(|i| {
-                let a = i as f64 * 2.399_963_229_728_653;
-                let r = (i as f64 / 2000.0).sqrt();
-                [r * a.cos(), r * a.sin()]
-            })
-            .collect();
-        let grid = PointGrid::new(&pts, 0.05);
-        for at in [[0.0, 0.0], [0.7, -0.7], [1.0, 0.0], [-0.33, 0.41], [-1.0, -1.0]] {
-            let brute = pts.iter().filter(|p| (p[0] - at[0]).powi(2) + (p[1] - at[1]).powi(2) <= 0.05 * 0.05).count();
-            assert_eq!(grid.count_within(at, 0.05), brute, "at {at:?}");
+    fn vertex_grid_finds_exactly_the_vertices_within_the_radius() {
+        let spiral = |n: usize, scale: f64| -> Vec<P2> {
+            (0..n)
+                .map(|i| {
+                    let a = i as f64 * 2.399_963_229_728_653;
+                    let r = (i as f64 / n as f64).sqrt() * scale;
+                    [r * a.cos(), r * a.sin()]
+                })
+                .collect()
+        };
+        let (h0, h1) = (spiral(300, 1.0), spiral(200, 0.7));
+        let grid = VertexGrid::new(&[&h0, &h1], 0.05);
+        for p in spiral(700, 0.99) {
+            let mut found = Vec::new();
+            grid.near(p, 0.05, |h, v| found.push((h, v)));
+            found.sort();
+            let mut brute = Vec::new();
+            for (h, hull) in [&h0, &h1].iter().enumerate() {
+                for (v, q) in hull.iter().enumerate() {
+                    if (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) <= 0.05 * 0.05 {
+                        brute.push((h, v));
+                    }
+                }
+            }
+            assert_eq!(found, brute, "at {p:?}");
         }
     }
 }

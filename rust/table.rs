@@ -49,48 +49,44 @@ pub fn cell_centre(i: usize, m: usize) -> f64 {
 impl Tables {
     /// Fills every cell of every bin: `phi(centre, out)` writes the cell's value for each bin
     /// into `out` (one entry per bin), so work that depends only on the cell is done once.
-    /// Cells are independent, so contiguous runs of ix go to separate threads.
+    /// Cells are independent: each thread takes a run of ix and writes its part of every bin's
+    /// table in place.
     pub fn fill(resolution: usize, bins: usize, phi: impl Fn(P2, &mut [P2]) + Sync) -> Self {
         let m = resolution;
         let centres: Vec<f64> = (0..m).map(|i| cell_centre(i, m)).collect();
         let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(m.div_ceil(16)).max(1);
         let per_thread = m.div_ceil(threads);
-        // Each thread fills columns ix in [first, first + count) for every bin, in its own buffer
-        // laid out [ix][iy][bin]; the buffers are then scattered into [bin][ix][iy] order.
-        let fill_columns = |first: usize, count: usize| -> Vec<P2> {
-            let mut buf = vec![[0.0; 2]; count * m * bins];
-            for (k, cells) in buf.chunks_exact_mut(m * bins).enumerate() {
-                let x = centres[first + k];
-                for (iy, out) in cells.chunks_exact_mut(bins).enumerate() {
-                    phi([x, centres[iy]], out);
-                }
-            }
-            buf
-        };
-        let parts: Vec<(usize, Vec<P2>)> = if threads == 1 {
-            vec![(0, fill_columns(0, m))]
-        } else {
-            std::thread::scope(|scope| {
-                let handles: Vec<_> = (0..threads)
-                    .map(|t| (t * per_thread, per_thread.min(m.saturating_sub(t * per_thread))))
-                    .filter(|&(_, count)| count > 0)
-                    .map(|(first, count)| (first, scope.spawn(move || fill_columns(first, count))))
-                    .collect();
-                handles.into_iter().map(|(first, h)| (first, h.join().expect("table thread"))).collect()
-            })
-        };
         let mut values = vec![0.0; bins * m * m * 2];
-        for (first, buf) in parts {
-            for (k, cells) in buf.chunks_exact(m * bins).enumerate() {
-                let ix = first + k;
-                for (iy, per_bin) in cells.chunks_exact(bins).enumerate() {
-                    for (b, v) in per_bin.iter().enumerate() {
-                        let at = ((b * m + ix) * m + iy) * 2;
-                        values[at] = v[0];
-                        values[at + 1] = v[1];
+        // parts[t][b]: thread t's columns of bin b's table.
+        let mut parts: Vec<Vec<&mut [f64]>> = (0..threads).map(|_| Vec::with_capacity(bins)).collect();
+        for table in values.chunks_mut(m * m * 2) {
+            for (t, columns) in table.chunks_mut(per_thread * m * 2).enumerate() {
+                parts[t].push(columns);
+            }
+        }
+        let fill_part = |first: usize, mut part: Vec<&mut [f64]>| {
+            let mut cell = vec![[0.0; 2]; bins];
+            let count = part.first().map_or(0, |p| p.len() / (m * 2));
+            for k in 0..count {
+                for iy in 0..m {
+                    phi([centres[first + k], centres[iy]], &mut cell);
+                    let at = (k * m + iy) * 2;
+                    for (columns, v) in part.iter_mut().zip(&cell) {
+                        columns[at] = v[0];
+                        columns[at + 1] = v[1];
                     }
                 }
             }
+        };
+        if threads == 1 {
+            parts.into_iter().for_each(|part| fill_part(0, part));
+        } else {
+            std::thread::scope(|scope| {
+                for (t, part) in parts.into_iter().enumerate() {
+                    let fill_part = &fill_part;
+                    scope.spawn(move || fill_part(t * per_thread, part));
+                }
+            });
         }
         Tables { resolution, bins, values }
     }
@@ -106,8 +102,8 @@ impl Tables {
     #[inline]
     fn cell_index(&self, v: f64) -> usize {
         let m = self.resolution;
-        let k = ((v + 1.0) / 2.0 * m as f64).floor();
-        (k.max(0.0) as usize).min(m - 1)
+        // v >= -1, so truncation is floor (and a cast, where f64::floor is a library call).
+        (((v + 1.0) / 2.0 * m as f64) as usize).min(m - 1)
     }
 
     #[inline]
@@ -120,7 +116,7 @@ impl Tables {
     fn between_centres(&self, v: f64) -> (usize, f64) {
         let m = self.resolution;
         let p = (v + 1.0) / 2.0 * m as f64 - 0.5;
-        let i0 = (p.floor().max(0.0) as usize).min(m - 2);
+        let i0 = (p.max(0.0) as usize).min(m - 2); // the cast truncates: floor for p >= 0
         (i0, (p - i0 as f64).clamp(0.0, 1.0))
     }
 
@@ -170,6 +166,24 @@ mod tests {
         // Beyond the outer centres it holds the edge value.
         let edge = t.bilinear(0, [1.0, 0.0]);
         assert!((edge[0] - cell_centre(7, 8)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn every_cell_of_every_bin_is_filled_whatever_the_thread_split() {
+        for m in [2, 3, 17, 33, 160] {
+            let t = Tables::fill(m, 3, |u, out| {
+                for (b, o) in out.iter_mut().enumerate() {
+                    *o = [u[0] * 10.0 + b as f64, u[1]];
+                }
+            });
+            for b in 0..3 {
+                for ix in 0..m {
+                    for iy in 0..m {
+                        assert_eq!(t.at(b, ix, iy), [cell_centre(ix, m) * 10.0 + b as f64, cell_centre(iy, m)]);
+                    }
+                }
+            }
+        }
     }
 
     #[test]
