@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterable, Sequence
 
+from adr.atomic import atomic_open
 from adr.analysis import figures as fg
 from adr.analysis.load import Problem, Study, find_studies, load_study
 from adr.analysis.metrics import (
@@ -219,9 +220,8 @@ def _write_csv(path: Path, header: Sequence[str], rows: Iterable[Sequence[Any]])
 
 
 def _write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+    with atomic_open(path, "w", encoding="utf-8") as f:
+        f.write(text)
 
 
 def _tally_rows(analyses: Sequence[ParticipantAnalysis]) -> list[list[Any]]:

@@ -17,6 +17,8 @@ from typing import Any, Callable, Optional, Protocol
 
 import numpy as np
 
+from .trial import finite_sample
+
 __all__ = ["CONDITIONS", "Controller", "ControllerFactory", "Passthrough", "make_controller"]
 
 #: Condition names, as they appear in the logs.
@@ -45,12 +47,8 @@ class Passthrough:
 
     def step(self, u: np.ndarray | None, t: float) -> np.ndarray:
         """Clip ``u`` to [-1, 1]^3; None, a wrong shape or a non-finite value gives (0, 0, 0)."""
-        if u is None:
-            return np.zeros(3)
-        a = np.asarray(u, dtype=np.float64)
-        if a.shape != (3,) or not np.all(np.isfinite(a)):
-            return np.zeros(3)
-        return np.clip(a, -1.0, 1.0)
+        a = finite_sample(u)
+        return np.zeros(3) if a is None else np.clip(a, -1.0, 1.0)
 
     def reset(self) -> None:
         """Nothing to forget."""
@@ -61,7 +59,6 @@ def make_controller(condition: str, remap: Any = None) -> Controller:
 
     Raises:
         ValueError: unknown condition, or a remapped condition without a map.
-        RuntimeError: this adr has no ``Remapper`` (the runtime is not installed).
     """
     if condition == "noADR":
         return Passthrough()
@@ -69,11 +66,6 @@ def make_controller(condition: str, remap: Any = None) -> Controller:
         raise ValueError(f"unknown condition {condition!r}; expected one of {CONDITIONS}")
     if remap is None:
         raise ValueError(f"condition {condition} needs a map")
-    import adr
+    from adr.runtime import Remapper
 
-    remapper = getattr(adr, "Remapper", None)
-    if remapper is None:
-        raise RuntimeError(
-            f"condition {condition} needs adr.Remapper, which this installation of adr lacks"
-        )
-    return remapper(remap, smoothing=condition == "ADR_s")
+    return Remapper(remap, smoothing=condition == "ADR_s")
