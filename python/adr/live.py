@@ -847,14 +847,9 @@ def add_command(
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m adr.live``: the same as ``adr live``."""
-    ap = argparse.ArgumentParser(prog="adr live", description=DESCRIPTION)
-    _configure(ap)
-    args = ap.parse_args(argv)
-    try:
-        return int(args.run(args))
-    except (ValueError, OSError) as e:
-        print(f"adr live: {e}", file=sys.stderr)
-        return 2
+    from adr.cli import main as adr_main
+
+    return adr_main(["live", *(sys.argv[1:] if argv is None else argv)])
 
 
 if __name__ == "__main__":
