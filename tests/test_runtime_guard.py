@@ -228,17 +228,17 @@ steps = st.one_of(
     st.just(0.0),
     st.floats(-2.0, 0.0),
     st.floats(0.0, 50.0),
-    st.sampled_from([math.nan, math.inf, -math.inf]),
+    st.sampled_from([math.nan, math.inf, -math.inf, 1e9, 1e300, -1e300]),
 )
 
 
 def times(dts):
-    """Clock readings from increments; a non-finite or absurd reading is one tick's t only."""
+    """Clock readings from increments, huge jumps and broken readings included."""
     t, out = 0.0, []
     for dt in dts:
         v = t + dt
         out.append(v)
-        if math.isfinite(v) and abs(v) < 1e6:
+        if math.isfinite(v):
             t = v
     return out
 
@@ -254,9 +254,9 @@ def test_any_sequence_of_samples_and_times_gives_finite_output_inside_u(ticks, s
         assert np.array_equal(r.state.output, out)
 
 
-# Without the guard, infinite times reach the frequency counter (see the tests below).
+# Without the guard, broken times reach the frequency counter directly.
 @settings(max_examples=100, deadline=None)
-@given(st.lists(st.tuples(samples, steps.filter(lambda d: not math.isinf(d))), max_size=120), st.booleans())
+@given(st.lists(st.tuples(samples, steps), max_size=120), st.booleans())
 def test_any_sequence_without_guard_gives_finite_output_inside_u(ticks, smoothing):
     r = adr.Remapper(person_map(), smoothing=smoothing, guard=False)
     for (u, _), t in zip(ticks, times([dt for _, dt in ticks])):
