@@ -86,12 +86,13 @@ class TaskOptions:
     participant: str
     seed: int | None = None
     order: tuple[str, str] | None = None
-    position_tol: float = 0.08
-    size_tol: float = 0.1
-    hold: float = 2.0
-    timeout: float = 20.0
-    neutral_tol: float = 0.05
-    twist_neutral_tol: float = 0.05
+    # The trial rules, flat for the command line and the session file; defaults from TrialConfig.
+    position_tol: float = TrialConfig.position_tol
+    size_tol: float = TrialConfig.size_tol
+    hold: float = TrialConfig.hold
+    timeout: float = TrialConfig.timeout
+    neutral_tol: float = TrialConfig.neutral_tol
+    twist_neutral_tol: float = TrialConfig.twist_neutral_tol
     break_every: int = 25
     training_targets: int = 25
     targets: int | None = None
