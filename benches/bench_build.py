@@ -19,7 +19,8 @@ import statistics
 import sys
 import time
 from functools import partial
-from typing import Any, Callable
+from typing import Any
+from collections.abc import Callable
 
 import numpy as np
 
@@ -57,7 +58,9 @@ def timed(fn: Callable[[], Any], cpu: list[float] | None = None) -> float:
     return wall
 
 
-def compare_builds(xyz: np.ndarray, t: np.ndarray, m: int, rounds: int, with_reference: bool) -> dict[str, Any]:
+def compare_builds(
+    xyz: np.ndarray, t: np.ndarray, m: int, rounds: int, with_reference: bool
+) -> dict[str, Any]:
     """Interleaved rounds: one reference call, then Rust calls for at least as long (≥ 3)."""
     options: dict[str, Any] = {"resolution": m, "z_bins": Z_BINS}
     rust = lambda: adr.build_map(xyz, t, **options)  # noqa: E731
@@ -101,7 +104,11 @@ def lookup_rates(xyz: np.ndarray, t: np.ndarray, n: int, repeats: int) -> dict[s
         times = [timed(call, cpu) for _ in range(repeats)]
         wall = statistics.median(times)
         out[name] = {
-            "times": times, "cpu": cpu, "median": wall, "rate": n / wall, "cpu_rate": n / statistics.median(cpu),
+            "times": times,
+            "cpu": cpu,
+            "median": wall,
+            "rate": n / wall,
+            "cpu_rate": n / statistics.median(cpu),
         }
     return out
 
@@ -121,7 +128,9 @@ def machine() -> str:
     model = platform.processor() or platform.machine()
     try:
         with open("/proc/cpuinfo") as f:
-            model = next(line.split(":", 1)[1].strip() for line in f if line.startswith("model name"))
+            model = next(
+                line.split(":", 1)[1].strip() for line in f if line.startswith("model name")
+            )
     except (OSError, StopIteration):
         pass
     return f"{model}, {os.cpu_count()} cores"
@@ -147,8 +156,12 @@ def report(r: dict[str, Any]) -> str:
     res_series = sorted((b for b in builds if b["n"] == 50_000), key=lambda b: b["cells"])
     top, below = res_series[-1], res_series[-2]
     # Growth judged on CPU time, which load from other processes does not inflate.
-    exponent = np.log(top["rust_cpu_median"] / below["rust_cpu_median"]) / np.log(top["cells"] / below["cells"])
-    wall_exponent = np.log(top["rust_median"] / below["rust_median"]) / np.log(top["cells"] / below["cells"])
+    exponent = np.log(top["rust_cpu_median"] / below["rust_cpu_median"]) / np.log(
+        top["cells"] / below["cells"]
+    )
+    wall_exponent = np.log(top["rust_median"] / below["rust_median"]) / np.log(
+        top["cells"] / below["cells"]
+    )
     marginal = (top["rust_cpu_median"] - below["rust_cpu_median"]) / (top["cells"] - below["cells"])
     lk, call_a, call_l = r["lookup"], r["call_array"]["median"], r["call_list"]["median"]
     lines = [
@@ -188,11 +201,14 @@ def report(r: dict[str, Any]) -> str:
             f"| {ms(b['core_median'])} | {ms(b['reference_median'])} | {ratio} | {per_cell} |"
         )
     if r["skipped"]:
-        lines += ["", f"Reference skipped for {', '.join(r['skipped'])}: one call took over {REFERENCE_LIMIT_S:.0f} s."]
+        lines += [
+            "",
+            f"Reference skipped for {', '.join(r['skipped'])}: one call took over {REFERENCE_LIMIT_S:.0f} s.",
+        ]
     lines += [
         "",
-        "\"adr\" is wall time; \"adr CPU\" is the process CPU time of the same calls, over every thread (the "
-        "table fill uses all cores), which load from other processes does not inflate. \"of which engine\" is "
+        '"adr" is wall time; "adr CPU" is the process CPU time of the same calls, over every thread (the '
+        'table fill uses all cores), which load from other processes does not inflate. "of which engine" is '
         "`adr._core.build_map` alone; the rest is Python-side conversion (profile dict, table copy). "
         "Lookups: inputs uniform over U = [-1, 1]³.",
     ]
@@ -200,7 +216,9 @@ def report(r: dict[str, Any]) -> str:
 
 
 def main(argv: list[str] | None = None) -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--quick", action="store_true", help="fewer sizes and repeats (a smoke test)")
     ap.add_argument("--json", metavar="PATH", help="also save the raw numbers to PATH")
     args = ap.parse_args(argv)

@@ -37,7 +37,9 @@ def live_signal(n: int, rate: float = 250.0) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(rows), np.arange(n) / rate
 
 
-def step_latency(remap: adr.RemapSet, options: dict, xyz: np.ndarray, t: np.ndarray) -> tuple[float, float, float]:
+def step_latency(
+    remap: adr.RemapSet, options: dict, xyz: np.ndarray, t: np.ndarray
+) -> tuple[float, float, float]:
     """Median and 99th percentile of one `step` call (each call timed on its own, the timer's
     own cost taken off), and the mean per call of a plain loop of calls, all in µs."""
     r = adr.Remapper(remap, **options)
@@ -80,7 +82,9 @@ def run_throughput(
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--calls", type=int, default=200_000, help="step calls timed per configuration")
     ap.add_argument("--samples", type=int, default=2_000_000, help="samples per run() call")
     args = ap.parse_args()
@@ -96,19 +100,27 @@ def main() -> None:
     replay = live_signal(args.samples)
 
     load = f"; load average {os.getloadavg()[0]:.1f}" if hasattr(os, "getloadavg") else ""
-    print(f"Machine: {cpu_model()}, {os.cpu_count()} logical cores{load}; Python {platform.python_version()}, "
-          f"NumPy {np.__version__}, adr {adr.__version__}")
-    print(f"step: {args.calls:,} calls per row, each timed alone; run: {args.samples:,} samples per call, "
-          f"median of 5")
+    print(
+        f"Machine: {cpu_model()}, {os.cpu_count()} logical cores{load}; Python {platform.python_version()}, "
+        f"NumPy {np.__version__}, adr {adr.__version__}"
+    )
+    print(
+        f"step: {args.calls:,} calls per row, each timed alone; run: {args.samples:,} samples per call, "
+        f"median of 5"
+    )
     print()
-    print("| runtime | lookup | step median (µs) | step p99 (µs) | step loop mean (µs) "
-          "| run, wall (M samples/s) | run, CPU time (M samples/s) |")
+    print(
+        "| runtime | lookup | step median (µs) | step p99 (µs) | step loop mean (µs) "
+        "| run, wall (M samples/s) | run, CPU time (M samples/s) |"
+    )
     print("|---|---|---:|---:|---:|---:|---:|")
     for lookup, remap in maps.items():
         for name, options in configs:
             median, p99, loop = step_latency(remap, options, *live)
             wall, cpu = run_throughput(remap, options, *replay)
-            print(f"| {name} | {lookup} | {median:.2f} | {p99:.2f} | {loop:.2f} | {wall / 1e6:.1f} | {cpu / 1e6:.1f} |")
+            print(
+                f"| {name} | {lookup} | {median:.2f} | {p99:.2f} | {loop:.2f} | {wall / 1e6:.1f} | {cpu / 1e6:.1f} |"
+            )
 
 
 if __name__ == "__main__":

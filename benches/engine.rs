@@ -13,8 +13,8 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant, SystemTime};
 
 use adr::build::{
-    build, map_from_hulls, reach_hulls, speed_bound, split_by_bin, vertex_support, Omission, Options, Profile,
-    Samples,
+    build, map_from_hulls, reach_hulls, speed_bound, split_by_bin, vertex_support, Omission,
+    Options, Profile, Samples,
 };
 use adr::hull::{convex_hull_ccw, P2};
 use adr::mapping::Bins;
@@ -126,7 +126,10 @@ fn bench_build(c: &mut Criterion) {
     }
     let s = samples(50_000);
     for &m in &[40usize, 80, 160, 320, 640] {
-        let o = Options { resolution: m, ..Options::default() };
+        let o = Options {
+            resolution: m,
+            ..Options::default()
+        };
         g.throughput(Throughput::Elements((m * m * o.z_bins) as u64));
         g.bench_with_input(BenchmarkId::new("build_50k_cells", m), &o, |b, o| {
             b.iter(|| build(black_box(&s), o).unwrap())
@@ -144,20 +147,38 @@ fn bench_stages(c: &mut Criterion) {
 
     let mut g = c.benchmark_group("stage");
     g.throughput(Throughput::Elements(s.len() as u64));
-    g.bench_function("omission_50k", |b| b.iter(|| Omission::new(black_box(&s), &o)));
-    g.bench_function("profile_50k", |b| b.iter(|| Profile::new(black_box(&s), &om, &o).unwrap()));
+    g.bench_function("omission_50k", |b| {
+        b.iter(|| Omission::new(black_box(&s), &o))
+    });
+    g.bench_function("profile_50k", |b| {
+        b.iter(|| Profile::new(black_box(&s), &om, &o).unwrap())
+    });
     // The profile's stages, each on its own.
     let kept: Vec<usize> = (0..s.len()).filter(|&i| om.kept(i)).collect();
-    let bins = Bins { count: o.z_bins, z_lo: -p.z_reach.0, z_hi: p.z_reach.1, blend: 0.0 };
+    let bins = Bins {
+        count: o.z_bins,
+        z_lo: -p.z_reach.0,
+        z_hi: p.z_reach.1,
+        blend: 0.0,
+    };
     let per_bin = split_by_bin(&s, &kept, &bins);
-    g.bench_function("profile_part_split_by_bin", |b| b.iter(|| split_by_bin(black_box(&s), &kept, &bins)));
-    g.bench_function("profile_part_hulls", |b| b.iter(|| reach_hulls(black_box(&per_bin))));
+    g.bench_function("profile_part_split_by_bin", |b| {
+        b.iter(|| split_by_bin(black_box(&s), &kept, &bins))
+    });
+    g.bench_function("profile_part_hulls", |b| {
+        b.iter(|| reach_hulls(black_box(&per_bin)))
+    });
     g.bench_function("profile_part_vertex_support", |b| {
         b.iter(|| vertex_support(black_box(&s), &kept, &bins, &p.hull, &p.bin_hulls))
     });
-    g.bench_function("profile_part_speed_bound", |b| b.iter(|| speed_bound(black_box(&s), &kept)));
+    g.bench_function("profile_part_speed_bound", |b| {
+        b.iter(|| speed_bound(black_box(&s), &kept))
+    });
     for &m in &[40usize, 160, 640] {
-        let o = Options { resolution: m, ..Options::default() };
+        let o = Options {
+            resolution: m,
+            ..Options::default()
+        };
         g.throughput(Throughput::Elements((m * m * o.z_bins) as u64));
         g.bench_with_input(BenchmarkId::new("map_from_hulls", m), &o, |b, o| {
             b.iter(|| map_from_hulls(black_box(p.bin_hulls.clone()), p.z_reach, o, false))
@@ -171,7 +192,10 @@ fn bench_geometry(c: &mut Criterion) {
     let o = Options::default();
     let s = samples(50_000);
     let om = Omission::new(&s, &o);
-    let mut kept: Vec<P2> = (0..s.len()).filter(|&i| om.kept(i)).map(|i| s.xy[i]).collect();
+    let mut kept: Vec<P2> = (0..s.len())
+        .filter(|&i| om.kept(i))
+        .map(|i| s.xy[i])
+        .collect();
     kept.push([0.0, 0.0]);
     let p = Profile::new(&s, &om, &o).unwrap();
 
@@ -185,11 +209,17 @@ fn bench_geometry(c: &mut Criterion) {
     }
     let reach = Reach::from_hull(&p.hull);
     g.throughput(Throughput::Elements(1));
-    g.bench_function("reach_from_hull", |b| b.iter(|| Reach::from_hull(black_box(&p.hull))));
+    g.bench_function("reach_from_hull", |b| {
+        b.iter(|| Reach::from_hull(black_box(&p.hull)))
+    });
     let dirs: Vec<P2> = (0..1000).map(|k| unit(TAU * k as f64 / 1000.0)).collect();
     g.throughput(Throughput::Elements(dirs.len() as u64));
     g.bench_function("reach_distance_x1000", |b| {
-        b.iter(|| dirs.iter().map(|&d| reach.distance(black_box(d))).sum::<f64>())
+        b.iter(|| {
+            dirs.iter()
+                .map(|&d| reach.distance(black_box(d)))
+                .sum::<f64>()
+        })
     });
     g.finish();
 }
@@ -200,16 +230,26 @@ fn bench_lookup(c: &mut Criterion) {
     let s = samples(50_000);
     let (recorded, _) = recording(100_000, SEED + 1);
     let mut rng = Rng(SEED + 2);
-    let uniform: Vec<f64> = (0..recorded.len()).map(|_| rng.uniform(-1.0, 1.0)).collect();
+    let uniform: Vec<f64> = (0..recorded.len())
+        .map(|_| rng.uniform(-1.0, 1.0))
+        .collect();
     let mut out = vec![0.0; recorded.len()];
     let mut g = c.benchmark_group("lookup");
     g.throughput(Throughput::Elements((recorded.len() / 3) as u64));
     for lookup in [Lookup::Nearest, Lookup::Bilinear, Lookup::Exact] {
-        let (_, m) = build(&s, &Options { lookup, ..Options::default() }).unwrap();
+        let (_, m) = build(
+            &s,
+            &Options {
+                lookup,
+                ..Options::default()
+            },
+        )
+        .unwrap();
         for (name, input) in [("recording", &recorded), ("uniform", &uniform)] {
-            g.bench_function(BenchmarkId::new(format!("apply_rows_100k_{name}"), lookup.name()), |b| {
-                b.iter(|| m.apply_rows(black_box(input), 3, &mut out))
-            });
+            g.bench_function(
+                BenchmarkId::new(format!("apply_rows_100k_{name}"), lookup.name()),
+                |b| b.iter(|| m.apply_rows(black_box(input), 3, &mut out)),
+            );
         }
     }
     g.finish();
@@ -233,11 +273,19 @@ fn results_dir() -> PathBuf {
     if let Some(home) = std::env::var_os("CRITERION_HOME") {
         return PathBuf::from(home);
     }
-    let target = std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).or_else(|| {
-        // The bench binary lives in <target>/<profile>/deps/.
-        std::env::current_exe().ok()?.ancestors().nth(3).map(PathBuf::from)
-    });
-    target.unwrap_or_else(|| PathBuf::from("target")).join("criterion")
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .or_else(|| {
+            // The bench binary lives in <target>/<profile>/deps/.
+            std::env::current_exe()
+                .ok()?
+                .ancestors()
+                .nth(3)
+                .map(PathBuf::from)
+        });
+    target
+        .unwrap_or_else(|| PathBuf::from("target"))
+        .join("criterion")
 }
 
 /// The text after `key` in a JSON file's text, up to the next `,`, `}` or `"`.
@@ -252,14 +300,19 @@ fn print_medians(since: SystemTime) {
     let mut rows: Vec<(String, f64, Option<f64>)> = Vec::new();
     let mut stack = vec![results_dir()];
     while let Some(dir) = stack.pop() {
-        let Ok(entries) = fs::read_dir(&dir) else { continue };
+        let Ok(entries) = fs::read_dir(&dir) else {
+            continue;
+        };
         for e in entries.flatten() {
             let path = e.path();
             if path.is_dir() {
                 stack.push(path);
                 continue;
             }
-            let fresh = e.metadata().and_then(|m| m.modified()).is_ok_and(|t| t >= since);
+            let fresh = e
+                .metadata()
+                .and_then(|m| m.modified())
+                .is_ok_and(|t| t >= since);
             if !path.ends_with("new/estimates.json") || !fresh {
                 continue;
             }
@@ -267,8 +320,13 @@ fn print_medians(since: SystemTime) {
             let (Ok(est), Ok(meta)) = (fs::read_to_string(&path), meta) else {
                 continue;
             };
-            let median = est.find("\"median\"").and_then(|i| json_after(&est[i..], "\"point_estimate\":"));
-            let (Some(id), Some(Ok(ns))) = (json_after(&meta, "\"full_id\":\""), median.map(str::parse::<f64>)) else {
+            let median = est
+                .find("\"median\"")
+                .and_then(|i| json_after(&est[i..], "\"point_estimate\":"));
+            let (Some(id), Some(Ok(ns))) = (
+                json_after(&meta, "\"full_id\":\""),
+                median.map(str::parse::<f64>),
+            ) else {
                 continue;
             };
             let elements = json_after(&meta, "\"Elements\":").and_then(|v| v.parse().ok());
@@ -279,14 +337,21 @@ fn print_medians(since: SystemTime) {
         return;
     }
     rows.sort_by(|a, b| a.0.cmp(&b.0));
-    let whole = rows.iter().find(|r| r.0 == "build/build_160x160x5/50000").map(|r| r.1);
+    let whole = rows
+        .iter()
+        .find(|r| r.0 == "build/build_160x160x5/50000")
+        .map(|r| r.1);
     println!("\n| benchmark | median | per element | elements/s | share of 50k build |");
     println!("| --- | ---: | ---: | ---: | ---: |");
     for (id, ns, elements) in rows {
         let per = elements.map_or(String::new(), |k| format!("{:.2} ns", ns / k));
         let rate = elements.map_or(String::new(), |k| format!("{:.1} M/s", k / ns * 1e3));
         let share = match whole {
-            Some(w) if id.starts_with("stage/") && !id.contains("map_from_hulls/40") && !id.contains("/640") => {
+            Some(w)
+                if id.starts_with("stage/")
+                    && !id.contains("map_from_hulls/40")
+                    && !id.contains("/640") =>
+            {
                 format!("{:.0}%", 100.0 * ns / w)
             }
             _ => String::new(),
@@ -318,7 +383,8 @@ fn cpu_seconds() -> Option<f64> {
     const CLOCK_PROCESS_CPUTIME_ID: i32 = 2;
     let mut ts = Timespec { sec: 0, nsec: 0 };
     // SAFETY: clock_gettime writes one timespec (two 64-bit fields on 64-bit Linux) through the pointer.
-    (unsafe { clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &mut ts) } == 0).then(|| ts.sec as f64 + ts.nsec as f64 * 1e-9)
+    (unsafe { clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &mut ts) } == 0)
+        .then(|| ts.sec as f64 + ts.nsec as f64 * 1e-9)
 }
 
 #[cfg(not(target_os = "linux"))]
@@ -380,7 +446,12 @@ fn print_stage_breakdown() {
         lap(3, t0);
 
         let t0 = Mark::now();
-        let bins = Bins { count: o.z_bins, z_lo: -p.z_reach.0, z_hi: p.z_reach.1, blend: 0.0 };
+        let bins = Bins {
+            count: o.z_bins,
+            z_lo: -p.z_reach.0,
+            z_hi: p.z_reach.1,
+            blend: 0.0,
+        };
         let kept: Vec<usize> = (0..s.len()).filter(|&i| om.kept(i)).collect();
         let per_bin = split_by_bin(&s, &kept, &bins);
         lap(4, t0);
@@ -395,7 +466,11 @@ fn print_stage_breakdown() {
         lap(7, t0);
         let t0 = Mark::now();
         let reach = Reach::from_hull(&p.hull);
-        black_box((0..360).map(|k| reach.distance(unit(TAU * k as f64 / 360.0))).sum::<f64>());
+        black_box(
+            (0..360)
+                .map(|k| reach.distance(unit(TAU * k as f64 / 360.0)))
+                .sum::<f64>(),
+        );
         lap(8, t0);
 
         let t0 = Mark::now();
@@ -407,7 +482,10 @@ fn print_stage_breakdown() {
         v.sort_by(f64::total_cmp);
         v.get(v.len() / 2).map(|x| x * 1e9)
     };
-    let wall: Vec<f64> = wall.iter_mut().map(|v| median(v).unwrap_or(f64::NAN)).collect();
+    let wall: Vec<f64> = wall
+        .iter_mut()
+        .map(|v| median(v).unwrap_or(f64::NAN))
+        .collect();
     let cpu: Vec<Option<f64>> = cpu.iter_mut().map(median).collect();
     println!("\nStage breakdown, 50,000 samples, 160×160×5 ({rounds} rounds; medians; CPU counts every thread):\n");
     println!("| stage | wall | CPU | share of build (CPU) |");

@@ -7,19 +7,22 @@
 use std::sync::Arc;
 
 use numpy::ndarray::{Array1, Array2, Array4};
-use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use numpy::{
+    IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
+    PyReadonlyArrayDyn, PyUntypedArrayMethods,
+};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use crate::build::{self, Options, Profile, Samples};
+use crate::guard::Fault;
 use crate::hull::P2;
 use crate::inflection::InflectionParams;
-use crate::guard::Fault;
 use crate::mapping::{MapModel, Twist};
+use crate::radial::Gate;
 use crate::runtime::{Context, Runtime, RuntimeParams, TickState};
 use crate::smoothing::SmoothingParams;
-use crate::radial::Gate;
 use crate::table::Lookup;
 
 /// Batches at least this long are mapped with the GIL released.
@@ -31,16 +34,39 @@ fn value_error(msg: String) -> PyErr {
 
 /// The option names `options_from_dict` reads, in DESIGN.md's order.
 const OPTION_NAMES: [&str; 19] = [
-    "resolution", "z_bins", "gate", "lookup", "deadzone", "max_gain", "gamma", "anti_deadzone", "twist",
-    "twist_deadzone", "blend", "omit_unstable", "f_rate", "window", "f_omit", "turn_deg", "min_step",
-    "sample_rate", "min_bin_samples",
+    "resolution",
+    "z_bins",
+    "gate",
+    "lookup",
+    "deadzone",
+    "max_gain",
+    "gamma",
+    "anti_deadzone",
+    "twist",
+    "twist_deadzone",
+    "blend",
+    "omit_unstable",
+    "f_rate",
+    "window",
+    "f_omit",
+    "turn_deg",
+    "min_step",
+    "sample_rate",
+    "min_bin_samples",
 ];
 
-fn get<'py, T: FromPyObjectOwned<'py>>(d: &Bound<'py, PyDict>, key: &str, default: T) -> PyResult<T> {
+fn get<'py, T: FromPyObjectOwned<'py>>(
+    d: &Bound<'py, PyDict>,
+    key: &str,
+    default: T,
+) -> PyResult<T> {
     match d.get_item(key)? {
         None => Ok(default),
         Some(v) => v.extract::<T>().map_err(|_| {
-            let shown = v.repr().map(|r| r.to_string()).unwrap_or_else(|_| "?".into());
+            let shown = v
+                .repr()
+                .map(|r| r.to_string())
+                .unwrap_or_else(|_| "?".into());
             PyValueError::new_err(format!("{key} has the wrong type: {shown}"))
         }),
     }
@@ -51,24 +77,31 @@ fn options_from_dict(d: &Bound<'_, PyDict>) -> PyResult<Options> {
     for key in d.keys() {
         let k: String = key.extract()?;
         if !OPTION_NAMES.contains(&k.as_str()) {
-            return Err(value_error(format!("unknown option {k:?}; options are {}", OPTION_NAMES.join(", "))));
+            return Err(value_error(format!(
+                "unknown option {k:?}; options are {}",
+                OPTION_NAMES.join(", ")
+            )));
         }
     }
     let def = Options::default();
     let count = |key: &str, default: usize| -> PyResult<usize> {
         let v: i64 = get(d, key, default as i64)?;
-        usize::try_from(v).map_err(|_| value_error(format!("{key} must be a non-negative integer, got {v}")))
+        usize::try_from(v)
+            .map_err(|_| value_error(format!("{key} must be a non-negative integer, got {v}")))
     };
     let o = Options {
         resolution: count("resolution", def.resolution)?,
         z_bins: count("z_bins", def.z_bins)?,
-        gate: Gate::parse(&get::<String>(d, "gate", def.gate.name().into())?).map_err(value_error)?,
-        lookup: Lookup::parse(&get::<String>(d, "lookup", def.lookup.name().into())?).map_err(value_error)?,
+        gate: Gate::parse(&get::<String>(d, "gate", def.gate.name().into())?)
+            .map_err(value_error)?,
+        lookup: Lookup::parse(&get::<String>(d, "lookup", def.lookup.name().into())?)
+            .map_err(value_error)?,
         deadzone: get(d, "deadzone", def.deadzone)?,
         max_gain: get(d, "max_gain", def.max_gain)?,
         gamma: get(d, "gamma", def.gamma)?,
         anti_deadzone: get(d, "anti_deadzone", def.anti_deadzone)?,
-        twist: Twist::parse(&get::<String>(d, "twist", def.twist.name().into())?).map_err(value_error)?,
+        twist: Twist::parse(&get::<String>(d, "twist", def.twist.name().into())?)
+            .map_err(value_error)?,
         twist_deadzone: get(d, "twist_deadzone", def.twist_deadzone)?,
         blend: get(d, "blend", def.blend)?,
         omit_unstable: get(d, "omit_unstable", def.omit_unstable)?,
@@ -112,17 +145,29 @@ fn options_to_dict<'py>(py: Python<'py>, o: &Options) -> PyResult<Bound<'py, PyD
 
 fn points_array<'py>(py: Python<'py>, pts: &[P2]) -> Bound<'py, PyAny> {
     let flat: Vec<f64> = pts.iter().flatten().copied().collect();
-    Array2::from_shape_vec((pts.len(), 2), flat).expect("n x 2").into_pyarray(py).into_any()
+    Array2::from_shape_vec((pts.len(), 2), flat)
+        .expect("n x 2")
+        .into_pyarray(py)
+        .into_any()
 }
 
 fn points_from_array(a: &PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<Vec<P2>> {
     let v = a.as_array();
     if v.ncols() != 2 {
-        return Err(value_error(format!("{what} must have shape (k, 2), got {:?}", v.shape())));
+        return Err(value_error(format!(
+            "{what} must have shape (k, 2), got {:?}",
+            v.shape()
+        )));
     }
     let pts: Vec<P2> = v.rows().into_iter().map(|r| [r[0], r[1]]).collect();
-    if pts.iter().flatten().any(|c| !c.is_finite() || c.abs() > 1.0 + 1e-9) {
-        return Err(value_error(format!("{what} has a vertex that is not finite or outside [-1, 1]")));
+    if pts
+        .iter()
+        .flatten()
+        .any(|c| !c.is_finite() || c.abs() > 1.0 + 1e-9)
+    {
+        return Err(value_error(format!(
+            "{what} has a vertex that is not finite or outside [-1, 1]"
+        )));
     }
     Ok(pts)
 }
@@ -140,13 +185,25 @@ fn profile_to_dict<'py>(py: Python<'py>, p: &Profile) -> PyResult<Bound<'py, PyD
     d.set_item("reach", p.reach.clone().into_pyarray(py))?;
     d.set_item("z_reach", vec![p.z_reach.0, p.z_reach.1].into_pyarray(py))?;
     d.set_item("hull", points_array(py, &p.hull))?;
-    d.set_item("hull_weights", p.hull_weights.iter().map(|&w| w as i64).collect::<Vec<_>>().into_pyarray(py))?;
+    d.set_item(
+        "hull_weights",
+        p.hull_weights
+            .iter()
+            .map(|&w| w as i64)
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
     d.set_item("bin_edges", p.bin_edges.clone().into_pyarray(py))?;
     let hulls = PyList::empty(py);
     let weights = PyList::empty(py);
     for (h, w) in p.bin_hulls.iter().zip(&p.bin_weights) {
         hulls.append(points_array(py, h))?;
-        weights.append(w.iter().map(|&x| x as i64).collect::<Vec<_>>().into_pyarray(py))?;
+        weights.append(
+            w.iter()
+                .map(|&x| x as i64)
+                .collect::<Vec<_>>()
+                .into_pyarray(py),
+        )?;
     }
     d.set_item("bin_hulls", hulls)?;
     d.set_item("bin_weights", weights)?;
@@ -202,7 +259,13 @@ fn build_map<'py>(
     let o = options_from_dict(options)?;
     let s = samples(&xyz, t.as_ref(), o.sample_rate)?;
     let (p, m) = py.detach(|| build::build(&s, &o)).map_err(value_error)?;
-    Ok((MapEngine { model: Arc::new(m), options: o }, profile_to_dict(py, &p)?))
+    Ok((
+        MapEngine {
+            model: Arc::new(m),
+            options: o,
+        },
+        profile_to_dict(py, &p)?,
+    ))
 }
 
 /// A built map, immutable. Python's `adr.RemapSet` wraps it.
@@ -227,7 +290,10 @@ impl MapEngine {
         let o = options_from_dict(options)?;
         let expected = if two_axis { 1 } else { o.z_bins };
         if bin_hulls.len() != expected {
-            return Err(value_error(format!("expected {expected} bin hulls, got {}", bin_hulls.len())));
+            return Err(value_error(format!(
+                "expected {expected} bin hulls, got {}",
+                bin_hulls.len()
+            )));
         }
         let hulls = bin_hulls
             .iter()
@@ -239,10 +305,15 @@ impl MapEngine {
         }
         let (zm, zp) = z_reach;
         if !(zm.is_finite() && zp.is_finite() && -zm <= zp && zm.abs() <= 1.0 && zp.abs() <= 1.0) {
-            return Err(value_error(format!("z_reach must be (Z-, Z+) with -Z- <= Z+ inside [-1, 1], got ({zm}, {zp})")));
+            return Err(value_error(format!(
+                "z_reach must be (Z-, Z+) with -Z- <= Z+ inside [-1, 1], got ({zm}, {zp})"
+            )));
         }
         let m = py.detach(|| build::map_from_hulls(hulls, z_reach, &o, two_axis));
-        Ok(MapEngine { model: Arc::new(m), options: o })
+        Ok(MapEngine {
+            model: Arc::new(m),
+            options: o,
+        })
     }
 
     /// Number of input/output columns: 3, or 2 for a map built from x–y data.
@@ -270,7 +341,10 @@ impl MapEngine {
     fn table<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
         let t = &self.model.tables;
         let m = t.resolution;
-        Array4::from_shape_vec((t.bins, m, m, 2), t.values.clone()).expect("table shape").into_pyarray(py).into_any()
+        Array4::from_shape_vec((t.bins, m, m, 2), t.values.clone())
+            .expect("table shape")
+            .into_pyarray(py)
+            .into_any()
     }
 
     /// Per-bin hull vertices the map was built from.
@@ -304,12 +378,21 @@ impl MapEngine {
             Ok(a) => a,
             Err(_) => {
                 // One sample as a plain sequence of numbers: no NumPy round trip needed.
-                let v: Vec<f64> = u.extract().map_err(|_| PyTypeError::new_err("expected a float64 NumPy array"))?;
+                let v: Vec<f64> = u
+                    .extract()
+                    .map_err(|_| PyTypeError::new_err("expected a float64 NumPy array"))?;
                 if v.len() != cols {
-                    return Err(value_error(format!("expected an input of shape ({cols},) or (n, {cols}), got ({},)", v.len())));
+                    return Err(value_error(format!(
+                        "expected an input of shape ({cols},) or (n, {cols}), got ({},)",
+                        v.len()
+                    )));
                 }
-                let out = self.model.apply([v[0], v[1], if cols == 3 { v[2] } else { 0.0 }]);
-                return Ok(Array1::from_vec(out[..cols].to_vec()).into_pyarray(py).into_any());
+                let out = self
+                    .model
+                    .apply([v[0], v[1], if cols == 3 { v[2] } else { 0.0 }]);
+                return Ok(Array1::from_vec(out[..cols].to_vec())
+                    .into_pyarray(py)
+                    .into_any());
             }
         };
         let shape = arr.shape().to_vec();
@@ -329,7 +412,9 @@ impl MapEngine {
             let view = arr.as_array();
             let z = if cols == 3 { view[2] } else { 0.0 };
             let v = model.apply([view[0], view[1], z]);
-            return Ok(Array1::from_vec(v[..cols].to_vec()).into_pyarray(py).into_any());
+            return Ok(Array1::from_vec(v[..cols].to_vec())
+                .into_pyarray(py)
+                .into_any());
         }
         let owned;
         let input: &[f64] = match arr.as_slice() {
@@ -371,9 +456,16 @@ fn read_sample(u: Option<&Bound<'_, PyAny>>, cols: usize) -> PyResult<Option<[f6
         })?,
     };
     if values.len() != cols {
-        return Err(value_error(format!("a sample must have {cols} values, got {}", values.len())));
+        return Err(value_error(format!(
+            "a sample must have {cols} values, got {}",
+            values.len()
+        )));
     }
-    Ok(Some([values[0], values[1], if cols == 3 { values[2] } else { 0.0 }]))
+    Ok(Some([
+        values[0],
+        values[1],
+        if cols == 3 { values[2] } else { 0.0 },
+    ]))
 }
 
 fn fault_name(f: Option<Fault>) -> Option<&'static str> {
@@ -419,27 +511,47 @@ impl PyRuntime {
         speed_margin: f64,
     ) -> PyResult<Self> {
         if maps.len() != names.len() || maps.len() != speed_bounds.len() {
-            return Err(value_error("maps, names and speed_bounds must have the same length".into()));
+            return Err(value_error(
+                "maps, names and speed_bounds must have the same length".into(),
+            ));
         }
         let columns = maps.first().map_or(3, |m| m.columns());
         if maps.iter().any(|m| m.columns() != columns) {
-            return Err(value_error("all context maps must take the same number of axes".into()));
+            return Err(value_error(
+                "all context maps must take the same number of axes".into(),
+            ));
         }
         let contexts = maps
             .iter()
             .zip(names)
             .zip(speed_bounds)
-            .map(|((m, name), speed_bound)| Context { name, map: m.model.clone(), speed_bound })
+            .map(|((m, name), speed_bound)| Context {
+                name,
+                map: m.model.clone(),
+                speed_bound,
+            })
             .collect();
         let ticks = |name: &str, v: i64| {
-            usize::try_from(v).ok().filter(|&n| n >= 1).ok_or_else(|| value_error(format!("{name} must be at least 1, got {v}")))
+            usize::try_from(v)
+                .ok()
+                .filter(|&n| n >= 1)
+                .ok_or_else(|| value_error(format!("{name} must be at least 1, got {v}")))
         };
         // Checked even when smoothing is off, so a typo does not wait for the day it is turned on.
-        let smoothing_params = SmoothingParams { k: ticks("k", k)?, f_lower, f_upper };
+        let smoothing_params = SmoothingParams {
+            k: ticks("k", k)?,
+            f_lower,
+            f_upper,
+        };
         smoothing_params.validate().map_err(value_error)?;
         let p = RuntimeParams {
             smoothing: smoothing.then_some(smoothing_params),
-            inflection: InflectionParams { f_rate, window: ticks("window", window)?, turn_deg, min_step },
+            inflection: InflectionParams {
+                f_rate,
+                window: ticks("window", window)?,
+                turn_deg,
+                min_step,
+            },
             guard_enabled: guard,
             max_hold,
             decay,
@@ -451,10 +563,17 @@ impl PyRuntime {
 
     /// One tick: the command (columns,) for sample `u` (None when missing) at `t` seconds.
     #[pyo3(signature = (u, t))]
-    fn step<'py>(&mut self, py: Python<'py>, u: Option<&Bound<'py, PyAny>>, t: f64) -> PyResult<Bound<'py, PyAny>> {
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        u: Option<&Bound<'py, PyAny>>,
+        t: f64,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let sample = read_sample(u, self.columns)?;
         let v = self.inner.step(sample, t);
-        Ok(Array1::from_vec(v[..self.columns].to_vec()).into_pyarray(py).into_any())
+        Ok(Array1::from_vec(v[..self.columns].to_vec())
+            .into_pyarray(py)
+            .into_any())
     }
 
     /// Replays (n, columns) samples at times (n,) through `step`; returns (n, columns).
@@ -467,17 +586,27 @@ impl PyRuntime {
         let v = xyz.as_array();
         let cols = self.columns;
         if v.ncols() != cols {
-            return Err(value_error(format!("xyz must have shape (n, {cols}), got {:?}", v.shape())));
+            return Err(value_error(format!(
+                "xyz must have shape (n, {cols}), got {:?}",
+                v.shape()
+            )));
         }
         if t.len() != v.nrows() {
-            return Err(value_error(format!("t has {} values but xyz has {} rows", t.len(), v.nrows())));
+            return Err(value_error(format!(
+                "t has {} values but xyz has {} rows",
+                t.len(),
+                v.nrows()
+            )));
         }
         let rows: Vec<f64> = v.iter().copied().collect();
         let times: Vec<f64> = t.as_array().to_vec();
         let mut out = vec![0.0; rows.len()];
         let inner = &mut self.inner;
         py.detach(|| inner.run(&rows, cols, &times, &mut out));
-        Ok(Array2::from_shape_vec((times.len(), cols), out).expect("n x cols").into_pyarray(py).into_any())
+        Ok(Array2::from_shape_vec((times.len(), cols), out)
+            .expect("n x cols")
+            .into_pyarray(py)
+            .into_any())
     }
 
     /// Crossfades to context `index` over `seconds`.
@@ -512,7 +641,11 @@ impl PyRuntime {
     /// Context names in index order.
     #[getter]
     fn names(&self) -> Vec<String> {
-        self.inner.contexts().iter().map(|c| c.name.clone()).collect()
+        self.inner
+            .contexts()
+            .iter()
+            .map(|c| c.name.clone())
+            .collect()
     }
 
     #[getter]

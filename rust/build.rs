@@ -79,16 +79,26 @@ impl Options {
     /// Refuses option values that cannot make a sensible map, naming the option and value.
     pub fn validate(&self) -> Result<(), String> {
         let unit = |name: &str, v: f64| {
-            check(v.is_finite() && (0.0..1.0).contains(&v), || format!("{name} must be in [0, 1), got {v}"))
+            check(v.is_finite() && (0.0..1.0).contains(&v), || {
+                format!("{name} must be in [0, 1), got {v}")
+            })
         };
         let positive = |name: &str, v: f64| {
-            check(v.is_finite() && v > 0.0, || format!("{name} must be a positive number, got {v}"))
+            check(v.is_finite() && v > 0.0, || {
+                format!("{name} must be a positive number, got {v}")
+            })
         };
         check((2..=MAX_RESOLUTION).contains(&self.resolution), || {
-            format!("resolution must be between 2 and {MAX_RESOLUTION} cells per axis, got {}", self.resolution)
+            format!(
+                "resolution must be between 2 and {MAX_RESOLUTION} cells per axis, got {}",
+                self.resolution
+            )
         })?;
         check((1..=MAX_Z_BINS).contains(&self.z_bins), || {
-            format!("z_bins must be between 1 and {MAX_Z_BINS}, got {}", self.z_bins)
+            format!(
+                "z_bins must be between 1 and {MAX_Z_BINS}, got {}",
+                self.z_bins
+            )
         })?;
         let cells = self.z_bins * self.resolution * self.resolution;
         check(cells <= MAX_TABLE_CELLS, || {
@@ -101,22 +111,44 @@ impl Options {
         unit("anti_deadzone", self.anti_deadzone)?;
         unit("twist_deadzone", self.twist_deadzone)?;
         if let Some(g) = self.max_gain {
-            check(g.is_finite() && g >= 1.0, || format!("max_gain must be at least 1 (or None), got {g}"))?;
+            check(g.is_finite() && g >= 1.0, || {
+                format!("max_gain must be at least 1 (or None), got {g}")
+            })?;
         }
         positive("gamma", self.gamma)?;
-        check(self.blend.is_finite() && (0.0..=1.0).contains(&self.blend), || {
-            format!("blend must be in [0, 1], got {}", self.blend)
-        })?;
+        check(
+            self.blend.is_finite() && (0.0..=1.0).contains(&self.blend),
+            || format!("blend must be in [0, 1], got {}", self.blend),
+        )?;
         positive("f_rate", self.inflection.f_rate)?;
-        check(self.inflection.window >= 1, || "window must be at least 1 step".to_string())?;
-        check(self.inflection.turn_deg.is_finite() && self.inflection.turn_deg > 0.0 && self.inflection.turn_deg <= 180.0, || {
-            format!("turn_deg must be in (0, 180], got {}", self.inflection.turn_deg)
+        check(self.inflection.window >= 1, || {
+            "window must be at least 1 step".to_string()
         })?;
-        check(self.inflection.min_step.is_finite() && self.inflection.min_step >= 0.0, || {
-            format!("min_step must be a non-negative number, got {}", self.inflection.min_step)
-        })?;
+        check(
+            self.inflection.turn_deg.is_finite()
+                && self.inflection.turn_deg > 0.0
+                && self.inflection.turn_deg <= 180.0,
+            || {
+                format!(
+                    "turn_deg must be in (0, 180], got {}",
+                    self.inflection.turn_deg
+                )
+            },
+        )?;
+        check(
+            self.inflection.min_step.is_finite() && self.inflection.min_step >= 0.0,
+            || {
+                format!(
+                    "min_step must be a non-negative number, got {}",
+                    self.inflection.min_step
+                )
+            },
+        )?;
         check(self.f_omit.is_finite() && self.f_omit >= 0.0, || {
-            format!("f_omit must be a non-negative number of Hz, got {}", self.f_omit)
+            format!(
+                "f_omit must be a non-negative number of Hz, got {}",
+                self.f_omit
+            )
         })?;
         positive("sample_rate", self.sample_rate)
     }
@@ -136,8 +168,15 @@ const RANGE_SLACK: f64 = 1e-9;
 
 impl Samples {
     /// Checks rows of `cols` values (2 or 3) and optional times; clips rounding excess.
-    pub fn new(xyz: &[f64], cols: usize, t: Option<&[f64]>, sample_rate: f64) -> Result<Self, String> {
-        check(cols == 2 || cols == 3, || format!("xyz must have 2 or 3 columns, got {cols}"))?;
+    pub fn new(
+        xyz: &[f64],
+        cols: usize,
+        t: Option<&[f64]>,
+        sample_rate: f64,
+    ) -> Result<Self, String> {
+        check(cols == 2 || cols == 3, || {
+            format!("xyz must have 2 or 3 columns, got {cols}")
+        })?;
         let n = xyz.len() / cols;
         check(n > 0, || "xyz has no samples".to_string())?;
         let axis = ["x", "y", "z"];
@@ -145,7 +184,9 @@ impl Samples {
         let mut z = Vec::with_capacity(n);
         for (i, row) in xyz.chunks_exact(cols).enumerate() {
             for (c, &v) in row.iter().enumerate() {
-                check(v.is_finite(), || format!("xyz row {i} is not finite: {} = {v}", axis[c]))?;
+                check(v.is_finite(), || {
+                    format!("xyz row {i} is not finite: {} = {v}", axis[c])
+                })?;
                 check(v.abs() <= 1.0 + RANGE_SLACK, || {
                     format!("xyz row {i} is outside [-1, 1]: {} = {v}", axis[c])
                 })?;
@@ -157,20 +198,30 @@ impl Samples {
         let t = match t {
             None => (0..n).map(|i| i as f64 / sample_rate).collect(),
             Some(t) => {
-                check(t.len() == n, || format!("t has {} values but xyz has {n} rows", t.len()))?;
+                check(t.len() == n, || {
+                    format!("t has {} values but xyz has {n} rows", t.len())
+                })?;
                 for (i, &v) in t.iter().enumerate() {
                     check(v.is_finite(), || format!("t[{i}] is not finite: {v}"))?;
                     if i > 0 {
                         let p = t[i - 1];
                         check(v > p, || {
-                            format!("t must increase: t[{i}] = {v:.6} s is not after t[{}] = {p:.6} s", i - 1)
+                            format!(
+                                "t must increase: t[{i}] = {v:.6} s is not after t[{}] = {p:.6} s",
+                                i - 1
+                            )
                         })?;
                     }
                 }
                 t.to_vec()
             }
         };
-        Ok(Samples { xy, z, t, two_axis: cols == 2 })
+        Ok(Samples {
+            xy,
+            z,
+            t,
+            two_axis: cols == 2,
+        })
     }
 
     pub fn len(&self) -> usize {
@@ -195,14 +246,20 @@ pub struct Omission {
 impl Omission {
     pub fn new(s: &Samples, o: &Options) -> Self {
         let frequency = frequency_per_sample(&s.xy, &s.t, o.inflection);
-        let unstable: Vec<bool> = frequency.iter().map(|&f| o.omit_unstable && f > o.f_omit).collect();
-        let in_deadzone = s
-            .xy
+        let unstable: Vec<bool> = frequency
             .iter()
-            .zip(&unstable)
-            .map(|(p, &u)| !u && o.deadzone > 0.0 && p[0].hypot(p[1]) < o.deadzone)
+            .map(|&f| o.omit_unstable && f > o.f_omit)
             .collect();
-        Omission { frequency, unstable, in_deadzone }
+        let in_deadzone =
+            s.xy.iter()
+                .zip(&unstable)
+                .map(|(p, &u)| !u && o.deadzone > 0.0 && p[0].hypot(p[1]) < o.deadzone)
+                .collect();
+        Omission {
+            frequency,
+            unstable,
+            in_deadzone,
+        }
     }
 
     pub fn kept(&self, i: usize) -> bool {
@@ -294,7 +351,11 @@ pub fn speed_bound(s: &Samples, kept: &[usize]) -> f64 {
         .windows(2)
         .map(|w| {
             let (i, j) = (w[0], w[1]);
-            let d = [s.xy[j][0] - s.xy[i][0], s.xy[j][1] - s.xy[i][1], s.z[j] - s.z[i]];
+            let d = [
+                s.xy[j][0] - s.xy[i][0],
+                s.xy[j][1] - s.xy[i][1],
+                s.z[j] - s.z[i],
+            ];
             (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() / (s.t[j] - s.t[i])
         })
         .collect();
@@ -327,13 +388,20 @@ impl Profile {
         let z_lo = stable_z.clone().fold(f64::INFINITY, f64::min);
         let z_hi = stable_z.fold(f64::NEG_INFINITY, f64::max);
         let z_bins = if s.two_axis { 1 } else { o.z_bins };
-        let bins = Bins { count: z_bins, z_lo, z_hi, blend: o.blend };
+        let bins = Bins {
+            count: z_bins,
+            z_lo,
+            z_hi,
+            blend: o.blend,
+        };
 
         let per_bin = split_by_bin(s, &kept, &bins);
         let (raw_hulls, hull) = reach_hulls(&per_bin);
         let area = polygon_area(&hull);
         if area < MIN_HULL_AREA {
-            return Err(too_few(format!("the kept samples span an area of {area:.3e}, under {MIN_HULL_AREA:.0e}")));
+            return Err(too_few(format!(
+                "the kept samples span an area of {area:.3e}, under {MIN_HULL_AREA:.0e}"
+            )));
         }
 
         let mut fallback_bins = Vec::new();
@@ -354,7 +422,10 @@ impl Profile {
         }
 
         let stat = |axis: usize| {
-            mean_std(kept.iter().map(move |&i| if axis < 2 { s.xy[i][axis] } else { s.z[i] }))
+            mean_std(
+                kept.iter()
+                    .map(move |&i| if axis < 2 { s.xy[i][axis] } else { s.z[i] }),
+            )
         };
         let (mx, sx) = stat(0);
         let (my, sy) = stat(1);
@@ -400,9 +471,19 @@ pub fn profile(s: &Samples, o: &Options) -> Result<Profile, String> {
 
 /// Assembles the map from per-bin hulls and the measured twist reach (Z-, Z+): what a build
 /// does after the profile, and how a saved map is rebuilt from its parts.
-pub fn map_from_hulls(bin_hulls: Vec<Vec<P2>>, z_reach: (f64, f64), o: &Options, two_axis: bool) -> MapModel {
+pub fn map_from_hulls(
+    bin_hulls: Vec<Vec<P2>>,
+    z_reach: (f64, f64),
+    o: &Options,
+    two_axis: bool,
+) -> MapModel {
     let (z_minus_raw, z_plus_raw) = z_reach;
-    let bins = Bins { count: bin_hulls.len(), z_lo: -z_minus_raw, z_hi: z_plus_raw, blend: o.blend };
+    let bins = Bins {
+        count: bin_hulls.len(),
+        z_lo: -z_minus_raw,
+        z_hi: z_plus_raw,
+        blend: o.blend,
+    };
     let curve = Curve {
         gate: o.gate,
         deadzone: o.deadzone,
@@ -410,8 +491,22 @@ pub fn map_from_hulls(bin_hulls: Vec<Vec<P2>>, z_reach: (f64, f64), o: &Options,
         gamma: o.gamma,
         anti_deadzone: o.anti_deadzone,
     };
-    let twist = TwistMap::new(o.twist, z_plus_raw, z_minus_raw, o.max_gain, o.twist_deadzone);
-    MapModel::new(bin_hulls, curve, twist, bins, o.lookup, o.resolution, two_axis)
+    let twist = TwistMap::new(
+        o.twist,
+        z_plus_raw,
+        z_minus_raw,
+        o.max_gain,
+        o.twist_deadzone,
+    );
+    MapModel::new(
+        bin_hulls,
+        curve,
+        twist,
+        bins,
+        o.lookup,
+        o.resolution,
+        two_axis,
+    )
 }
 
 /// The whole build: a profile and the map made from it.
@@ -432,7 +527,11 @@ mod tests {
         for i in 0..n {
             let s = i as f64 / 60.0;
             let r = 0.5 + 0.5 * (0.37 * s).sin().abs();
-            xyz.extend_from_slice(&[0.6 * r * (0.8 * s).cos(), 0.4 * r * (0.8 * s).sin(), 0.1 + 0.4 * (0.23 * s).sin()]);
+            xyz.extend_from_slice(&[
+                0.6 * r * (0.8 * s).cos(),
+                0.4 * r * (0.8 * s).sin(),
+                0.1 + 0.4 * (0.23 * s).sin(),
+            ]);
             t.push(s);
         }
         (xyz, t)
@@ -443,7 +542,10 @@ mod tests {
         let err = Samples::new(&[0.0, 0.0, 0.0, 0.2, f64::NAN, 0.0], 3, None, 60.0).unwrap_err();
         assert!(err.contains("row 1") && err.contains("y"), "{err}");
         let err = Samples::new(&[0.0, 0.0, 1.5], 3, None, 60.0).unwrap_err();
-        assert!(err.contains("outside [-1, 1]") && err.contains("z = 1.5"), "{err}");
+        assert!(
+            err.contains("outside [-1, 1]") && err.contains("z = 1.5"),
+            "{err}"
+        );
         let err = Samples::new(&[0.0; 6], 3, Some(&[0.0, 0.0]), 60.0).unwrap_err();
         assert!(err.contains("t[1]") && err.contains("t[0]"), "{err}");
         // Rounding excess is clipped, not refused.
@@ -454,13 +556,35 @@ mod tests {
     #[test]
     fn options_outside_their_range_are_refused() {
         let bad = [
-            Options { resolution: 1, ..Options::default() },
-            Options { z_bins: 0, ..Options::default() },
-            Options { max_gain: Some(0.5), ..Options::default() },
-            Options { blend: 1.5, ..Options::default() },
-            Options { gamma: 0.0, ..Options::default() },
-            Options { deadzone: 1.0, ..Options::default() },
-            Options { resolution: 4096, z_bins: 256, ..Options::default() },
+            Options {
+                resolution: 1,
+                ..Options::default()
+            },
+            Options {
+                z_bins: 0,
+                ..Options::default()
+            },
+            Options {
+                max_gain: Some(0.5),
+                ..Options::default()
+            },
+            Options {
+                blend: 1.5,
+                ..Options::default()
+            },
+            Options {
+                gamma: 0.0,
+                ..Options::default()
+            },
+            Options {
+                deadzone: 1.0,
+                ..Options::default()
+            },
+            Options {
+                resolution: 4096,
+                z_bins: 256,
+                ..Options::default()
+            },
         ];
         for o in bad {
             assert!(o.validate().is_err(), "{o:?}");
@@ -472,9 +596,21 @@ mod tests {
     fn build_of_a_sweep_stretches_the_reach_to_the_gate() {
         let (xyz, t) = sweep(6000);
         let s = Samples::new(&xyz, 3, Some(&t), 60.0).unwrap();
-        let (p, m) = build(&s, &Options { max_gain: None, lookup: Lookup::Exact, ..Options::default() }).unwrap();
+        let (p, m) = build(
+            &s,
+            &Options {
+                max_gain: None,
+                lookup: Lookup::Exact,
+                ..Options::default()
+            },
+        )
+        .unwrap();
         assert_eq!(p.n_kept, 6000);
-        assert!(p.coverage > 0.1 && p.coverage < 0.25, "coverage {}", p.coverage);
+        assert!(
+            p.coverage > 0.1 && p.coverage < 0.25,
+            "coverage {}",
+            p.coverage
+        );
         assert!(p.fallback_bins.is_empty());
         // The far end of the pooled reach along +x lands on the gate boundary in its bin.
         let b = m.bins.index(0.1);
@@ -490,8 +626,18 @@ mod tests {
         let (xyz, t) = sweep(4000);
         let s = Samples::new(&xyz, 3, Some(&t), 60.0).unwrap();
         for lookup in [Lookup::Nearest, Lookup::Bilinear, Lookup::Exact] {
-            let (_, m) = build(&s, &Options { lookup, blend: 0.5, ..Options::default() }).unwrap();
-            let rows: Vec<f64> = (0..3 * 100_003).map(|i| ((i as f64 * 0.618_033_988_7) % 2.2) - 1.1).collect();
+            let (_, m) = build(
+                &s,
+                &Options {
+                    lookup,
+                    blend: 0.5,
+                    ..Options::default()
+                },
+            )
+            .unwrap();
+            let rows: Vec<f64> = (0..3 * 100_003)
+                .map(|i| ((i as f64 * 0.618_033_988_7) % 2.2) - 1.1)
+                .collect();
             let mut out = vec![0.0; rows.len()];
             m.apply_rows(&rows, 3, &mut out);
             for (r, o) in rows.chunks_exact(3).zip(out.chunks_exact(3)) {
@@ -502,11 +648,20 @@ mod tests {
 
     #[test]
     fn too_few_samples_says_how_many_were_kept_and_why() {
-        let err = build(&Samples::new(&[0.1, 0.1, 0.0, 0.2, 0.1, 0.0], 3, None, 60.0).unwrap(), &Options::default())
-            .unwrap_err();
+        let err = build(
+            &Samples::new(&[0.1, 0.1, 0.0, 0.2, 0.1, 0.0], 3, None, 60.0).unwrap(),
+            &Options::default(),
+        )
+        .unwrap_err();
         assert!(err.contains("2 of 2 samples kept"), "{err}");
-        let line: Vec<f64> = (0..100).flat_map(|i| [i as f64 / 200.0, 0.0, 0.0]).collect();
-        let err = build(&Samples::new(&line, 3, None, 60.0).unwrap(), &Options::default()).unwrap_err();
+        let line: Vec<f64> = (0..100)
+            .flat_map(|i| [i as f64 / 200.0, 0.0, 0.0])
+            .collect();
+        let err = build(
+            &Samples::new(&line, 3, None, 60.0).unwrap(),
+            &Options::default(),
+        )
+        .unwrap_err();
         assert!(err.contains("area"), "{err}");
     }
 
@@ -518,7 +673,11 @@ mod tests {
         xyz[3 * 1500 + 1] = 0.0;
         xyz[3 * 1500 + 2] = 0.9;
         let s = Samples::new(&xyz, 3, Some(&t), 60.0).unwrap();
-        let o = Options { deadzone: 0.05, omit_unstable: false, ..Options::default() };
+        let o = Options {
+            deadzone: 0.05,
+            omit_unstable: false,
+            ..Options::default()
+        };
         let p = profile(&s, &o).unwrap();
         assert_eq!(p.z_reach.1, 0.9);
         assert!(p.n_omitted_deadzone >= 1);

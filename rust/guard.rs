@@ -67,7 +67,11 @@ pub enum Verdict {
     /// Trusted, but the interlock holds the output at neutral until the stick is centred.
     Interlocked([f64; 3]),
     /// Not trusted: output this instead. `neutral` is true once the hold has run out.
-    Fault { fault: Fault, output: [f64; 3], neutral: bool },
+    Fault {
+        fault: Fault,
+        output: [f64; 3],
+        neutral: bool,
+    },
 }
 
 impl Guard {
@@ -107,11 +111,17 @@ impl Guard {
         if self.last_time.is_some_and(|last| t <= last) {
             return Err(Fault::TimeNotAdvancing);
         }
-        let Some(u) = u else { return Err(Fault::Missing) };
+        let Some(u) = u else {
+            return Err(Fault::Missing);
+        };
         if !u.iter().all(|v| v.is_finite()) {
             return Err(Fault::NotFinite);
         }
-        let c = [u[0].clamp(-1.0, 1.0), u[1].clamp(-1.0, 1.0), u[2].clamp(-1.0, 1.0)];
+        let c = [
+            u[0].clamp(-1.0, 1.0),
+            u[1].clamp(-1.0, 1.0),
+            u[2].clamp(-1.0, 1.0),
+        ];
         if let Some((t0, g)) = self.last_good {
             let norm = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
             let jump = norm([c[0] - g[0], c[1] - g[1], c[2] - g[2]]);
@@ -125,7 +135,8 @@ impl Guard {
     }
 
     fn at_neutral(&self, c: [f64; 3]) -> bool {
-        (c[0] * c[0] + c[1] * c[1]).sqrt() <= self.p.neutral_radius && c[2].abs() <= self.p.neutral_radius
+        (c[0] * c[0] + c[1] * c[1]).sqrt() <= self.p.neutral_radius
+            && c[2].abs() <= self.p.neutral_radius
     }
 
     /// Judges one tick. A Good verdict must be followed by `accept` with the output given.
@@ -133,14 +144,21 @@ impl Guard {
         if !self.p.enabled {
             // Trust everything; the map itself sends non-finite input to neutral.
             let c = u.unwrap_or([f64::NAN; 3]);
-            return Verdict::Good([c[0].clamp(-1.0, 1.0), c[1].clamp(-1.0, 1.0), c[2].clamp(-1.0, 1.0)]);
+            return Verdict::Good([
+                c[0].clamp(-1.0, 1.0),
+                c[1].clamp(-1.0, 1.0),
+                c[2].clamp(-1.0, 1.0),
+            ]);
         }
         let time_ok = t.is_finite() && self.last_time.is_none_or(|last| t > last);
         match self.classify(u, t) {
             Ok(c) => {
                 // A silence as long as max_hold is a dropout nobody reported: treat it like one
                 // that reached neutral, so a stalled loop cannot resume into a deflected stick.
-                if self.last_good.is_some_and(|(t0, _)| t - t0 >= self.p.max_hold - 1e-9) {
+                if self
+                    .last_good
+                    .is_some_and(|(t0, _)| t - t0 >= self.p.max_hold - 1e-9)
+                {
                     self.interlocked = true;
                 }
                 self.note_period(t);
@@ -179,11 +197,19 @@ impl Guard {
                 if elapsed >= self.p.max_hold - 1e-9 {
                     self.interlocked = true;
                     self.last_output = [0.0; 3];
-                    return Verdict::Fault { fault, output: [0.0; 3], neutral: true };
+                    return Verdict::Fault {
+                        fault,
+                        output: [0.0; 3],
+                        neutral: true,
+                    };
                 }
                 let k = (-elapsed / self.p.decay).exp();
                 let o = self.last_output;
-                Verdict::Fault { fault, output: [o[0] * k, o[1] * k, o[2] * k], neutral: false }
+                Verdict::Fault {
+                    fault,
+                    output: [o[0] * k, o[1] * k, o[2] * k],
+                    neutral: false,
+                }
             }
         }
     }
@@ -212,7 +238,13 @@ mod tests {
     use super::*;
 
     fn params() -> GuardParams {
-        GuardParams { enabled: true, max_hold: 0.3, decay: 0.1, speed_limit: 10.0, neutral_radius: 0.05 }
+        GuardParams {
+            enabled: true,
+            max_hold: 0.3,
+            decay: 0.1,
+            speed_limit: 10.0,
+            neutral_radius: 0.05,
+        }
     }
 
     fn centred(g: &mut Guard) {
@@ -223,8 +255,14 @@ mod tests {
     #[test]
     fn starts_interlocked_until_the_stick_is_centred() {
         let mut g = Guard::new(params());
-        assert!(matches!(g.check(Some([0.5, 0.0, 0.0]), 0.0), Verdict::Interlocked(_)));
-        assert!(matches!(g.check(Some([0.03, 0.0, 0.0]), 0.1), Verdict::Good(_)));
+        assert!(matches!(
+            g.check(Some([0.5, 0.0, 0.0]), 0.0),
+            Verdict::Interlocked(_)
+        ));
+        assert!(matches!(
+            g.check(Some([0.03, 0.0, 0.0]), 0.1),
+            Verdict::Good(_)
+        ));
         assert!(!g.interlocked());
     }
 
@@ -232,17 +270,41 @@ mod tests {
     fn dropout_holds_then_decays_then_neutral_and_interlock() {
         let mut g = Guard::new(params());
         centred(&mut g);
-        assert!(matches!(g.check(Some([0.2, 0.0, 0.0]), 0.05), Verdict::Good(_)));
+        assert!(matches!(
+            g.check(Some([0.2, 0.0, 0.0]), 0.05),
+            Verdict::Good(_)
+        ));
         g.accept(0.05, [0.2, 0.0, 0.0], [0.8, 0.0, 0.0]);
-        let Verdict::Fault { output, neutral, fault } = g.check(None, 0.15) else { panic!() };
+        let Verdict::Fault {
+            output,
+            neutral,
+            fault,
+        } = g.check(None, 0.15)
+        else {
+            panic!()
+        };
         assert_eq!(fault, Fault::Missing);
         assert!(!neutral);
-        assert!((output[0] - 0.8 * (-1.0f64).exp()).abs() < 1e-12, "{output:?}");
-        let Verdict::Fault { output, neutral, .. } = g.check(None, 0.35) else { panic!() };
+        assert!(
+            (output[0] - 0.8 * (-1.0f64).exp()).abs() < 1e-12,
+            "{output:?}"
+        );
+        let Verdict::Fault {
+            output, neutral, ..
+        } = g.check(None, 0.35)
+        else {
+            panic!()
+        };
         assert!(neutral && output == [0.0; 3]);
         // Good samples away from neutral: still neutral (interlock).
-        assert!(matches!(g.check(Some([0.2, 0.0, 0.0]), 0.4), Verdict::Interlocked(_)));
-        assert!(matches!(g.check(Some([0.0, 0.0, 0.0]), 0.45), Verdict::Good(_)));
+        assert!(matches!(
+            g.check(Some([0.2, 0.0, 0.0]), 0.4),
+            Verdict::Interlocked(_)
+        ));
+        assert!(matches!(
+            g.check(Some([0.0, 0.0, 0.0]), 0.45),
+            Verdict::Good(_)
+        ));
     }
 
     #[test]
@@ -251,8 +313,14 @@ mod tests {
         centred(&mut g);
         g.check(Some([0.1, 0.0, 0.0]), 0.02);
         g.accept(0.02, [0.1, 0.0, 0.0], [0.3, 0.0, 0.0]);
-        assert!(matches!(g.check(Some([f64::NAN, 0.0, 0.0]), 0.04), Verdict::Fault { .. }));
-        assert!(matches!(g.check(Some([0.11, 0.0, 0.0]), 0.06), Verdict::Good(_)));
+        assert!(matches!(
+            g.check(Some([f64::NAN, 0.0, 0.0]), 0.04),
+            Verdict::Fault { .. }
+        ));
+        assert!(matches!(
+            g.check(Some([0.11, 0.0, 0.0]), 0.06),
+            Verdict::Good(_)
+        ));
     }
 
     #[test]
@@ -261,12 +329,27 @@ mod tests {
         centred(&mut g);
         // 0.9 in 1/60 s is 54 units/s, over the limit of 10.
         let v = g.check(Some([0.9, 0.0, 0.0]), 1.0 / 60.0);
-        assert!(matches!(v, Verdict::Fault { fault: Fault::TooFast, .. }), "{v:?}");
+        assert!(
+            matches!(
+                v,
+                Verdict::Fault {
+                    fault: Fault::TooFast,
+                    ..
+                }
+            ),
+            "{v:?}"
+        );
         // The same displacement over 0.2 s (4.5 units/s) is fine.
-        assert!(matches!(g.check(Some([0.9, 0.0, 0.0]), 0.2), Verdict::Good(_)));
+        assert!(matches!(
+            g.check(Some([0.9, 0.0, 0.0]), 0.2),
+            Verdict::Good(_)
+        ));
         g.accept(0.2, [0.9, 0.0, 0.0], [0.9, 0.0, 0.0]);
         // Springing back to neutral at once is not a fault either.
-        assert!(matches!(g.check(Some([0.0, 0.0, 0.0]), 0.2 + 1.0 / 60.0), Verdict::Good(_)));
+        assert!(matches!(
+            g.check(Some([0.0, 0.0, 0.0]), 0.2 + 1.0 / 60.0),
+            Verdict::Good(_)
+        ));
     }
 
     #[test]
@@ -278,8 +361,20 @@ mod tests {
             g.accept(t, [0.0; 3], [0.0; 3]);
         }
         let stuck = 9.0 / 60.0;
-        assert!(matches!(g.check(Some([0.0; 3]), stuck), Verdict::Fault { fault: Fault::TimeNotAdvancing, .. }));
-        assert!(matches!(g.check(Some([0.0; 3]), 0.0), Verdict::Fault { fault: Fault::TimeNotAdvancing, .. }));
+        assert!(matches!(
+            g.check(Some([0.0; 3]), stuck),
+            Verdict::Fault {
+                fault: Fault::TimeNotAdvancing,
+                ..
+            }
+        ));
+        assert!(matches!(
+            g.check(Some([0.0; 3]), 0.0),
+            Verdict::Fault {
+                fault: Fault::TimeNotAdvancing,
+                ..
+            }
+        ));
         // With the clock stuck, the fault clock advances by the tick period: neutral within
         // max_hold worth of ticks.
         let mut reached = false;
@@ -289,7 +384,13 @@ mod tests {
             }
         }
         assert!(reached);
-        assert!(matches!(g.check(Some([0.0; 3]), f64::NAN), Verdict::Fault { fault: Fault::TimeNotFinite, .. }));
+        assert!(matches!(
+            g.check(Some([0.0; 3]), f64::NAN),
+            Verdict::Fault {
+                fault: Fault::TimeNotFinite,
+                ..
+            }
+        ));
     }
 
     #[test]
@@ -310,7 +411,10 @@ mod tests {
         }
         // Faults until the hold ran out (about max_hold of ticks), then the new clock is used.
         assert!((17..=20).contains(&faults), "{faults} faults");
-        assert!(matches!(g.check(Some([0.0; 3]), t + 1.0 / 60.0), Verdict::Good(_)));
+        assert!(matches!(
+            g.check(Some([0.0; 3]), t + 1.0 / 60.0),
+            Verdict::Good(_)
+        ));
     }
 
     #[test]
@@ -320,14 +424,26 @@ mod tests {
         g.check(Some([0.1, 0.0, 0.0]), 0.02);
         g.accept(0.02, [0.1, 0.0, 0.0], [0.3, 0.0, 0.0]);
         // Nothing for two seconds, then a deflected sample: not trusted to drive.
-        assert!(matches!(g.check(Some([0.4, 0.0, 0.0]), 2.0), Verdict::Interlocked(_)));
-        assert!(matches!(g.check(Some([0.0, 0.0, 0.0]), 2.02), Verdict::Good(_)));
+        assert!(matches!(
+            g.check(Some([0.4, 0.0, 0.0]), 2.0),
+            Verdict::Interlocked(_)
+        ));
+        assert!(matches!(
+            g.check(Some([0.0, 0.0, 0.0]), 2.02),
+            Verdict::Good(_)
+        ));
     }
 
     #[test]
     fn disabled_guard_trusts_everything_without_interlock() {
-        let mut g = Guard::new(GuardParams { enabled: false, ..params() });
-        assert!(matches!(g.check(Some([0.7, 0.0, 0.0]), 0.0), Verdict::Good(_)));
+        let mut g = Guard::new(GuardParams {
+            enabled: false,
+            ..params()
+        });
+        assert!(matches!(
+            g.check(Some([0.7, 0.0, 0.0]), 0.0),
+            Verdict::Good(_)
+        ));
         assert!(matches!(g.check(None, 0.0), Verdict::Good(_)));
     }
 }

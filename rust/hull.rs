@@ -74,7 +74,10 @@ pub fn polygon_area(poly: &[P2]) -> f64 {
     if n < 3 {
         return 0.0;
     }
-    (0..n).map(|i| cross([0.0, 0.0], poly[i], poly[(i + 1) % n])).sum::<f64>() / 2.0
+    (0..n)
+        .map(|i| cross([0.0, 0.0], poly[i], poly[(i + 1) % n]))
+        .sum::<f64>()
+        / 2.0
 }
 
 /// Area centroid of a polygon; the vertex mean for degenerate (zero-area) polygons.
@@ -86,7 +89,10 @@ pub fn polygon_centroid(poly: &[P2]) -> P2 {
     let area = polygon_area(poly);
     if area.abs() < 1e-15 {
         let k = n as f64;
-        return [poly.iter().map(|p| p[0]).sum::<f64>() / k, poly.iter().map(|p| p[1]).sum::<f64>() / k];
+        return [
+            poly.iter().map(|p| p[0]).sum::<f64>() / k,
+            poly.iter().map(|p| p[1]).sum::<f64>() / k,
+        ];
     }
     let (mut cx, mut cy) = (0.0, 0.0);
     for i in 0..n {
@@ -132,7 +138,9 @@ mod tests {
 
     #[test]
     fn collinear_points_give_the_two_ends() {
-        let pts: Vec<P2> = (0..11).map(|i| [-0.5 + 0.1 * i as f64, 0.2 * (-0.5 + 0.1 * i as f64)]).collect();
+        let pts: Vec<P2> = (0..11)
+            .map(|i| [-0.5 + 0.1 * i as f64, 0.2 * (-0.5 + 0.1 * i as f64)])
+            .collect();
         let h = convex_hull_ccw(&pts);
         assert_eq!(h.len(), 2);
         assert!(same_set(h, vec![pts[0], pts[10]]));
@@ -140,11 +148,24 @@ mod tests {
 
     #[test]
     fn square_with_duplicates_and_edge_points_keeps_only_corners() {
-        let mut pts = vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.5, 0.0], [1.0, 0.5]];
+        let mut pts = vec![
+            [0.0, 0.0],
+            [1.0, 0.0],
+            [1.0, 1.0],
+            [0.0, 1.0],
+            [0.5, 0.0],
+            [1.0, 0.5],
+        ];
         pts.extend_from_slice(&[[1.0, 1.0], [0.0, 0.0], [0.5, 0.5], [0.0, 0.5]]);
         let h = convex_hull_ccw(&pts);
-        assert!(same_set(h.clone(), vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]));
-        assert!(polygon_area(&h) > 0.0, "vertices must run counter-clockwise");
+        assert!(same_set(
+            h.clone(),
+            vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
+        ));
+        assert!(
+            polygon_area(&h) > 0.0,
+            "vertices must run counter-clockwise"
+        );
     }
 
     #[test]
@@ -161,9 +182,15 @@ mod tests {
         let n = h.len();
         assert!(n >= 3);
         for i in 0..n {
-            assert!(cross(h[i], h[(i + 1) % n], h[(i + 2) % n]) > 0.0, "strictly convex, CCW");
+            assert!(
+                cross(h[i], h[(i + 1) % n], h[(i + 2) % n]) > 0.0,
+                "strictly convex, CCW"
+            );
             for p in &pts {
-                assert!(cross(h[i], h[(i + 1) % n], *p) >= -1e-12, "point outside the hull");
+                assert!(
+                    cross(h[i], h[(i + 1) % n], *p) >= -1e-12,
+                    "point outside the hull"
+                );
             }
         }
     }

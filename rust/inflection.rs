@@ -21,7 +21,12 @@ pub struct InflectionParams {
 
 impl Default for InflectionParams {
     fn default() -> Self {
-        InflectionParams { f_rate: 40.0, window: 20, turn_deg: 30.0, min_step: 1e-3 }
+        InflectionParams {
+            f_rate: 40.0,
+            window: 20,
+            turn_deg: 30.0,
+            min_step: 1e-3,
+        }
     }
 }
 
@@ -164,7 +169,10 @@ fn turn_cosine(a: [f64; 2], b: [f64; 2]) -> f64 {
 /// Inflection frequency for every sample of a recording (t strictly increasing).
 pub fn frequency_per_sample(xy: &[[f64; 2]], t: &[f64], p: InflectionParams) -> Vec<f64> {
     let mut counter = InflectionCounter::new(p);
-    xy.iter().zip(t).map(|(&q, &ti)| counter.push(ti, q)).collect()
+    xy.iter()
+        .zip(t)
+        .map(|(&q, &ti)| counter.push(ti, q))
+        .collect()
 }
 
 #[cfg(test)]
@@ -195,7 +203,10 @@ mod tests {
     #[test]
     fn slow_circle_has_no_inflections() {
         let t: Vec<f64> = (0..600).map(|i| i as f64 / 60.0).collect();
-        let xy: Vec<[f64; 2]> = t.iter().map(|&s| [0.5 * (0.5 * s).cos(), 0.5 * (0.5 * s).sin()]).collect();
+        let xy: Vec<[f64; 2]> = t
+            .iter()
+            .map(|&s| [0.5 * (0.5 * s).cos(), 0.5 * (0.5 * s).sin()])
+            .collect();
         let f = frequency_per_sample(&xy, &t, InflectionParams::default());
         assert!(f.iter().all(|&v| v == 0.0));
     }
@@ -204,8 +215,15 @@ mod tests {
     fn tremor_at_12_hz_reads_about_24_inflections_per_second() {
         // A back-and-forth oscillation turns twice per period.
         let t: Vec<f64> = (0..1200).map(|i| i as f64 / 240.0).collect();
-        let xy: Vec<[f64; 2]> =
-            t.iter().map(|&s| [0.2 + 0.05 * (2.0 * std::f64::consts::PI * 12.0 * s).sin(), 0.1 * s]).collect();
+        let xy: Vec<[f64; 2]> = t
+            .iter()
+            .map(|&s| {
+                [
+                    0.2 + 0.05 * (2.0 * std::f64::consts::PI * 12.0 * s).sin(),
+                    0.1 * s,
+                ]
+            })
+            .collect();
         let f = frequency_per_sample(&xy, &t, InflectionParams::default());
         let late = &f[600..];
         let mean = late.iter().sum::<f64>() / late.len() as f64;
@@ -217,7 +235,9 @@ mod tests {
     fn result_does_not_depend_on_the_input_rate() {
         let wave = |s: f64| [0.3 * (9.0 * s).sin(), 0.3 * (5.0 * s).cos()];
         let run = |rate: f64| {
-            let t: Vec<f64> = (0..(10.0 * rate) as usize).map(|i| i as f64 / rate).collect();
+            let t: Vec<f64> = (0..(10.0 * rate) as usize)
+                .map(|i| i as f64 / rate)
+                .collect();
             let xy: Vec<[f64; 2]> = t.iter().map(|&s| wave(s)).collect();
             let f = frequency_per_sample(&xy, &t, InflectionParams::default());
             // Frequency at t = 9 s.
@@ -242,7 +262,10 @@ mod tests {
         for j in 1..=4000 {
             let a = j as f64 / 4000.0;
             t_dense.push(t[29] + 100.0 * a);
-            xy_dense.push([xy[29][0] + a * (end[0] - xy[29][0]), xy[29][1] + a * (end[1] - xy[29][1])]);
+            xy_dense.push([
+                xy[29][0] + a * (end[0] - xy[29][0]),
+                xy[29][1] + a * (end[1] - xy[29][1]),
+            ]);
         }
         t.push(t_end);
         xy.push(end);

@@ -17,7 +17,9 @@ impl Twist {
         match name {
             "stretch" => Ok(Twist::Stretch),
             "keep" => Ok(Twist::Keep),
-            _ => Err(format!("twist must be \"stretch\" or \"keep\", got {name:?}")),
+            _ => Err(format!(
+                "twist must be \"stretch\" or \"keep\", got {name:?}"
+            )),
         }
     }
 
@@ -72,13 +74,25 @@ impl Curve {
         let d = [u[0] / r, u[1] / r];
         let r_u = self.gate.radius(d);
         let capped = self.max_gain.map_or(0.0, |g| r_u / g);
-        Some(Ray { r, d, pseudo: pseudo_angle(d), r_u, r_floor: capped.max(self.deadzone + 1e-9) })
+        Some(Ray {
+            r,
+            d,
+            pseudo: pseudo_angle(d),
+            r_u,
+            r_floor: capped.max(self.deadzone + 1e-9),
+        })
     }
 
     /// φ_b along a ray, for one bin's reach.
     #[inline]
     pub fn along(&self, reach: &Reach, ray: &Ray) -> P2 {
-        let Ray { r, d, pseudo, r_u, r_floor } = *ray;
+        let Ray {
+            r,
+            d,
+            pseudo,
+            r_u,
+            r_floor,
+        } = *ray;
         let r_eff = reach.distance_at(d, pseudo).max(r_floor);
         let s = ((r - self.deadzone) / (r_eff - self.deadzone)).clamp(0.0, 1.0);
         let level = if s == 0.0 {
@@ -99,7 +113,8 @@ impl Curve {
     /// φ_b(u) for one bin's reach; u already clipped to [-1, 1]².
     #[inline]
     pub fn apply(&self, reach: &Reach, u: P2) -> P2 {
-        self.ray(u).map_or([0.0, 0.0], |ray| self.along(reach, &ray))
+        self.ray(u)
+            .map_or([0.0, 0.0], |ray| self.along(reach, &ray))
     }
 }
 
@@ -114,7 +129,13 @@ pub struct TwistMap {
 impl TwistMap {
     /// Reach limits after the floors: a side with no reach stays identity, the gain cap floors
     /// the rest, and nothing falls inside the twist deadzone.
-    pub fn new(mode: Twist, z_plus_raw: f64, z_minus_raw: f64, max_gain: Option<f64>, deadzone: f64) -> Self {
+    pub fn new(
+        mode: Twist,
+        z_plus_raw: f64,
+        z_minus_raw: f64,
+        max_gain: Option<f64>,
+        deadzone: f64,
+    ) -> Self {
         let side = |raw: f64| {
             let z = match mode {
                 Twist::Keep => 1.0,
@@ -123,7 +144,11 @@ impl TwistMap {
             };
             z.max(deadzone + 1e-9)
         };
-        TwistMap { z_plus: side(z_plus_raw), z_minus: side(z_minus_raw), deadzone }
+        TwistMap {
+            z_plus: side(z_plus_raw),
+            z_minus: side(z_minus_raw),
+            deadzone,
+        }
     }
 
     #[inline]
@@ -223,9 +248,21 @@ impl MapModel {
         let reaches: Vec<Reach> = hulls.iter().map(|h| Reach::from_hull(h)).collect();
         let tables = Tables::fill(resolution, reaches.len(), |u, out| match curve.ray(u) {
             None => out.fill([0.0, 0.0]),
-            Some(ray) => out.iter_mut().zip(&reaches).for_each(|(o, reach)| *o = curve.along(reach, &ray)),
+            Some(ray) => out
+                .iter_mut()
+                .zip(&reaches)
+                .for_each(|(o, reach)| *o = curve.along(reach, &ray)),
         });
-        MapModel { hulls, reaches, curve, twist, bins, lookup, tables, two_axis }
+        MapModel {
+            hulls,
+            reaches,
+            curve,
+            twist,
+            bins,
+            lookup,
+            tables,
+            two_axis,
+        }
     }
 
     pub fn reach(&self, bin: usize) -> &Reach {
@@ -254,7 +291,11 @@ impl MapModel {
         if !(u[0].is_finite() && u[1].is_finite() && u[2].is_finite()) {
             return [0.0; 3];
         }
-        let c = [u[0].clamp(-1.0, 1.0), u[1].clamp(-1.0, 1.0), u[2].clamp(-1.0, 1.0)];
+        let c = [
+            u[0].clamp(-1.0, 1.0),
+            u[1].clamp(-1.0, 1.0),
+            u[2].clamp(-1.0, 1.0),
+        ];
         let xy = [c[0], c[1]];
         let neutral = if self.curve.deadzone > 0.0 {
             radius(xy) <= self.curve.deadzone
@@ -270,10 +311,17 @@ impl MapModel {
                 a
             } else {
                 let b = xy_of_bin(hi, xy);
-                [(1.0 - lam) * a[0] + lam * b[0], (1.0 - lam) * a[1] + lam * b[1]]
+                [
+                    (1.0 - lam) * a[0] + lam * b[0],
+                    (1.0 - lam) * a[1] + lam * b[1],
+                ]
             }
         };
-        let z = if self.two_axis { 0.0 } else { self.twist.apply(c[2]) };
+        let z = if self.two_axis {
+            0.0
+        } else {
+            self.twist.apply(c[2])
+        };
         [out_xy[0], out_xy[1], z]
     }
 
@@ -282,7 +330,10 @@ impl MapModel {
     pub fn apply_rows(&self, input: &[f64], cols: usize, out: &mut [f64]) {
         const ROWS_PER_THREAD: usize = 1 << 15;
         let rows = input.len() / cols;
-        let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(rows / ROWS_PER_THREAD).max(1);
+        let threads = std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .min(rows / ROWS_PER_THREAD)
+            .max(1);
         if threads == 1 {
             return self.apply_rows_here(input, cols, out);
         }
@@ -299,11 +350,19 @@ impl MapModel {
         match self.lookup {
             Lookup::Exact => self.rows_with(input, cols, out, |b, xy| self.phi(b, xy)),
             Lookup::Nearest => self.rows_with(input, cols, out, |b, xy| self.tables.nearest(b, xy)),
-            Lookup::Bilinear => self.rows_with(input, cols, out, |b, xy| self.tables.bilinear(b, xy)),
+            Lookup::Bilinear => {
+                self.rows_with(input, cols, out, |b, xy| self.tables.bilinear(b, xy))
+            }
         }
     }
 
-    fn rows_with(&self, input: &[f64], cols: usize, out: &mut [f64], xy_of_bin: impl Fn(usize, P2) -> P2 + Copy) {
+    fn rows_with(
+        &self,
+        input: &[f64],
+        cols: usize,
+        out: &mut [f64],
+        xy_of_bin: impl Fn(usize, P2) -> P2 + Copy,
+    ) {
         for (row, dst) in input.chunks_exact(cols).zip(out.chunks_exact_mut(cols)) {
             let z = if cols == 3 { row[2] } else { 0.0 };
             let v = self.apply_with([row[0], row[1], z], xy_of_bin);
@@ -317,7 +376,13 @@ mod tests {
     use super::*;
 
     fn square_curve(max_gain: Option<f64>) -> Curve {
-        Curve { gate: Gate::Square, deadzone: 0.0, max_gain, gamma: 1.0, anti_deadzone: 0.0 }
+        Curve {
+            gate: Gate::Square,
+            deadzone: 0.0,
+            max_gain,
+            gamma: 1.0,
+            anti_deadzone: 0.0,
+        }
     }
 
     fn half_square_reach() -> Reach {
@@ -346,7 +411,13 @@ mod tests {
     #[test]
     fn deadzone_anti_deadzone_and_gamma_follow_the_curve() {
         let r = half_square_reach();
-        let c = Curve { gate: Gate::Circle, deadzone: 0.1, max_gain: None, gamma: 2.0, anti_deadzone: 0.2 };
+        let c = Curve {
+            gate: Gate::Circle,
+            deadzone: 0.1,
+            max_gain: None,
+            gamma: 2.0,
+            anti_deadzone: 0.2,
+        };
         assert_eq!(c.apply(&r, [0.05, 0.0]), [0.0, 0.0]);
         // s = (0.3 - 0.1) / (0.5 - 0.1) = 0.5; level = 0.2 + 0.8 * 0.25 = 0.4.
         let out = c.apply(&r, [0.3, 0.0]);
@@ -371,7 +442,12 @@ mod tests {
     #[test]
     fn bins_and_blend_weights_on_a_worked_example() {
         // Range [-1, 1] in 4 bins of width 0.5; inner edges at -0.5, 0, 0.5.
-        let hard = Bins { count: 4, z_lo: -1.0, z_hi: 1.0, blend: 0.0 };
+        let hard = Bins {
+            count: 4,
+            z_lo: -1.0,
+            z_hi: 1.0,
+            blend: 0.0,
+        };
         assert_eq!(hard.index(-1.0), 0);
         assert_eq!(hard.index(-0.5), 1);
         assert_eq!(hard.index(0.99), 3);

@@ -15,7 +15,9 @@ impl Gate {
         match name {
             "square" => Ok(Gate::Square),
             "circle" => Ok(Gate::Circle),
-            _ => Err(format!("gate must be \"square\" or \"circle\", got {name:?}")),
+            _ => Err(format!(
+                "gate must be \"square\" or \"circle\", got {name:?}"
+            )),
         }
     }
 
@@ -125,7 +127,12 @@ impl Reach {
             listed.extend(m);
             starts.push(listed.len() as u32);
         }
-        Reach { scaled, through_origin, starts, listed }
+        Reach {
+            scaled,
+            through_origin,
+            starts,
+            listed,
+        }
     }
 
     /// R_H(d) for a unit direction d; 0 where the polygon has no extent along d.
@@ -137,7 +144,11 @@ impl Reach {
     /// R_H(d) when the caller already has `pseudo_angle(d)` (shared by every bin's table).
     #[inline]
     pub fn distance_at(&self, d: P2, pseudo: f64) -> f64 {
-        if self.through_origin.iter().any(|n| n[0] * d[0] + n[1] * d[1] > 0.0) {
+        if self
+            .through_origin
+            .iter()
+            .any(|n| n[0] * d[0] + n[1] * d[1] > 0.0)
+        {
             return 0.0;
         }
         let buckets = self.starts.len() - 1;
@@ -211,17 +222,23 @@ mod tests {
                 best = best.min((nrm[0] * a[0] + nrm[1] * a[1]).max(0.0) / nd);
             }
         }
-        if best.is_finite() { best } else { 0.0 }
+        if best.is_finite() {
+            best
+        } else {
+            0.0
+        }
     }
 
     #[test]
     fn angular_index_gives_the_same_distance_as_a_scan_of_every_edge() {
         // Many-sided polygons around the origin, off-centre, and with the origin on an edge.
         let ring = |k: usize, cx: f64, cy: f64, rx: f64| -> Vec<P2> {
-            (0..k).map(|i| {
-                let a = 2.0 * std::f64::consts::PI * i as f64 / k as f64;
-                [cx + rx * a.cos(), cy + 0.7 * rx * a.sin()]
-            }).collect()
+            (0..k)
+                .map(|i| {
+                    let a = 2.0 * std::f64::consts::PI * i as f64 / k as f64;
+                    [cx + rx * a.cos(), cy + 0.7 * rx * a.sin()]
+                })
+                .collect()
         };
         let cases = vec![
             ring(7, 0.0, 0.0, 0.5),
@@ -235,7 +252,11 @@ mod tests {
             for k in 0..3600 {
                 let d = unit(k as f64 * std::f64::consts::PI / 1800.0 + 1e-4);
                 let (fast, scan) = (r.distance(d), distance_by_scan(&h, d));
-                assert!((fast - scan).abs() <= 1e-12 * scan.max(1.0), "{} vertices, step {k}: {fast} vs {scan}", h.len());
+                assert!(
+                    (fast - scan).abs() <= 1e-12 * scan.max(1.0),
+                    "{} vertices, step {k}: {fast} vs {scan}",
+                    h.len()
+                );
             }
             // Directions exactly at the vertices.
             for v in &h {

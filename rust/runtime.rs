@@ -50,7 +50,10 @@ impl RuntimeParams {
             return Err("window must be at least 1 step".into());
         }
         if !(self.inflection.turn_deg > 0.0 && self.inflection.turn_deg <= 180.0) {
-            return Err(format!("turn_deg must be in (0, 180], got {}", self.inflection.turn_deg));
+            return Err(format!(
+                "turn_deg must be in (0, 180], got {}",
+                self.inflection.turn_deg
+            ));
         }
         positive("max_hold", self.max_hold)?;
         positive("decay", self.decay)?;
@@ -72,7 +75,13 @@ impl Crossfade {
     fn settled(n: usize, target: usize) -> Self {
         let mut from = vec![0.0; n];
         from[target] = 1.0;
-        Crossfade { from, target, seconds: 0.0, start: None, progress: 1.0 }
+        Crossfade {
+            from,
+            target,
+            seconds: 0.0,
+            start: None,
+            progress: 1.0,
+        }
     }
 
     fn weight(&self, i: usize) -> f64 {
@@ -95,7 +104,9 @@ impl Crossfade {
         }
         let start = *self.start.get_or_insert(t);
         // Never backwards, whatever the clock does.
-        self.progress = self.progress.max(((t - start) / self.seconds).clamp(0.0, 1.0));
+        self.progress = self
+            .progress
+            .max(((t - start) / self.seconds).clamp(0.0, 1.0));
     }
 }
 
@@ -211,10 +222,13 @@ impl Runtime {
             return Err(format!("context index {index} out of range"));
         }
         if !(seconds.is_finite() && seconds >= 0.0) {
-            return Err(format!("seconds must be a non-negative number, got {seconds}"));
+            return Err(format!(
+                "seconds must be a non-negative number, got {seconds}"
+            ));
         }
         self.fade.switch(index, seconds);
-        self.guard.retarget(Self::guard_params(&self.p, &self.contexts[index]));
+        self.guard
+            .retarget(Self::guard_params(&self.p, &self.contexts[index]));
         self.state.context = index;
         self.state.fade = self.fade.progress;
         Ok(())
@@ -245,7 +259,11 @@ impl Runtime {
             ..Self::idle_state(self.fade.target)
         };
         match self.guard.check(u, t) {
-            Verdict::Fault { fault, output, neutral } => {
+            Verdict::Fault {
+                fault,
+                output,
+                neutral,
+            } => {
                 if neutral {
                     // The signal is gone: start afresh when it comes back.
                     self.counter.reset();
@@ -287,7 +305,11 @@ impl Runtime {
     /// Replays rows of `cols` (2 or 3) values with their times through `step`; a row with a
     /// non-finite value is a faulty sample, as it would be live.
     pub fn run(&mut self, rows: &[f64], cols: usize, t: &[f64], out: &mut [f64]) {
-        for ((row, &ti), dst) in rows.chunks_exact(cols).zip(t).zip(out.chunks_exact_mut(cols)) {
+        for ((row, &ti), dst) in rows
+            .chunks_exact(cols)
+            .zip(t)
+            .zip(out.chunks_exact_mut(cols))
+        {
             let z = if cols == 3 { row[2] } else { 0.0 };
             let v = self.step(Some([row[0], row[1], z]), ti);
             dst.copy_from_slice(&v[..cols]);
@@ -310,13 +332,22 @@ mod tests {
             xyz.extend_from_slice(&[r * a.cos(), r * a.sin(), 0.5 * (i as f64 * 0.013).sin()]);
         }
         let s = Samples::new(&xyz, 3, None, 60.0).unwrap();
-        let o = Options { lookup: Lookup::Exact, max_gain: None, omit_unstable: false, ..Options::default() };
+        let o = Options {
+            lookup: Lookup::Exact,
+            max_gain: None,
+            omit_unstable: false,
+            ..Options::default()
+        };
         Arc::new(build(&s, &o).unwrap().1)
     }
 
     fn params(smoothing: bool) -> RuntimeParams {
         RuntimeParams {
-            smoothing: smoothing.then_some(SmoothingParams { k: 20, f_lower: 8.0, f_upper: 20.0 }),
+            smoothing: smoothing.then_some(SmoothingParams {
+                k: 20,
+                f_lower: 8.0,
+                f_upper: 20.0,
+            }),
             inflection: InflectionParams::default(),
             guard_enabled: true,
             max_hold: 0.3,
@@ -326,7 +357,11 @@ mod tests {
     }
 
     fn runtime(smoothing: bool) -> Runtime {
-        let ctx = Context { name: "home".into(), map: half_reach_map(), speed_bound: 5.0 };
+        let ctx = Context {
+            name: "home".into(),
+            map: half_reach_map(),
+            speed_bound: 5.0,
+        };
         Runtime::new(params(smoothing), vec![ctx], 0).unwrap()
     }
 
@@ -355,7 +390,11 @@ mod tests {
         let mut t = Vec::new();
         for i in 0..n {
             let s = i as f64 / 60.0;
-            let v = if i % 97 == 50 { f64::NAN } else { 0.4 * (1.3 * s).sin() + 0.03 * (75.0 * s).sin() };
+            let v = if i % 97 == 50 {
+                f64::NAN
+            } else {
+                0.4 * (1.3 * s).sin() + 0.03 * (75.0 * s).sin()
+            };
             rows.extend_from_slice(&[v, 0.2 * (0.7 * s).cos() - 0.2, 0.1]);
             t.push(if i == 300 { s - 0.5 } else { s });
         }
@@ -373,10 +412,26 @@ mod tests {
     fn crossfade_moves_monotonically_and_arrives_on_time() {
         let a = half_reach_map();
         let ctx = vec![
-            Context { name: "home".into(), map: a.clone(), speed_bound: 5.0 },
-            Context { name: "street".into(), map: a, speed_bound: 5.0 },
+            Context {
+                name: "home".into(),
+                map: a.clone(),
+                speed_bound: 5.0,
+            },
+            Context {
+                name: "street".into(),
+                map: a,
+                speed_bound: 5.0,
+            },
         ];
-        let mut rt = Runtime::new(RuntimeParams { guard_enabled: false, ..params(false) }, ctx, 0).unwrap();
+        let mut rt = Runtime::new(
+            RuntimeParams {
+                guard_enabled: false,
+                ..params(false)
+            },
+            ctx,
+            0,
+        )
+        .unwrap();
         rt.step(Some([0.1, 0.0, 0.0]), 0.0);
         rt.switch(1, 0.5).unwrap();
         let mut last = 0.0;

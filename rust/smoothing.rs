@@ -18,7 +18,11 @@ impl SmoothingParams {
         if self.k == 0 {
             return Err("k must be at least 1 tick".into());
         }
-        if !(self.f_lower.is_finite() && self.f_upper.is_finite() && 0.0 <= self.f_lower && self.f_lower < self.f_upper) {
+        if !(self.f_lower.is_finite()
+            && self.f_upper.is_finite()
+            && 0.0 <= self.f_lower
+            && self.f_lower < self.f_upper)
+        {
             return Err(format!(
                 "need 0 <= f_lower < f_upper, got f_lower = {}, f_upper = {}",
                 self.f_lower, self.f_upper
@@ -49,7 +53,10 @@ pub struct MovingAverage {
 
 impl MovingAverage {
     pub fn new(k: usize) -> Self {
-        MovingAverage { k, history: VecDeque::with_capacity(k + 1) }
+        MovingAverage {
+            k,
+            history: VecDeque::with_capacity(k + 1),
+        }
     }
 
     pub fn clear(&mut self) {
@@ -80,7 +87,11 @@ mod tests {
 
     #[test]
     fn alpha_follows_the_frequency_thresholds() {
-        let p = SmoothingParams { k: 20, f_lower: 8.0, f_upper: 20.0 };
+        let p = SmoothingParams {
+            k: 20,
+            f_lower: 8.0,
+            f_upper: 20.0,
+        };
         assert_eq!(p.alpha(0.0), 0.0);
         assert_eq!(p.alpha(7.99), 0.0);
         assert_eq!(p.alpha(8.0), 0.0);

@@ -4,7 +4,9 @@ use crate::hull::P2;
 
 /// Mean and population standard deviation of `values` (0, 0 when empty).
 pub fn mean_std(values: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
-    let (n, sum) = values.clone().fold((0usize, 0.0), |(n, s), v| (n + 1, s + v));
+    let (n, sum) = values
+        .clone()
+        .fold((0usize, 0.0), |(n, s), v| (n + 1, s + v));
     if n == 0 {
         return (0.0, 0.0);
     }
@@ -77,7 +79,13 @@ impl VertexGrid {
             entries.extend(m);
             starts.push(entries.len());
         }
-        VertexGrid { cell, side, starts, entries, near_any }
+        VertexGrid {
+            cell,
+            side,
+            starts,
+            entries,
+            near_any,
+        }
     }
 
     /// Calls `f(hull, vertex)` for every vertex within `radius` (≤ the cell) of `p`.

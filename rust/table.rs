@@ -19,7 +19,9 @@ impl Lookup {
             "nearest" => Ok(Lookup::Nearest),
             "bilinear" => Ok(Lookup::Bilinear),
             "exact" => Ok(Lookup::Exact),
-            _ => Err(format!("lookup must be \"nearest\", \"bilinear\" or \"exact\", got {name:?}")),
+            _ => Err(format!(
+                "lookup must be \"nearest\", \"bilinear\" or \"exact\", got {name:?}"
+            )),
         }
     }
 
@@ -54,11 +56,15 @@ impl Tables {
     pub fn fill(resolution: usize, bins: usize, phi: impl Fn(P2, &mut [P2]) + Sync) -> Self {
         let m = resolution;
         let centres: Vec<f64> = (0..m).map(|i| cell_centre(i, m)).collect();
-        let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(m.div_ceil(16)).max(1);
+        let threads = std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .min(m.div_ceil(16))
+            .max(1);
         let per_thread = m.div_ceil(threads);
         let mut values = vec![0.0; bins * m * m * 2];
         // parts[t][b]: thread t's columns of bin b's table.
-        let mut parts: Vec<Vec<&mut [f64]>> = (0..threads).map(|_| Vec::with_capacity(bins)).collect();
+        let mut parts: Vec<Vec<&mut [f64]>> =
+            (0..threads).map(|_| Vec::with_capacity(bins)).collect();
         for table in values.chunks_mut(m * m * 2) {
             for (t, columns) in table.chunks_mut(per_thread * m * 2).enumerate() {
                 parts[t].push(columns);
@@ -88,7 +94,11 @@ impl Tables {
                 }
             });
         }
-        Tables { resolution, bins, values }
+        Tables {
+            resolution,
+            bins,
+            values,
+        }
     }
 
     #[inline]
@@ -124,9 +134,17 @@ impl Tables {
     pub fn bilinear(&self, bin: usize, u: P2) -> P2 {
         let (i, fx) = self.between_centres(u[0]);
         let (j, fy) = self.between_centres(u[1]);
-        let (a, b, c, d) = (self.at(bin, i, j), self.at(bin, i + 1, j), self.at(bin, i, j + 1), self.at(bin, i + 1, j + 1));
+        let (a, b, c, d) = (
+            self.at(bin, i, j),
+            self.at(bin, i + 1, j),
+            self.at(bin, i, j + 1),
+            self.at(bin, i + 1, j + 1),
+        );
         let mix = |k: usize| {
-            (1.0 - fx) * (1.0 - fy) * a[k] + fx * (1.0 - fy) * b[k] + (1.0 - fx) * fy * c[k] + fx * fy * d[k]
+            (1.0 - fx) * (1.0 - fy) * a[k]
+                + fx * (1.0 - fy) * b[k]
+                + (1.0 - fx) * fy * c[k]
+                + fx * fy * d[k]
         };
         [mix(0), mix(1)]
     }
@@ -179,7 +197,10 @@ mod tests {
             for b in 0..3 {
                 for ix in 0..m {
                     for iy in 0..m {
-                        assert_eq!(t.at(b, ix, iy), [cell_centre(ix, m) * 10.0 + b as f64, cell_centre(iy, m)]);
+                        assert_eq!(
+                            t.at(b, ix, iy),
+                            [cell_centre(ix, m) * 10.0 + b as f64, cell_centre(iy, m)]
+                        );
                     }
                 }
             }

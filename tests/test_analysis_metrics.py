@@ -37,31 +37,40 @@ def trials(rows):
         "target_id": np.array(cols[1], dtype=np.int64),
         "completed": np.array(cols[2], dtype=bool),
         "time_to_first_reach": np.array([math.nan if v is None else v for v in cols[3]]),
-        "time_to_complete": np.array([v + 2 if v is not None and c else math.nan
-                                      for v, c in zip(cols[3], cols[2])]),
+        "time_to_complete": np.array(
+            [v + 2 if v is not None and c else math.nan for v, c in zip(cols[3], cols[2])]
+        ),
         "path_length": np.array(cols[4], dtype=float),
         "raw_path_length": np.array(cols[5], dtype=float),
     }
 
 
 # target 0 green, 1 blue, 2 red, 3 gray, 4 only in noADR, 5 only in ADR
-HAND = trials([
-    ("noADR", 0, False, None, 3.0, 3.0),
-    ("noADR", 1, True, 1.0, 2.0, 2.5),
-    ("noADR", 2, True, 1.5, 1.0, 1.0),
-    ("noADR", 3, False, None, 4.0, 4.0),
-    ("noADR", 4, True, 2.0, 1.0, 1.0),
-    ("ADR", 0, True, 0.8, 1.5, 0.9),
-    ("ADR", 1, True, 0.6, 1.5, 1.0),
-    ("ADR", 2, False, 0.9, 5.0, 5.0),  # entered within tolerance but did not hold
-    ("ADR", 3, False, None, 4.0, 4.0),
-    ("ADR", 5, True, 0.7, 1.0, 1.0),
-])
+HAND = trials(
+    [
+        ("noADR", 0, False, None, 3.0, 3.0),
+        ("noADR", 1, True, 1.0, 2.0, 2.5),
+        ("noADR", 2, True, 1.5, 1.0, 1.0),
+        ("noADR", 3, False, None, 4.0, 4.0),
+        ("noADR", 4, True, 2.0, 1.0, 1.0),
+        ("ADR", 0, True, 0.8, 1.5, 0.9),
+        ("ADR", 1, True, 0.6, 1.5, 1.0),
+        ("ADR", 2, False, 0.9, 5.0, 5.0),  # entered within tolerance but did not hold
+        ("ADR", 3, False, None, 4.0, 4.0),
+        ("ADR", 5, True, 0.7, 1.0, 1.0),
+    ]
+)
 
 
-@pytest.mark.parametrize("before, after, expected", [
-    (False, True, "green"), (True, True, "blue"), (True, False, "red"), (False, False, "gray"),
-])
+@pytest.mark.parametrize(
+    "before, after, expected",
+    [
+        (False, True, "green"),
+        (True, True, "blue"),
+        (True, False, "red"),
+        (False, False, "gray"),
+    ],
+)
 def test_colour_of_each_case(before, after, expected):
     assert colour(before, after) == expected
 
@@ -79,8 +88,11 @@ def test_tally_counts_colours_and_targets_not_in_both():
 
 
 def test_reached_outcome_counts_a_first_entry():
-    cmp = compare_targets(per_target(HAND, "noADR", outcome="reached"),
-                          per_target(HAND, "ADR", outcome="reached"), "ADR")
+    cmp = compare_targets(
+        per_target(HAND, "noADR", outcome="reached"),
+        per_target(HAND, "ADR", outcome="reached"),
+        "ADR",
+    )
     assert {c.target_id: c.colour for c in cmp}[2] == "blue"
 
 
@@ -90,11 +102,13 @@ def test_unknown_outcome_is_refused():
 
 
 def test_repeated_target_counts_if_any_trial_reached_it():
-    t = trials([
-        ("ADR", 7, False, None, 9.0, 9.0),
-        ("ADR", 7, True, 1.0, 2.0, 3.0),
-        ("ADR", 7, True, 2.0, 4.0, 5.0),
-    ])
+    t = trials(
+        [
+            ("ADR", 7, False, None, 9.0, 9.0),
+            ("ADR", 7, True, 1.0, 2.0, 3.0),
+            ("ADR", 7, True, 2.0, 4.0, 5.0),
+        ]
+    )
     r = per_target(t, "ADR")[7]
     assert r.success and r.n_trials == 3
     assert r.path_length == pytest.approx(3.0) and r.raw_path_length == pytest.approx(4.0)
@@ -102,8 +116,10 @@ def test_repeated_target_counts_if_any_trial_reached_it():
 
 
 def test_path_change_is_remapped_minus_noadr_for_blue_targets_only():
-    cmp = {c.target_id: c for c in
-           compare_targets(per_target(HAND, "noADR"), per_target(HAND, "ADR"), "ADR")}
+    cmp = {
+        c.target_id: c
+        for c in compare_targets(per_target(HAND, "noADR"), per_target(HAND, "ADR"), "ADR")
+    }
     assert cmp[1].path_change == pytest.approx(1.5 - 2.0)
     assert cmp[1].raw_path_change == pytest.approx(1.0 - 2.5)
     assert cmp[1].path_change_relative == pytest.approx(1.5 / 2.0 - 1)
@@ -171,8 +187,9 @@ def test_welch_test_is_undefined_without_enough_data():
     assert time_test(np.array([1.0, 1.0]), np.array([2.0, 2.0]), "P", "ADR") is None
 
 
-@pytest.mark.parametrize("p, stars", [(0.0005, "***"), (0.005, "**"), (0.03, "*"),
-                                      (0.2, "n.s."), (math.nan, "")])
+@pytest.mark.parametrize(
+    "p, stars", [(0.0005, "***"), (0.005, "**"), (0.03, "*"), (0.2, "n.s."), (math.nan, "")]
+)
 def test_significance_marks(p, stars):
     assert TimeTest("P", "ADR", 1.0, p, 10.0, 5, 5).stars == stars
 

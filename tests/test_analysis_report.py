@@ -24,8 +24,13 @@ PNG = b"\x89PNG\r\n\x1a\n"
 def study_root(tmp_path_factory):
     root = tmp_path_factory.mktemp("studies")
     write_study(root / "a", participant="A")
-    write_study(root / "b", participant="B", order=("ADR_s", "ADR"), seed=2,
-                outcome=lambda phase, tid: tid % 3 != 0 if phase == "baseline" else tid % 4 != 0)
+    write_study(
+        root / "b",
+        participant="B",
+        order=("ADR_s", "ADR"),
+        seed=2,
+        outcome=lambda phase, tid: tid % 3 != 0 if phase == "baseline" else tid % 4 != 0,
+    )
     return root
 
 
@@ -47,12 +52,20 @@ def test_writes_every_file(report):
 def test_tallies_csv_matches_the_analysis(report):
     rows = list(csv.DictReader(report.tallies_csv.open()))
     assert [(r["participant"], r["condition"]) for r in rows] == [
-        ("A", "ADR"), ("A", "ADR_s"), ("B", "ADR"), ("B", "ADR_s")]
+        ("A", "ADR"),
+        ("A", "ADR_s"),
+        ("B", "ADR"),
+        ("B", "ADR_s"),
+    ]
     for r in rows:
         pa = next(a for a in report.analyses if a.participant == r["participant"])
         t = pa.tallies[r["condition"]]
         assert [int(r[k]) for k in ("green", "blue", "red", "gray")] == [
-            t.green, t.blue, t.red, t.gray]
+            t.green,
+            t.blue,
+            t.red,
+            t.gray,
+        ]
         assert int(r["compared"]) == 125
 
 
@@ -103,8 +116,12 @@ def test_html_is_self_contained_with_every_figure_embedded(report):
 def test_each_participant_gets_its_figures(report):
     keys = {f.key for f in report.figures}
     for who in ("A", "B"):
-        assert {f"{who}_targets", f"{who}_reach_profile", f"{who}_reach_hulls",
-                f"{who}_displacement"} <= keys
+        assert {
+            f"{who}_targets",
+            f"{who}_reach_profile",
+            f"{who}_reach_hulls",
+            f"{who}_displacement",
+        } <= keys
     assert {"tallies", "time_to_first_reach"} <= keys
 
 
@@ -126,15 +143,22 @@ def test_parallel_jobs_give_the_same_tables(study_root, report, tmp_path):
 
 def test_partial_study_reports_what_is_missing(tmp_path):
     d = write_study(
-        tmp_path / "p", participant="P", with_ticks=False,
+        tmp_path / "p",
+        participant="P",
+        with_ticks=False,
         phases={"training": "done", "baseline": "partial", "ADR": "pending", "ADR_s": "pending"},
-        targets={"training": list(range(25)), "baseline": list(range(40))}, with_map=False,
+        targets={"training": list(range(25)), "baseline": list(range(40))},
+        with_map=False,
     )
     rep = analyze([d], tmp_path / "out")
     text = rep.html.read_text()
     section = text.split('id="could-not-compute"')[1].split("<h2")[0]
-    for needed in ("phase ADR was not run", "phase ADR_s was not run", "map.npz: missing",
-                   "phase baseline is partial"):
+    for needed in (
+        "phase ADR was not run",
+        "phase ADR_s was not run",
+        "map.npz: missing",
+        "phase baseline is partial",
+    ):
         assert needed in section
     assert 'id="tally-table"' in text and "not computed" in text
     summary = json.loads(rep.summary_json.read_text())
@@ -172,8 +196,9 @@ def test_bad_outcome_is_refused(study_root, tmp_path):
 def test_command_adds_to_a_parser_and_prints_the_table(study_root, tmp_path, capsys):
     parser = argparse.ArgumentParser(prog="adr")
     add_command(parser.add_subparsers(dest="command"))
-    args = parser.parse_args(["analyze", str(study_root), "--out", str(tmp_path / "r"),
-                              "--no-figures"])
+    args = parser.parse_args(
+        ["analyze", str(study_root), "--out", str(tmp_path / "r"), "--no-figures"]
+    )
     assert args.run(args) == 0
     out = capsys.readouterr().out
     assert "Participant" in out and "report.html" in out
@@ -208,9 +233,19 @@ def test_report_renders_in_headless_chromium(report, tmp_path):
     page = tmp_path / "check.html"
     page.write_text(report.html.read_text().replace("</body>", _CHECK))
     done = subprocess.run(
-        [_chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
-         "--virtual-time-budget=10000", "--dump-dom", page.as_uri()],
-        capture_output=True, text=True, timeout=120,
+        [
+            _chromium(),
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--hide-scrollbars",
+            "--virtual-time-budget=10000",
+            "--dump-dom",
+            page.as_uri(),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     dom = done.stdout
     found = re.search(r'<pre id="img-check">(.*?)</pre>', dom)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 import pytest
@@ -62,8 +62,11 @@ def write_study(
     phases = phases or {"training": "done", "baseline": "done", "ADR": "done", "ADR_s": "done"}
     rng = np.random.default_rng(seed)
     if targets is None:
-        targets = {p: (list(range(25)) if p == "training" else list(range(125)))
-                   for p, s in phases.items() if s != "pending"}
+        targets = {
+            p: (list(range(25)) if p == "training" else list(range(125)))
+            for p, s in phases.items()
+            if s != "pending"
+        }
     run = [p for p in ("training", "baseline") + order if p in targets]
 
     remap = None
@@ -74,11 +77,15 @@ def write_study(
         (folder / "profile.json").write_text(json.dumps(remap.profile.to_dict()))
 
     session = {
-        "software": adr.__version__, "participant": participant,
+        "software": adr.__version__,
+        "participant": participant,
         "options": {"position_tol": 0.08, "size_tol": 0.1, "hold": 2.0, "timeout": 20.0},
-        "seeds": {"targets": seed}, "order": list(order),
+        "seeds": {"targets": seed},
+        "order": list(order),
         "map_checksum": map_checksum(remap) if remap is not None else None,
-        "started": "2026-01-01T10:00:00+00:00", "ended": None, "phases": phases,
+        "started": "2026-01-01T10:00:00+00:00",
+        "ended": None,
+        "phases": phases,
     }
     (folder / "session.json").write_text(json.dumps(session, indent=2))
 
@@ -95,15 +102,50 @@ def write_study(
             ttc = ttfr + 2.0 if ok else ""
             path = round(dist + 0.2 + rng.uniform(0, 0.1), 6)
             raw = round(path * (0.7 if cond != "noADR" else 1.0), 6)
-            trial_lines.append(",".join(str(v) for v in (
-                participant, phase, cond, k, tid, x, y, z, int(ok), ttfr, ttc, path, raw)))
+            trial_lines.append(
+                ",".join(
+                    str(v)
+                    for v in (
+                        participant,
+                        phase,
+                        cond,
+                        k,
+                        tid,
+                        x,
+                        y,
+                        z,
+                        int(ok),
+                        ttfr,
+                        ttc,
+                        path,
+                        raw,
+                    )
+                )
+            )
             if with_ticks:
                 for j in range(30):
                     u = xyz[sample % len(xyz)]
                     sample += 1
-                    tick_lines.append(",".join(str(v) for v in (
-                        participant, phase, cond, k, tid, x, y, z, round(j / 60, 6),
-                        *u.round(6), *u.round(6), "reaching", 0)))
+                    tick_lines.append(
+                        ",".join(
+                            str(v)
+                            for v in (
+                                participant,
+                                phase,
+                                cond,
+                                k,
+                                tid,
+                                x,
+                                y,
+                                z,
+                                round(j / 60, 6),
+                                *u.round(6),
+                                *u.round(6),
+                                "reaching",
+                                0,
+                            )
+                        )
+                    )
     (folder / "trials.csv").write_text("\n".join(trial_lines) + "\n")
     if with_ticks:
         (folder / "ticks.csv").write_text("\n".join(tick_lines) + "\n")
@@ -121,8 +163,13 @@ def test_fixture_writes_the_task_layout(tmp_path):
     d = write_study(tmp_path / "s1")
     assert (d / "trials.csv").read_text().splitlines()[0] == ",".join(TRIAL_COLUMNS)
     assert (d / "ticks.csv").read_text().splitlines()[0] == ",".join(TICK_COLUMNS)
-    assert {p.name for p in d.iterdir()} >= {"session.json", "trials.csv", "ticks.csv",
-                                               "map.npz", "profile.json"}
+    assert {p.name for p in d.iterdir()} >= {
+        "session.json",
+        "trials.csv",
+        "ticks.csv",
+        "map.npz",
+        "profile.json",
+    }
 
 
 def test_complete_study_reads_without_problems(tmp_path):
@@ -229,8 +276,7 @@ def test_phase_not_run_and_partial_phase_are_reported(tmp_path):
     d = write_study(
         tmp_path / "s1",
         phases={"training": "done", "baseline": "done", "ADR": "partial", "ADR_s": "pending"},
-        targets={"training": list(range(25)), "baseline": list(range(125)),
-                 "ADR": list(range(60))},
+        targets={"training": list(range(25)), "baseline": list(range(125)), "ADR": list(range(60))},
     )
     study = load_study(d)
     msg = problems_text(study)
@@ -288,8 +334,9 @@ def test_folders_without_studies_are_reported(tmp_path):
     assert "no study here" in text and "does not exist" in text
 
 
-@pytest.mark.parametrize("name", ["session.json", "trials.csv", "ticks.csv", "map.npz",
-                                  "profile.json"])
+@pytest.mark.parametrize(
+    "name", ["session.json", "trials.csv", "ticks.csv", "map.npz", "profile.json"]
+)
 def test_any_file_cut_to_any_length_never_raises(tmp_path, name):
     d = write_study(tmp_path / "s1")
     data = (d / name).read_bytes()

@@ -51,8 +51,11 @@ def test_empty_recording_is_refused(fn):
 
 
 @pytest.mark.parametrize("fn", BUILDERS.values(), ids=BUILDERS.keys())
-@pytest.mark.parametrize("xyz", [[[0.1, 0.2, 0.3], [0.1, 0.2]], [["a", "b", "c"]], "xyz"],
-                         ids=["ragged", "strings", "text"])
+@pytest.mark.parametrize(
+    "xyz",
+    [[[0.1, 0.2, 0.3], [0.1, 0.2]], [["a", "b", "c"]], "xyz"],
+    ids=["ragged", "strings", "text"],
+)
 def test_input_that_is_not_an_array_of_numbers_is_refused(fn, xyz):
     refused(fn, xyz, match="xyz")
 
@@ -137,8 +140,11 @@ def test_time_that_does_not_increase_is_refused_naming_both_samples(fn, recordin
 
 def counts_in(msg):
     """(kept, of, unstable, deadzone) as the message states them."""
-    m = re.search(r"(\d+) of (\d+) samples kept, (\d+) omitted as unstable.*?(\d+) omitted inside "
-                  r"the deadzone", msg)
+    m = re.search(
+        r"(\d+) of (\d+) samples kept, (\d+) omitted as unstable.*?(\d+) omitted inside "
+        r"the deadzone",
+        msg,
+    )
     assert m, msg
     return tuple(int(g) for g in m.groups())
 
@@ -193,33 +199,61 @@ def test_recording_inside_the_deadzone_is_too_few_and_says_so(fn, recording):
 
 
 @pytest.mark.parametrize("fn", BUILDERS.values(), ids=BUILDERS.keys())
-@pytest.mark.parametrize("name, value", [("gate", "triangle"), ("gate", None), ("z_bins", 0),
-                                         ("z_bins", 1000), ("deadzone", 1.0), ("deadzone", -0.1),
-                                         ("deadzone", float("nan")), ("window", 0),
-                                         ("f_rate", 0.0), ("f_omit", -1.0), ("turn_deg", 0.0),
-                                         ("turn_deg", 181.0), ("min_step", -1e-3),
-                                         ("sample_rate", -60.0), ("min_bin_samples", -1),
-                                         ("omit_unstable", "yes")])
+@pytest.mark.parametrize(
+    "name, value",
+    [
+        ("gate", "triangle"),
+        ("gate", None),
+        ("z_bins", 0),
+        ("z_bins", 1000),
+        ("deadzone", 1.0),
+        ("deadzone", -0.1),
+        ("deadzone", float("nan")),
+        ("window", 0),
+        ("f_rate", 0.0),
+        ("f_omit", -1.0),
+        ("turn_deg", 0.0),
+        ("turn_deg", 181.0),
+        ("min_step", -1e-3),
+        ("sample_rate", -60.0),
+        ("min_bin_samples", -1),
+        ("omit_unstable", "yes"),
+    ],
+)
 def test_option_with_a_bad_value_is_refused_naming_the_option(fn, recording, name, value):
     xyz, t = recording
     refused(fn, xyz, t, match=name, **{name: value})
 
 
-@pytest.mark.parametrize("name, value", [("lookup", "cubic"), ("twist", "spin"), ("resolution", 1),
-                                         ("resolution", 0), ("resolution", -3),
-                                         ("resolution", 100_000), ("resolution", 2.5),
-                                         ("resolution", "big"), ("max_gain", 0.5),
-                                         ("max_gain", float("inf")), ("gamma", 0.0),
-                                         ("gamma", -1.0), ("anti_deadzone", 1.0),
-                                         ("twist_deadzone", -0.2), ("blend", 1.5),
-                                         ("blend", -0.1)])
+@pytest.mark.parametrize(
+    "name, value",
+    [
+        ("lookup", "cubic"),
+        ("twist", "spin"),
+        ("resolution", 1),
+        ("resolution", 0),
+        ("resolution", -3),
+        ("resolution", 100_000),
+        ("resolution", 2.5),
+        ("resolution", "big"),
+        ("max_gain", 0.5),
+        ("max_gain", float("inf")),
+        ("gamma", 0.0),
+        ("gamma", -1.0),
+        ("anti_deadzone", 1.0),
+        ("twist_deadzone", -0.2),
+        ("blend", 1.5),
+        ("blend", -0.1),
+    ],
+)
 def test_map_option_with_a_bad_value_is_refused_naming_the_option(recording, name, value):
     xyz, t = recording
     refused(adr.build_map, xyz, t, match=name, **{name: value})
 
 
-@pytest.mark.parametrize("name, value", [("gate", "triangle"), ("lookup", "cubic"),
-                                         ("twist", "spin")])
+@pytest.mark.parametrize(
+    "name, value", [("gate", "triangle"), ("lookup", "cubic"), ("twist", "spin")]
+)
 def test_unknown_choice_is_refused_showing_the_value_given(recording, name, value):
     xyz, t = recording
     msg = refused(adr.build_map, xyz, t, match=name, **{name: value})
@@ -258,8 +292,11 @@ def test_build_from_a_read_only_strided_view_leaves_it_unchanged_and_matches_a_c
 # ------------------------------------------------------------------- applying a built map
 
 
-@pytest.mark.parametrize("u", [np.zeros(2), np.zeros(4), np.zeros((5, 2)), np.zeros((2, 2, 3)),
-                               np.zeros(())], ids=["2", "4", "5x2", "2x2x3", "scalar"])
+@pytest.mark.parametrize(
+    "u",
+    [np.zeros(2), np.zeros(4), np.zeros((5, 2)), np.zeros((2, 2, 3)), np.zeros(())],
+    ids=["2", "4", "5x2", "2x2x3", "scalar"],
+)
 def test_input_of_the_wrong_shape_is_refused_when_applying(u):
     xyz, t = center_out_recording(1, 20.0)
     remap = adr.build_map(xyz, t, resolution=8)

@@ -11,7 +11,6 @@ import json
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 
 import adr
@@ -22,8 +21,13 @@ from conftest import center_out_recording
 
 
 def run_build(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "adr", "build", *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "adr", "build", *map(str, args)],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
 
 
 def write_csv(path, xyz, t):
@@ -79,13 +83,39 @@ def test_build_writes_the_profile_as_json_beside_the_map(example_build):
 def test_build_from_a_log_gives_the_map_build_map_gives(tmp_path):
     xyz, t = center_out_recording(3, 30.0, jitter=0.5)
     write_csv(tmp_path / "session.csv", xyz, t)
-    result = run_build("session.csv", "-o", "out", "--resolution", 32, "--z-bins", 3, "--gate",
-                       "circle", "--lookup", "bilinear", "--max-gain", 0, "--deadzone", 0.05,
-                       "--blend", 0.5, cwd=tmp_path)
+    result = run_build(
+        "session.csv",
+        "-o",
+        "out",
+        "--resolution",
+        32,
+        "--z-bins",
+        3,
+        "--gate",
+        "circle",
+        "--lookup",
+        "bilinear",
+        "--max-gain",
+        0,
+        "--deadzone",
+        0.05,
+        "--blend",
+        0.5,
+        cwd=tmp_path,
+    )
     assert result.returncode == 0, result.stderr
     assert "session.csv" in result.stdout
-    expected = adr.build_map(xyz, t, resolution=32, z_bins=3, gate="circle", lookup="bilinear",
-                             max_gain=None, deadzone=0.05, blend=0.5)
+    expected = adr.build_map(
+        xyz,
+        t,
+        resolution=32,
+        z_bins=3,
+        gate="circle",
+        lookup="bilinear",
+        max_gain=None,
+        deadzone=0.05,
+        blend=0.5,
+    )
     assert adr.RemapSet.load(tmp_path / "out" / "map.npz") == expected
 
 
@@ -98,8 +128,16 @@ def test_bad_log_fails_with_a_message_and_no_traceback(tmp_path):
 def test_build_from_a_two_axis_log(tmp_path, monkeypatch, capsys):
     xyz, t = center_out_recording(4, 30.0, two_axis=True)
     write_csv(tmp_path / "xy.csv", xyz, t)
-    code, _, err = build_in_process("xy.csv", "-o", "out", "--resolution", 16, cwd=tmp_path,
-                                    monkeypatch=monkeypatch, capsys=capsys)
+    code, _, err = build_in_process(
+        "xy.csv",
+        "-o",
+        "out",
+        "--resolution",
+        16,
+        cwd=tmp_path,
+        monkeypatch=monkeypatch,
+        capsys=capsys,
+    )
     assert code == 0, err
     remap = adr.RemapSet.load(tmp_path / "out" / "map.npz")
     assert remap.columns == 2
@@ -123,7 +161,10 @@ BAD_LOGS = {
     "not_a_number": ("t,x,y,z\n0,0,0,0\n0.1,zero,0,0\n", ["line 3"]),
     "truncated_last_line": ("t,x,y,z\n0,0,0,0\n0.1,0.2", ["truncated"]),
     "infinite_value": ("t,x,y,z\n0,0,0,0\n0.1,0.1,0.2,0\n0.2,0.1,inf,0\n", ["row 2"]),
-    "value_outside_range": ("t,x,y,z\n0,0,0,0\n0.1,0.2,1.5,0\n0.2,0.1,0.1,0\n", ["row 1", "outside"]),
+    "value_outside_range": (
+        "t,x,y,z\n0,0,0,0\n0.1,0.2,1.5,0\n0.2,0.1,0.1,0\n",
+        ["row 1", "outside"],
+    ),
     "time_going_back": ("t,x,y,z\n0,0,0,0\n0.1,0.2,0.1,0\n0.05,0.1,0.3,0\n", ["t[2]", "t[1]"]),
     "too_few_samples": ("t,x,y,z\n0,0,0,0\n0.1,0.2,0.1,0\n", ["too few usable samples", "kept"]),
     "header_only": ("t,x,y,z\n", ["no samples"]),
@@ -139,28 +180,32 @@ def test_bad_log_gives_a_clear_message_and_a_failing_exit_code(tmp_path, monkeyp
         log.write_bytes(text)
     elif text is not None:
         log.write_text(text)
-    code, _, err = build_in_process(log.name, "-o", "out", cwd=tmp_path, monkeypatch=monkeypatch,
-                                    capsys=capsys)
+    code, _, err = build_in_process(
+        log.name, "-o", "out", cwd=tmp_path, monkeypatch=monkeypatch, capsys=capsys
+    )
     assert_clean_failure(code, err, tmp_path / "out", *words)
 
 
 def test_log_that_is_a_folder_gives_a_clear_message(tmp_path, monkeypatch, capsys):
     (tmp_path / "folder.csv").mkdir()
-    code, _, err = build_in_process("folder.csv", "-o", "out", cwd=tmp_path,
-                                    monkeypatch=monkeypatch, capsys=capsys)
+    code, _, err = build_in_process(
+        "folder.csv", "-o", "out", cwd=tmp_path, monkeypatch=monkeypatch, capsys=capsys
+    )
     assert_clean_failure(code, err, tmp_path / "out")
 
 
 def test_bad_option_value_gives_a_clear_message(tmp_path, monkeypatch, capsys):
-    code, _, err = build_in_process("-o", "out", "--resolution", 1, cwd=tmp_path,
-                                    monkeypatch=monkeypatch, capsys=capsys)
+    code, _, err = build_in_process(
+        "-o", "out", "--resolution", 1, cwd=tmp_path, monkeypatch=monkeypatch, capsys=capsys
+    )
     assert_clean_failure(code, err, tmp_path / "out", "resolution")
 
 
 def test_unknown_gate_is_refused_by_the_argument_parser(tmp_path, monkeypatch, capsys):
     with pytest.raises(SystemExit) as info:
-        build_in_process("-o", "out", "--gate", "hexagon", cwd=tmp_path, monkeypatch=monkeypatch,
-                         capsys=capsys)
+        build_in_process(
+            "-o", "out", "--gate", "hexagon", cwd=tmp_path, monkeypatch=monkeypatch, capsys=capsys
+        )
     assert info.value.code == 2
     assert "hexagon" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()

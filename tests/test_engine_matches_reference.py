@@ -81,10 +81,13 @@ def bin_centre(remap, b):
 NAMED_OPTIONS = {
     "defaults": dict(),
     "paper_full_stretch": dict(max_gain=None, resolution=64),
-    "circle_curve": dict(gate="circle", deadzone=0.06, anti_deadzone=0.15, gamma=1.8, resolution=48),
+    "circle_curve": dict(
+        gate="circle", deadzone=0.06, anti_deadzone=0.15, gamma=1.8, resolution=48
+    ),
     "bilinear_blend": dict(lookup="bilinear", blend=0.5, resolution=40),
-    "exact_full_blend_keep": dict(lookup="exact", blend=1.0, twist="keep", twist_deadzone=0.05,
-                                  resolution=24),
+    "exact_full_blend_keep": dict(
+        lookup="exact", blend=1.0, twist="keep", twist_deadzone=0.05, resolution=24
+    ),
     "one_bin": dict(z_bins=1, resolution=32, max_gain=2.0),
     "many_bins": dict(z_bins=9, resolution=20, lookup="bilinear", blend=0.3),
     "strict_omission": dict(f_omit=2.0, turn_deg=20.0, window=10, f_rate=30.0, resolution=24),
@@ -136,8 +139,9 @@ def test_recording_without_timestamps_matches_reference():
 @pytest.mark.parametrize("spacing", [0.1, 0.037])
 def test_map_matches_reference_on_lattice_data(keep, spacing):
     xyz = lattice(spacing, keep)
-    remap, ref = build_both(xyz, omit_unstable=False, z_bins=1, min_bin_samples=1, resolution=33,
-                            lookup="exact")
+    remap, ref = build_both(
+        xyz, omit_unstable=False, z_bins=1, min_bin_samples=1, resolution=33, lookup="exact"
+    )
     assert_same_map(remap, ref)
 
 
@@ -194,8 +198,9 @@ def test_one_sided_twist_matches_reference(side):
 def test_cloud_away_from_origin_matches_reference(max_gain):
     # The origin is a hull vertex; along directions away from the data R_H is 0.
     xyz = random_cloud(14, 1000, centre=(0.55, 0.35))
-    remap, ref = build_both(xyz, omit_unstable=False, max_gain=max_gain, lookup="exact",
-                            resolution=24, deadzone=0.02)
+    remap, ref = build_both(
+        xyz, omit_unstable=False, max_gain=max_gain, lookup="exact", resolution=24, deadzone=0.02
+    )
     assert_same_map(remap, ref)
 
 
@@ -203,8 +208,9 @@ def test_thin_sliver_of_data_matches_reference():
     rng = np.random.default_rng(15)
     s = rng.uniform(-0.8, 0.8, 600)
     xyz = np.column_stack([s, 0.3 * s + rng.uniform(-2e-3, 2e-3, 600), rng.uniform(-0.2, 0.2, 600)])
-    remap, ref = build_both(xyz, omit_unstable=False, lookup="exact", resolution=24, z_bins=2,
-                            max_gain=None)
+    remap, ref = build_both(
+        xyz, omit_unstable=False, lookup="exact", resolution=24, z_bins=2, max_gain=None
+    )
     assert_same_map(remap, ref)
 
 
@@ -222,8 +228,9 @@ def test_tiny_nonzero_input_is_mapped_like_any_other_input(lookup):
     # |u| = 1.4e-300 is not 0, so the definition maps it: to its table cell (nearest), or to
     # anti_deadzone * R_U along its direction (exact). Only u = 0 is neutral by definition.
     xyz = random_cloud(0)
-    remap, ref = build_both(xyz, omit_unstable=False, resolution=16, lookup=lookup,
-                            anti_deadzone=0.2)
+    remap, ref = build_both(
+        xyz, omit_unstable=False, resolution=16, lookup=lookup, anti_deadzone=0.2
+    )
     u = np.array([[1e-300, 1e-300, 0.0], [1e-170, 0.0, 0.0], [0.0, -1e-200, 0.0]])
     np.testing.assert_allclose(remap(u), ref(u), rtol=0, atol=ATOL)
 
@@ -309,8 +316,13 @@ def test_nearest_lookup_is_constant_inside_a_cell():
     rng = np.random.default_rng(4)
     for ix, iy in [(7, 2), (0, 9), (5, 5)]:
         lo_x, lo_y = -1 + ix * 2 / m, -1 + iy * 2 / m
-        pts = np.column_stack([lo_x + rng.uniform(0.01, 0.99, 50) * 2 / m,
-                               lo_y + rng.uniform(0.01, 0.99, 50) * 2 / m, np.zeros(50)])
+        pts = np.column_stack(
+            [
+                lo_x + rng.uniform(0.01, 0.99, 50) * 2 / m,
+                lo_y + rng.uniform(0.01, 0.99, 50) * 2 / m,
+                np.zeros(50),
+            ]
+        )
         out = remap(pts)[:, :2]
         np.testing.assert_array_equal(out, np.broadcast_to(remap.table[0, ix, iy], out.shape))
 

@@ -243,8 +243,7 @@ def test_calibrate_seconds_calibrates_on_open():
     def sleep(dt):
         clock.now += dt
 
-    src = JoystickSource(joysticks=[Joystick(dev)], calibrate_seconds=0.5, clock=clock,
-                         sleep=sleep)
+    src = JoystickSource(joysticks=[Joystick(dev)], calibrate_seconds=0.5, clock=clock, sleep=sleep)
     np.testing.assert_array_equal(src.offset, [0.0, 0.0, -0.015625])
 
 
@@ -253,8 +252,11 @@ def test_calibrate_seconds_calibrates_on_open():
 
 
 def named_devices():
-    return [FakeDevice("Thrustmaster T.16000M"), FakeDevice("Logitech Extreme 3D Pro"),
-            FakeDevice("Logitech Dual Action")]
+    return [
+        FakeDevice("Thrustmaster T.16000M"),
+        FakeDevice("Logitech Extreme 3D Pro"),
+        FakeDevice("Logitech Dual Action"),
+    ]
 
 
 def test_device_by_index_and_by_name_substring():
@@ -448,8 +450,16 @@ class FakeWindow(EventDispatcher):
         return (200, 100)
 
 
-for _name in ("on_mouse_motion", "on_mouse_drag", "on_mouse_scroll", "on_mouse_leave",
-              "on_key_press", "on_key_release", "on_deactivate", "on_resize"):
+for _name in (
+    "on_mouse_motion",
+    "on_mouse_drag",
+    "on_mouse_scroll",
+    "on_mouse_leave",
+    "on_key_press",
+    "on_key_release",
+    "on_deactivate",
+    "on_resize",
+):
     FakeWindow.register_event_type(_name)
 
 
@@ -520,7 +530,11 @@ def test_replay_realtime_follows_the_clock():
     src = ReplaySource((XYZ, T), realtime=True, clock=clock)
     clock.now = 8.0
     expected = [  # clock -> (t on the recording's timeline, sample index or None)
-        (8.0, 0.0, 0), (8.125, 0.125, 0), (8.25, 0.25, 1), (8.6, 0.6, 2), (8.75, 0.75, 3),
+        (8.0, 0.0, 0),
+        (8.125, 0.125, 0),
+        (8.25, 0.25, 1),
+        (8.6, 0.6, 2),
+        (8.75, 0.75, 3),
         (9.0, 1.0, 3),  # the last sample is held for one sample interval (0.25 s)
         (9.125, 1.125, None),
     ]
@@ -638,8 +652,11 @@ def test_bad_header(tmp_path):
 
 
 def test_field_that_is_not_a_number_names_line_and_field(tmp_path):
-    msg = bad(tmp_path, "t,x,y,z\n0,0,0,0\n0.1,0.2,abc,0\n0.2,0,0,0\n",
-              r"line 3: field 3 \(y\) is not a number: 'abc'")
+    msg = bad(
+        tmp_path,
+        "t,x,y,z\n0,0,0,0\n0.1,0.2,abc,0\n0.2,0,0,0\n",
+        r"line 3: field 3 \(y\) is not a number: 'abc'",
+    )
     assert "truncated" not in msg
     bad(tmp_path, "t,x,y,z\n0,0,,0\n", r"line 2: field 3 \(y\) is not a number: ''")
     bad(tmp_path, "t,x,y,z\n0,1_0,0,0\n", r"line 2: field 2 \(x\) is not a number: '1_0'")

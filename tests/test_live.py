@@ -61,13 +61,14 @@ def test_control_corners_land_on_the_square_corners(layout):
     x, y, side = layout.square_x, layout.square_y, layout.side
     got = layout.to_pixel([[-1, -1], [1, -1], [1, 1], [-1, 1], [0, 0]])
     np.testing.assert_allclose(
-        got, [[x, y], [x + side, y], [x + side, y + side], [x, y + side], [x + side / 2, y + side / 2]]
+        got,
+        [[x, y], [x + side, y], [x + side, y + side], [x, y + side], [x + side / 2, y + side / 2]],
     )
 
 
 def test_forward_is_up_and_right_is_right(layout):
     cx, cy = layout.centre
-    (px, py), = layout.to_pixel([[0.5, 0.25]])
+    ((px, py),) = layout.to_pixel([[0.5, 0.25]])
     assert px == pytest.approx(cx + 0.5 * layout.side / 2)
     assert py == pytest.approx(cy + 0.25 * layout.side / 2)
 
@@ -164,8 +165,10 @@ def test_twist_bars_fill_from_zero_to_raw_and_mapped_twist(remap, layout):
         state = run_through(adr.Remapper(remap), *approach(u))
         vm = view_model(state, remap, layout)
         zero = layout.twist_y(0.0)
-        for bar, value, x in ((vm.raw_twist, z, layout.raw_bar_x),
-                              (vm.mapped_twist, remap(u)[2], layout.mapped_bar_x)):
+        for bar, value, x in (
+            (vm.raw_twist, z, layout.raw_bar_x),
+            (vm.mapped_twist, remap(u)[2], layout.mapped_bar_x),
+        ):
             assert bar.value == pytest.approx(value)
             fx, fy, fw, fh = bar.fill
             assert fx == x and fw == layout.bar_width
@@ -178,8 +181,13 @@ def test_smoothed_output_is_what_the_mapped_dot_shows(remap, layout):
     r = adr.Remapper(remap, smoothing=True, guard=False)
     rng = np.random.default_rng(1)
     t = np.arange(120) / 60.0
-    shaky = np.column_stack([0.2 + 0.05 * np.sign(np.sin(2 * np.pi * 15 * t)),
-                             0.1 + 0.05 * rng.standard_normal(120), np.zeros(120)])
+    shaky = np.column_stack(
+        [
+            0.2 + 0.05 * np.sign(np.sin(2 * np.pi * 15 * t)),
+            0.1 + 0.05 * rng.standard_normal(120),
+            np.zeros(120),
+        ]
+    )
     state = run_through(r, shaky, t)
     assert state.alpha > 0
     vm = view_model(state, remap, layout, smoothing=True)
@@ -282,7 +290,12 @@ def test_add_command_adds_live_with_its_options():
         ["live", "--map", "m.npz", "--source", "mouse", "--smoothing", "--frames", "5"]
     )
     assert (args.command, args.map, args.source, args.smoothing, args.frames) == (
-        "live", "m.npz", "mouse", True, 5)
+        "live",
+        "m.npz",
+        "mouse",
+        True,
+        5,
+    )
     assert args.run is live._run
     args = live_parser().parse_args(["live"])
     assert args.map is None and args.source is None and not args.smoothing and args.frames is None
@@ -307,8 +320,14 @@ def test_recording_with_another_source_is_refused(capsys):
 
 def test_no_display_is_a_clear_error(tmp_path):
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
-    proc = subprocess.run([sys.executable, "-m", "adr.live", "--source", "mouse", "--frames", "1"],
-                          env=env, capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    proc = subprocess.run(
+        [sys.executable, "-m", "adr.live", "--source", "mouse", "--frames", "1"],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+        cwd=tmp_path,
+    )
     assert proc.returncode != 0
     assert "cannot open a window" in proc.stderr and "Traceback" not in proc.stderr
 
@@ -319,8 +338,14 @@ def test_no_display_is_a_clear_error(tmp_path):
 
 def run_window(display: str, script: str, tmp_path, timeout: float = 90.0):
     env = dict(os.environ, DISPLAY=display)
-    proc = subprocess.run([sys.executable, "-c", textwrap.dedent(script)], env=env,
-                          capture_output=True, text=True, timeout=timeout, cwd=tmp_path)
+    proc = subprocess.run(
+        [sys.executable, "-c", textwrap.dedent(script)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        cwd=tmp_path,
+    )
     assert proc.returncode == 0, proc.stderr
     return proc
 
@@ -344,7 +369,9 @@ def near(colour, want, tol=3):
 
 def test_live_command_opens_draws_and_closes(x_display, tmp_path):
     shot = tmp_path / "live.png"
-    proc = run_window(x_display, f"""
+    proc = run_window(
+        x_display,
+        f"""
         import argparse, sys
         import adr
         from adr import live
@@ -353,7 +380,9 @@ def test_live_command_opens_draws_and_closes(x_display, tmp_path):
         args = ap.parse_args(["live", "--source", "replay", "--frames", "20",
                               "--screenshot", {str(shot)!r}])
         sys.exit(args.run(args))
-    """, tmp_path)
+    """,
+        tmp_path,
+    )
     assert proc.stderr == ""
     img = read_png(shot)
     # The default size, or less on a small screen.
@@ -373,7 +402,9 @@ def test_screenshot_shows_the_mapped_dot_where_the_map_puts_it(x_display, tmp_pa
     shot = tmp_path / "mapped.png"
     np.save(tmp_path / "xyz.npy", xyz)
     np.save(tmp_path / "t.npy", t)
-    proc = run_window(x_display, f"""
+    proc = run_window(
+        x_display,
+        f"""
         import json
         import numpy as np
         import adr
@@ -384,7 +415,9 @@ def test_screenshot_shows_the_mapped_dot_where_the_map_puts_it(x_display, tmp_pa
         n = live.run_live(remap, src, frames={len(t)}, screenshot={str(shot)!r},
                           width={WIDTH}, height={HEIGHT})
         print(json.dumps({{"frames": n}}))
-    """, tmp_path)
+    """,
+        tmp_path,
+    )
     assert json.loads(proc.stdout)["frames"] == len(t)
     img = read_png(shot)
     assert img.shape == (HEIGHT, WIDTH, 3)
@@ -412,7 +445,9 @@ def test_screenshot_shows_the_mapped_dot_where_the_map_puts_it(x_display, tmp_pa
 
 def test_escape_closes_the_window_and_saves_the_last_frame(x_display, tmp_path):
     shot = tmp_path / "closed.png"
-    proc = run_window(x_display, f"""
+    proc = run_window(
+        x_display,
+        f"""
         import pyglet
         import adr
         from adr import live
@@ -426,7 +461,10 @@ def test_escape_closes_the_window_and_saves_the_last_frame(x_display, tmp_path):
         pyglet.clock.schedule_once(press, 0.5)
         n = win.run(screenshot={str(shot)!r})  # no frame limit: only Escape ends it
         print(n)
-    """, tmp_path, timeout=60)
+    """,
+        tmp_path,
+        timeout=60,
+    )
     frames = int(proc.stdout.strip())
     assert 1 <= frames < 600
     assert read_png(shot).shape == (HEIGHT, WIDTH, 3)
@@ -435,7 +473,9 @@ def test_escape_closes_the_window_and_saves_the_last_frame(x_display, tmp_path):
 def test_mouse_over_the_square_is_the_raw_stick(x_display, tmp_path, layout):
     # The pointer's position in the square is the raw sample, so it and the raw dot coincide.
     px, py = layout.to_pixel([0.4, -0.3])
-    proc = run_window(x_display, f"""
+    proc = run_window(
+        x_display,
+        f"""
         import json
         import pyglet
         import adr
@@ -448,6 +488,8 @@ def test_mouse_over_the_square_is_the_raw_stick(x_display, tmp_path, layout):
         win.window.dispatch_event("on_mouse_motion", {px}, {py}, 0, 0)
         win.run(frames=3)
         print(json.dumps(session.remapper.state.raw.tolist()))
-    """, tmp_path)
+    """,
+        tmp_path,
+    )
     raw = json.loads(proc.stdout)
     assert raw[:2] == pytest.approx([0.4, -0.3], abs=2.0 / layout.side * 2)

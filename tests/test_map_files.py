@@ -46,10 +46,18 @@ def assert_same_map(a, b):
 
 MAPS = {
     "defaults": dict(),
-    "circle_exact_full_stretch": dict(gate="circle", lookup="exact", max_gain=None, deadzone=0.05,
-                                      anti_deadzone=0.1, gamma=1.5, resolution=10),
-    "bilinear_blend_keep": dict(lookup="bilinear", blend=0.7, twist="keep", twist_deadzone=0.1,
-                                z_bins=4, resolution=20),
+    "circle_exact_full_stretch": dict(
+        gate="circle",
+        lookup="exact",
+        max_gain=None,
+        deadzone=0.05,
+        anti_deadzone=0.1,
+        gamma=1.5,
+        resolution=10,
+    ),
+    "bilinear_blend_keep": dict(
+        lookup="bilinear", blend=0.7, twist="keep", twist_deadzone=0.1, z_bins=4, resolution=20
+    ),
 }
 
 
@@ -147,14 +155,19 @@ def member_span(path, name):
     with zipfile.ZipFile(path) as z:
         info = z.getinfo(name)
     raw = path.read_bytes()
-    start = info.header_offset + 30 + int.from_bytes(raw[info.header_offset + 26:info.header_offset + 28],
-                                                     "little") \
-        + int.from_bytes(raw[info.header_offset + 28:info.header_offset + 30], "little")
+    start = (
+        info.header_offset
+        + 30
+        + int.from_bytes(raw[info.header_offset + 26 : info.header_offset + 28], "little")
+        + int.from_bytes(raw[info.header_offset + 28 : info.header_offset + 30], "little")
+    )
     return start, start + info.compress_size
 
 
-@pytest.mark.parametrize("member", ["table.npy", "profile.npy", "hull_0.npy", "checksum.npy",
-                                    "options.npy", "version.npy"])
+@pytest.mark.parametrize(
+    "member",
+    ["table.npy", "profile.npy", "hull_0.npy", "checksum.npy", "options.npy", "version.npy"],
+)
 def test_flipped_byte_in_the_stored_data_is_refused(saved, member):
     start, end = member_span(saved, member)
     raw = bytearray(saved.read_bytes())
@@ -224,8 +237,11 @@ def test_npz_with_another_format_tag_is_refused(tmp_path):
     refused(path, "format")
 
 
-@pytest.mark.parametrize("version", [np.array(2), np.array(0), np.array([1, 2]), np.array("one"),
-                                     np.array(1.5)], ids=["2", "0", "vector", "text", "1.5"])
+@pytest.mark.parametrize(
+    "version",
+    [np.array(2), np.array(0), np.array([1, 2]), np.array("one"), np.array(1.5)],
+    ids=["2", "0", "vector", "text", "1.5"],
+)
 def test_map_file_of_another_version_is_refused(remap, saved, version):
     arrays = read_arrays(saved)
     arrays["version"] = version
@@ -334,12 +350,16 @@ def test_altered_options_with_a_matching_checksum_are_refused(saved):
     refused(saved)
 
 
-@pytest.mark.parametrize("edit", [
-    lambda o: o.update(lookup="cubic"),
-    lambda o: o.update(max_gain=-1.0),
-    lambda o: o.update(colour="red"),
-    lambda o: o.update(z_bins=2),
-], ids=["unknown_lookup", "bad_gain", "unknown_option", "bin_count"])
+@pytest.mark.parametrize(
+    "edit",
+    [
+        lambda o: o.update(lookup="cubic"),
+        lambda o: o.update(max_gain=-1.0),
+        lambda o: o.update(colour="red"),
+        lambda o: o.update(z_bins=2),
+    ],
+    ids=["unknown_lookup", "bad_gain", "unknown_option", "bin_count"],
+)
 def test_invalid_options_with_a_matching_checksum_are_refused(saved, edit):
     edit_json(saved, "options", edit)
     refused(saved)
@@ -350,19 +370,33 @@ def test_profile_missing_a_field_with_a_matching_checksum_is_refused(saved):
     refused(saved, "coverage")
 
 
-@pytest.mark.parametrize("key, value", [
-    ("options", np.array("{not json")),
-    ("options", np.array("[1, 2, 3]")),
-    ("hull_0", np.array([[np.nan, 0.0], [0.5, 0.0], [0.0, 0.5]])),
-    ("hull_0", np.array([[0.0, 0.0], [5.0, 0.0], [0.0, 0.5]])),
-    ("hull_0", np.zeros((3, 3))),
-    ("hull_0", np.array([[0.0, 0.0], [0.5, 0.0]])),
-    ("z_reach", np.array([0.2, 0.3, 0.4])),
-    ("z_reach", np.array([np.inf, 0.3])),
-    ("n_bins", np.array(7)),
-    ("two_axis", np.array("maybe")),
-], ids=["options_not_json", "options_not_a_dict", "hull_nan", "hull_outside_U", "hull_3_columns",
-        "hull_2_vertices", "z_reach_3_values", "z_reach_inf", "n_bins_too_many", "two_axis_text"])
+@pytest.mark.parametrize(
+    "key, value",
+    [
+        ("options", np.array("{not json")),
+        ("options", np.array("[1, 2, 3]")),
+        ("hull_0", np.array([[np.nan, 0.0], [0.5, 0.0], [0.0, 0.5]])),
+        ("hull_0", np.array([[0.0, 0.0], [5.0, 0.0], [0.0, 0.5]])),
+        ("hull_0", np.zeros((3, 3))),
+        ("hull_0", np.array([[0.0, 0.0], [0.5, 0.0]])),
+        ("z_reach", np.array([0.2, 0.3, 0.4])),
+        ("z_reach", np.array([np.inf, 0.3])),
+        ("n_bins", np.array(7)),
+        ("two_axis", np.array("maybe")),
+    ],
+    ids=[
+        "options_not_json",
+        "options_not_a_dict",
+        "hull_nan",
+        "hull_outside_U",
+        "hull_3_columns",
+        "hull_2_vertices",
+        "z_reach_3_values",
+        "z_reach_inf",
+        "n_bins_too_many",
+        "two_axis_text",
+    ],
+)
 def test_malformed_entry_with_a_matching_checksum_is_refused(saved, key, value):
     arrays = read_arrays(saved)
     arrays[key] = value

@@ -30,8 +30,9 @@ def vertex_set(hull):
 
 
 def close(a, b):
-    np.testing.assert_allclose(np.asarray(a, dtype=float), np.asarray(b, dtype=float), rtol=0,
-                               atol=ATOL)
+    np.testing.assert_allclose(
+        np.asarray(a, dtype=float), np.asarray(b, dtype=float), rtol=0, atol=ATOL
+    )
 
 
 def same_hulls(p, r):
@@ -49,7 +50,9 @@ def same_pooled_hull(p, r):
 
 
 def same_pooled_weights(p, r):
-    assert weights_by_vertex(p.hull, p.hull_weights) == weights_by_vertex(r["hull"], r["hull_weights"])
+    assert weights_by_vertex(p.hull, p.hull_weights) == weights_by_vertex(
+        r["hull"], r["hull_weights"]
+    )
 
 
 def same_fallback_bins(p, r):
@@ -96,10 +99,14 @@ CASES = {
     "recording_circle_9_bins": lambda: recording_case(3, gate="circle", z_bins=9),
     "recording_strict_omission": lambda: recording_case(4, f_omit=2.0, turn_deg=15.0),
     "recording_two_axis": lambda: ((center_out_recording(5, 40.0, two_axis=True)), {}),
-    "cloud_sparse_bins": lambda: ((random_cloud(6, 300), None),
-                                  dict(omit_unstable=False, z_bins=6, min_bin_samples=60)),
-    "cloud_away_from_origin": lambda: ((random_cloud(7, 800, centre=(-0.5, 0.4)), None),
-                                       dict(omit_unstable=False)),
+    "cloud_sparse_bins": lambda: (
+        (random_cloud(6, 300), None),
+        dict(omit_unstable=False, z_bins=6, min_bin_samples=60),
+    ),
+    "cloud_away_from_origin": lambda: (
+        (random_cloud(7, 800, centre=(-0.5, 0.4)), None),
+        dict(omit_unstable=False),
+    ),
 }
 
 
@@ -119,24 +126,33 @@ def test_profile_field_matches_reference(profiles, case, field):
 
 
 @settings(max_examples=30, deadline=None)
-@given(seed=seeds, gate=st.sampled_from(["square", "circle"]), z_bins=st.integers(1, 7),
-       deadzone=st.one_of(st.just(0.0), st.floats(0.0, 0.15)),
-       min_bin_samples=st.integers(1, 300), cloud=st.booleans())
-def test_profile_matches_reference_on_any_data(seed, gate, z_bins, deadzone, min_bin_samples, cloud):
+@given(
+    seed=seeds,
+    gate=st.sampled_from(["square", "circle"]),
+    z_bins=st.integers(1, 7),
+    deadzone=st.one_of(st.just(0.0), st.floats(0.0, 0.15)),
+    min_bin_samples=st.integers(1, 300),
+    cloud=st.booleans(),
+)
+def test_profile_matches_reference_on_any_data(
+    seed, gate, z_bins, deadzone, min_bin_samples, cloud
+):
     options = dict(gate=gate, z_bins=z_bins, deadzone=deadzone, min_bin_samples=min_bin_samples)
     if cloud:
         xyz, t = random_cloud(seed % 40, 900), None
         options["omit_unstable"] = False
     else:
         xyz, t = center_out_recording(seed % 6, 20.0, jitter=0.4)
-    assert_profile_matches(adr.bias_profile(xyz, t, **options),
-                           reference.bias_profile(xyz, t, **options))
+    assert_profile_matches(
+        adr.bias_profile(xyz, t, **options), reference.bias_profile(xyz, t, **options)
+    )
 
 
 def test_map_carries_the_profile_it_was_built_from():
     xyz, t = center_out_recording(1, 40.0)
     assert adr.build_map(xyz, t, resolution=8, deadzone=0.05).profile == adr.bias_profile(
-        xyz, t, deadzone=0.05)
+        xyz, t, deadzone=0.05
+    )
 
 
 def test_profile_without_timestamps_assumes_the_sample_rate():
@@ -176,8 +192,9 @@ def test_coverage_on_the_circle_gate_is_hull_area_over_pi():
     assert p.coverage == pytest.approx(1.0 / np.pi, abs=1e-12)
     # R_U = 1 everywhere: the reach ratio is the hull's radius, 0.5 / max(|cos|, |sin|).
     a = np.radians(np.arange(360))
-    np.testing.assert_allclose(p.reach, 0.5 / np.maximum(np.abs(np.cos(a)), np.abs(np.sin(a))),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        p.reach, 0.5 / np.maximum(np.abs(np.cos(a)), np.abs(np.sin(a))), atol=1e-12
+    )
 
 
 def test_centroid_is_the_area_centroid_of_the_hull():
@@ -195,12 +212,14 @@ def test_speed_bound_of_a_steady_loop_is_its_speed():
     # Around the square of half side 0.4 at 0.02 per sample, corners on samples: every step is
     # 0.02 long, so every speed is 0.02 * 60 = 1.2 units/s.
     side = np.arange(40) * 0.02
-    loop = np.vstack([
-        np.column_stack([-0.4 + side, np.full(40, -0.4)]),
-        np.column_stack([np.full(40, 0.4), -0.4 + side]),
-        np.column_stack([0.4 - side, np.full(40, 0.4)]),
-        np.column_stack([np.full(40, -0.4), 0.4 - side]),
-    ])
+    loop = np.vstack(
+        [
+            np.column_stack([-0.4 + side, np.full(40, -0.4)]),
+            np.column_stack([np.full(40, 0.4), -0.4 + side]),
+            np.column_stack([0.4 - side, np.full(40, 0.4)]),
+            np.column_stack([np.full(40, -0.4), 0.4 - side]),
+        ]
+    )
     xy = np.vstack([loop] * 5)
     p = adr.bias_profile(np.column_stack([xy, np.zeros(len(xy))]), omit_unstable=False)
     assert p.speed_bound == pytest.approx(1.2, rel=1e-9)
@@ -256,8 +275,10 @@ def test_counts_add_up_to_the_number_of_samples():
 def binned_cloud(counts, z_values):
     """A cloud whose bin b holds counts[b] samples at twist z_values[b]."""
     rng = np.random.default_rng(11)
-    parts = [np.column_stack([rng.uniform(-0.5, 0.5, (c, 2)), np.full(c, z)])
-             for c, z in zip(counts, z_values)]
+    parts = [
+        np.column_stack([rng.uniform(-0.5, 0.5, (c, 2)), np.full(c, z)])
+        for c, z in zip(counts, z_values)
+    ]
     return np.vstack(parts)
 
 
@@ -348,7 +369,9 @@ def test_omission_keeps_the_tremor_out_of_the_reach():
     assert grown > 0.05  # kept, the burst reaches further out than the sweep
     # Omitted, only its first instants (before the count rises above f_omit) remain.
     assert np.max(omitted.reach - sweep_only.reach) < 0.2 * grown
-    assert omitted.coverage - sweep_only.coverage < 0.1 * (with_tremor.coverage - sweep_only.coverage)
+    assert omitted.coverage - sweep_only.coverage < 0.1 * (
+        with_tremor.coverage - sweep_only.coverage
+    )
 
 
 def test_no_omission_keeps_the_tremor():
@@ -397,7 +420,16 @@ def test_profile_is_immutable():
     p = adr.bias_profile(*center_out_recording(2, 30.0))
     with pytest.raises(dataclasses.FrozenInstanceError):
         p.coverage = 1.0
-    for name in ("mean", "std", "centroid", "reach", "z_reach", "hull", "hull_weights", "bin_edges"):
+    for name in (
+        "mean",
+        "std",
+        "centroid",
+        "reach",
+        "z_reach",
+        "hull",
+        "hull_weights",
+        "bin_edges",
+    ):
         with pytest.raises(ValueError):
             getattr(p, name)[0] = 0
     with pytest.raises(ValueError):

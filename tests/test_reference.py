@@ -174,7 +174,7 @@ def staircase(k, n_steps=400, a=0.002):
 def expected_staircase_f(k, n_steps=400, window=20, f_rate=40.0):
     """By hand: steps j = k+1, 2k+1, ... turn; f_j counts turns among steps j-window+1 .. j."""
     turns = np.array([j > k and (j - 1) % k == 0 for j in range(n_steps + 1)])
-    counts = [turns[max(j - window + 1, 0): j + 1].sum() for j in range(n_steps + 1)]
+    counts = [turns[max(j - window + 1, 0) : j + 1].sum() for j in range(n_steps + 1)]
     return np.array(counts) * f_rate / window
 
 
@@ -460,7 +460,7 @@ def test_bad_input_raises_value_error():
 # ---------------------------------------------------------------------- properties
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def random_map(seed, gate, lookup):
     rng = np.random.default_rng(seed)
     xy = rng.uniform(-0.4, 0.6, (300, 2)) * rng.uniform(0.3, 1.0, 2)

@@ -7,22 +7,25 @@ import adr
 from test_runtime_support import person_map, two_axis_map
 
 
-@pytest.mark.parametrize("options, name", [
-    (dict(smoothing=True, k=0), r"\bk\b"),
-    (dict(smoothing=True, f_lower=20.0, f_upper=20.0), "f_lower"),
-    (dict(smoothing=True, f_lower=25.0, f_upper=20.0), "f_upper"),
-    (dict(smoothing=True, f_lower=-1.0), "f_lower"),
-    (dict(max_hold=-0.1), "max_hold"),
-    (dict(max_hold=0.0), "max_hold"),
-    (dict(max_hold=float("nan")), "max_hold"),
-    (dict(decay=0.0), "decay"),
-    (dict(decay=-1.0), "decay"),
-    (dict(speed_margin=0.0), "speed_margin"),
-    (dict(f_rate=0.0), "f_rate"),
-    (dict(window=0), "window"),
-    (dict(turn_deg=0.0), "turn_deg"),
-    (dict(turn_deg=200.0), "turn_deg"),
-])
+@pytest.mark.parametrize(
+    "options, name",
+    [
+        (dict(smoothing=True, k=0), r"\bk\b"),
+        (dict(smoothing=True, f_lower=20.0, f_upper=20.0), "f_lower"),
+        (dict(smoothing=True, f_lower=25.0, f_upper=20.0), "f_upper"),
+        (dict(smoothing=True, f_lower=-1.0), "f_lower"),
+        (dict(max_hold=-0.1), "max_hold"),
+        (dict(max_hold=0.0), "max_hold"),
+        (dict(max_hold=float("nan")), "max_hold"),
+        (dict(decay=0.0), "decay"),
+        (dict(decay=-1.0), "decay"),
+        (dict(speed_margin=0.0), "speed_margin"),
+        (dict(f_rate=0.0), "f_rate"),
+        (dict(window=0), "window"),
+        (dict(turn_deg=0.0), "turn_deg"),
+        (dict(turn_deg=200.0), "turn_deg"),
+    ],
+)
 def test_bad_option_is_a_value_error_naming_it(options, name):
     with pytest.raises(ValueError, match=name):
         adr.Remapper(person_map(), **options)

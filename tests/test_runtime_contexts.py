@@ -36,7 +36,11 @@ def ticks(r, t0, n, u=U):
 
 def test_the_maps_differ_at_the_test_input():
     a, b, c = (m(U) for m in maps().values())
-    assert np.all(np.abs(a - b) > 0.05) and np.all(np.abs(c - a) > 0.01) and np.all(np.abs(c - b) > 0.01)
+    assert (
+        np.all(np.abs(a - b) > 0.05)
+        and np.all(np.abs(c - a) > 0.01)
+        and np.all(np.abs(c - b) > 0.01)
+    )
 
 
 def test_starting_context_is_chosen_by_name():

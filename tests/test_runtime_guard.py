@@ -98,8 +98,15 @@ def test_short_dropout_does_not_interlock():
     assert not r.state.interlocked
 
 
-@pytest.mark.parametrize("bad", [(math.nan, 0.1, 0.2), (0.35, math.inf, 0.2), (0.35, 0.15, -math.inf),
-                                 (math.nan, math.nan, math.nan)])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        (math.nan, 0.1, 0.2),
+        (0.35, math.inf, 0.2),
+        (0.35, 0.15, -math.inf),
+        (math.nan, math.nan, math.nan),
+    ],
+)
 def test_non_finite_sample_is_held_like_a_dropout(bad):
     r, t_good, last = holding()
     for k in range(1, 6):
@@ -266,6 +273,7 @@ def test_any_sequence_without_guard_gives_finite_output_inside_u(ticks, smoothin
 
 # ------------------------------------------------------------- the control path never stalls
 
+
 def returns_within(seconds, code):
     """Runs `code` in a fresh interpreter; True if it finished (successfully) in time."""
     prelude = textwrap.dedent("""
@@ -276,7 +284,9 @@ def returns_within(seconds, code):
         m = adr.build_map(xyz, t, omit_unstable=False)
     """)
     try:
-        subprocess.run([sys.executable, "-c", prelude + textwrap.dedent(code)], timeout=seconds, check=True)
+        subprocess.run(
+            [sys.executable, "-c", prelude + textwrap.dedent(code)], timeout=seconds, check=True
+        )
     except subprocess.TimeoutExpired:
         return False
     return True
@@ -291,7 +301,9 @@ def test_step_returns_promptly_after_a_huge_forward_time_jump():
         out = r.step([0.0, 0.0, 0.0], 1.7e9)
         assert np.all(np.abs(out) <= 1.0)
     """
-    assert returns_within(10.0, code), "step(u, t) did not return within 10 s after t jumped by 1.7e9 s"
+    assert returns_within(10.0, code), (
+        "step(u, t) did not return within 10 s after t jumped by 1.7e9 s"
+    )
 
 
 def test_step_returns_promptly_with_infinite_time_and_guard_off():

@@ -95,8 +95,15 @@ def test_run_of_nothing_gives_an_empty_array():
     assert r.run(np.zeros((0, 3)), np.zeros(0)).shape == (0, 3)
 
 
-@pytest.mark.parametrize("xyz, t", [(np.zeros((5, 2)), np.arange(5.0)), (np.zeros((5, 3)), np.arange(4.0)),
-                                    (np.zeros(3), np.arange(1.0)), (np.zeros((5, 3)), np.zeros((5, 1)))])
+@pytest.mark.parametrize(
+    "xyz, t",
+    [
+        (np.zeros((5, 2)), np.arange(5.0)),
+        (np.zeros((5, 3)), np.arange(4.0)),
+        (np.zeros(3), np.arange(1.0)),
+        (np.zeros((5, 3)), np.zeros((5, 1))),
+    ],
+)
 def test_run_rejects_mismatched_shapes(xyz, t):
     r = adr.Remapper(person_map())
     with pytest.raises(ValueError, match="shape|rows"):

@@ -63,7 +63,9 @@ def test_online_frequency_honours_window_rate_and_turn_options():
     opts = dict(f_rate=50.0, window=12, turn_deg=45.0)
     r = adr.Remapper(person_map(), smoothing=True, guard=False, **opts)
     _, f, _ = stepped(r, xyz, t)
-    np.testing.assert_allclose(f, ref.inflection_frequency(xyz[:, :2], t, **opts), rtol=0.0, atol=1e-9)
+    np.testing.assert_allclose(
+        f, ref.inflection_frequency(xyz[:, :2], t, **opts), rtol=0.0, atol=1e-9
+    )
 
 
 @pytest.mark.parametrize("f_lower, f_upper", [(8.0, 20.0), (5.0, 15.0)])
@@ -73,7 +75,9 @@ def test_alpha_follows_the_frequency_ramp(f_lower, f_upper):
     _, _, alpha = stepped(r, xyz, t)
     expected = alpha_of(ref.inflection_frequency(xyz[:, :2], t), f_lower, f_upper)
     # The signal passes through no smoothing, partial smoothing and full smoothing.
-    assert expected.min() == 0.0 and expected.max() == 1.0 and np.any((expected > 0) & (expected < 1))
+    assert (
+        expected.min() == 0.0 and expected.max() == 1.0 and np.any((expected > 0) & (expected < 1))
+    )
     np.testing.assert_allclose(alpha, expected, rtol=0.0, atol=1e-12)
 
 

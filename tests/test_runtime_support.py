@@ -39,21 +39,21 @@ def center_out(reach, *, z_reach=0.4, seconds=40.0, rate=60.0, seed=0):
     return np.clip(xyz, -1.0, 1.0), t
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def person_map(lookup="exact", deadzone=0.0):
     """The map of the example person (limited, asymmetric reach), built from a minute of play."""
     xyz, t = synthetic_recording(seconds=60.0)
     return adr.build_map(xyz, t, lookup=lookup, deadzone=deadzone)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def disc_map(reach, z_reach=0.4, seed=0):
     """The exact map of a person whose reach is a disc of radius `reach`, twist ±`z_reach`."""
     xyz, t = center_out(reach, z_reach=z_reach, seed=seed)
     return adr.build_map(xyz, t, lookup="exact")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def two_axis_map():
     xyz, t = synthetic_recording(seconds=60.0)
     return adr.build_map(xyz[:, :2], t, lookup="exact")
@@ -79,7 +79,9 @@ def glide(remapper, start, end, t0, *, seconds=1.0, rate=100.0):
     return u, t, out
 
 
-def tremor_signal(rate, *, seconds=8.0, tremor=(2.0, 6.0), amplitude=0.03, jitter=0.0, noise=0.0, seed=0):
+def tremor_signal(
+    rate, *, seconds=8.0, tremor=(2.0, 6.0), amplitude=0.03, jitter=0.0, noise=0.0, seed=0
+):
     """A slow reach out of neutral with a 12 Hz tremor burst over `tremor` (s), at `rate` Hz.
 
     `jitter` moves each timestamp by up to that fraction of a period (an uneven loop), keeping
@@ -95,7 +97,9 @@ def tremor_signal(rate, *, seconds=8.0, tremor=(2.0, 6.0), amplitude=0.03, jitte
     x = 0.2 * (1.0 - np.cos(2 * np.pi * 0.15 * t))
     y = 0.1 * np.sin(2 * np.pi * 0.13 * t)
     z = 0.1 * np.sin(2 * np.pi * 0.1 * t)
-    wobble = np.where((t >= tremor[0]) & (t < tremor[1]), amplitude * np.sin(2 * np.pi * 12.0 * t), 0.0)
+    wobble = np.where(
+        (t >= tremor[0]) & (t < tremor[1]), amplitude * np.sin(2 * np.pi * 12.0 * t), 0.0
+    )
     xyz = np.column_stack([x + wobble, y - 0.6 * wobble, z])
     if noise:
         xyz = xyz + rng.normal(0.0, noise, xyz.shape)

@@ -57,8 +57,14 @@ def test_zero_input_gives_exactly_zero_output(lookup):
 
 
 @EXAMPLES
-@given(seed=seeds, options=map_options, deadzone=st.floats(0.01, 0.3),
-       frac=st.floats(0.0, 0.999), angle=st.floats(0, 2 * np.pi), z=st.floats(-1, 1))
+@given(
+    seed=seeds,
+    options=map_options,
+    deadzone=st.floats(0.01, 0.3),
+    frac=st.floats(0.0, 0.999),
+    angle=st.floats(0, 2 * np.pi),
+    z=st.floats(-1, 1),
+)
 def test_input_inside_the_deadzone_gives_exactly_zero_in_every_lookup_mode(
     seed, options, deadzone, frac, angle, z
 ):
@@ -90,7 +96,9 @@ def test_deadzone_is_exactly_zero_where_the_table_cell_is_not(lookup):
 
 @EXAMPLES
 @given(seed=seeds, options=map_options, twist_deadzone=st.floats(0.01, 0.3), frac=st.floats(-1, 1))
-def test_twist_inside_the_twist_deadzone_gives_exactly_zero_twist(seed, options, twist_deadzone, frac):
+def test_twist_inside_the_twist_deadzone_gives_exactly_zero_twist(
+    seed, options, twist_deadzone, frac
+):
     options["twist_deadzone"] = twist_deadzone
     remap = cloud_map(seed, **options)
     assert remap([0.3, -0.2, frac * twist_deadzone])[2] == 0.0
@@ -100,8 +108,11 @@ def test_twist_inside_the_twist_deadzone_gives_exactly_zero_twist(seed, options,
 
 
 @EXAMPLES
-@given(seed=seeds, options=map_options,
-       u=hnp.arrays(np.float64, st.tuples(st.integers(1, 40), st.just(3)), elements=any_float))
+@given(
+    seed=seeds,
+    options=map_options,
+    u=hnp.arrays(np.float64, st.tuples(st.integers(1, 40), st.just(3)), elements=any_float),
+)
 def test_output_never_leaves_the_control_space(seed, options, u):
     remap = cloud_map(seed, **options)
     out = remap(u)
@@ -137,8 +148,11 @@ def test_non_finite_rows_give_exactly_neutral(lookup, bad, column):
 
 
 @EXAMPLES
-@given(seed=seeds, options=map_options,
-       u=hnp.arrays(np.float64, (30, 3), elements=st.floats(-5.0, 5.0)))
+@given(
+    seed=seeds,
+    options=map_options,
+    u=hnp.arrays(np.float64, (30, 3), elements=st.floats(-5.0, 5.0)),
+)
 def test_input_outside_the_control_space_is_clipped_first(seed, options, u):
     remap = cloud_map(seed, **options)
     np.testing.assert_array_equal(remap(u), remap(np.clip(u, -1.0, 1.0)))
@@ -170,8 +184,12 @@ def test_exact_map_is_non_decreasing_along_every_ray(seed, options, angle, z):
 
 
 @EXAMPLES
-@given(seed=seeds, options=map_options,
-       uv=hnp.arrays(np.float64, (50, 2), elements=st.floats(-1.0, 1.0)), z=st.floats(-1, 1))
+@given(
+    seed=seeds,
+    options=map_options,
+    uv=hnp.arrays(np.float64, (50, 2), elements=st.floats(-1.0, 1.0)),
+    z=st.floats(-1, 1),
+)
 def test_exact_map_keeps_the_direction_of_the_input(seed, options, uv, z):
     options["lookup"] = "exact"
     remap = cloud_map(seed, **options)
@@ -266,12 +284,14 @@ def test_gain_cap_limits_the_stretch_of_a_small_hull():
 
 def test_deadzone_anti_deadzone_and_gamma_shape_the_response():
     # Circle gate, reach 0.5 along +x: s = (r - 0.1) / 0.4, out = 0.2 + 0.8 s^2.
-    remap = half_square_map(max_gain=None, gate="circle", deadzone=0.1, anti_deadzone=0.2,
-                            gamma=2.0)
+    remap = half_square_map(
+        max_gain=None, gate="circle", deadzone=0.1, anti_deadzone=0.2, gamma=2.0
+    )
     for r in (0.15, 0.3, 0.5):
         s = (r - 0.1) / 0.4
-        np.testing.assert_allclose(remap([r, 0.0, 0.0]), [0.2 + 0.8 * s**2, 0.0, 0.0],
-                                   rtol=0, atol=1e-12)
+        np.testing.assert_allclose(
+            remap([r, 0.0, 0.0]), [0.2 + 0.8 * s**2, 0.0, 0.0], rtol=0, atol=1e-12
+        )
 
 
 # ----------------------------------------------------------------------------------- twist
@@ -292,8 +312,17 @@ def test_twist_stretch_maps_each_sides_reach_to_full_twist():
     xyz = np.array(random_cloud(6, 800, z_range=(-0.3, 0.5)))
     remap = adr.build_map(xyz, omit_unstable=False, resolution=8)
     z_minus, z_plus = -xyz[:, 2].min(), xyz[:, 2].max()
-    out = remap(np.array([[0.1, 0.1, z_plus], [0.1, 0.1, -z_minus],
-                          [0.1, 0.1, z_plus / 2], [0.1, 0.1, -z_minus / 4], [0.1, 0.1, 0.9]]))
+    out = remap(
+        np.array(
+            [
+                [0.1, 0.1, z_plus],
+                [0.1, 0.1, -z_minus],
+                [0.1, 0.1, z_plus / 2],
+                [0.1, 0.1, -z_minus / 4],
+                [0.1, 0.1, 0.9],
+            ]
+        )
+    )
     np.testing.assert_allclose(out[:, 2], [1.0, -1.0, 0.5, -0.25, 1.0], rtol=0, atol=1e-12)
 
 

@@ -120,8 +120,9 @@ def test_stick_never_leaves_the_reach_region(preset):
     displays = [lambda u: u, lambda u: -u, lambda u: np.clip(4.0 * u, -1, 1)]
     for display in displays:
         participant.reset()
-        _, sticks = play(participant, lambda t: targets[int(t) % 40] if int(t) % 5 else None,
-                         20.0, display)
+        _, sticks = play(
+            participant, lambda t: targets[int(t) % 40] if int(t) % 5 else None, 20.0, display
+        )
         assert np.all(np.abs(sticks) <= 1.0)
         assert reach.contains(sticks, tol=1e-9).all()
 

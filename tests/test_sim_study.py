@@ -35,12 +35,10 @@ def test_bad_options_fail_before_anything_runs(tmp_path):
 
 def test_parallel_participants_each_run_the_whole_protocol(tmp_path):
     lines = []
-    results = simulate(["full", "severe"], tmp_path, jobs=2, options=TINY,
-                       progress=lines.append)
+    results = simulate(["full", "severe"], tmp_path, jobs=2, options=TINY, progress=lines.append)
     for r in results:
         assert r.error is None
-        assert r.phases == {"training": "done", "baseline": "done", "ADR": "done",
-                            "ADR_s": "done"}
+        assert r.phases == {"training": "done", "baseline": "done", "ADR": "done", "ADR_s": "done"}
         study = load_study(r.planned.folder)
         assert study.remap is not None and study.n_trials == 9
     assert lines and "100%" in lines[-1] and "2/2 participants" in lines[-1]
@@ -55,8 +53,23 @@ def test_demo_simulates_six_and_reports(tmp_path):
 
 
 def test_simulate_command(tmp_path, capsys):
-    code = main(["simulate", "--participants", "full", "--out", str(tmp_path), "--jobs", "1",
-                 "--targets", "2", "--training-targets", "1", "--timeout", "4"])
+    code = main(
+        [
+            "simulate",
+            "--participants",
+            "full",
+            "--out",
+            str(tmp_path),
+            "--jobs",
+            "1",
+            "--targets",
+            "2",
+            "--training-targets",
+            "1",
+            "--timeout",
+            "4",
+        ]
+    )
     assert code == 0
     out = capsys.readouterr().out
     assert "full" in out and "adr analyze" in out

@@ -19,10 +19,14 @@ TARGETS = 40
 
 
 def run_study(folder, preset, seed, *, targets=TARGETS, training=5):
-    options = task.TaskOptions(participant=f"{preset}-{seed}", seed=seed, targets=targets,
-                               training_targets=training, timeout=8.0)
-    status = task.run_protocol(folder, options, make_participant(preset, seed=seed),
-                               headless=True)
+    options = task.TaskOptions(
+        participant=f"{preset}-{seed}",
+        seed=seed,
+        targets=targets,
+        training_targets=training,
+        timeout=8.0,
+    )
+    status = task.run_protocol(folder, options, make_participant(preset, seed=seed), headless=True)
     assert set(status.values()) == {"done"}
     return folder
 

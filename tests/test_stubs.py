@@ -15,14 +15,22 @@ from conftest import random_cloud
 
 
 def keyword_defaults(fn):
-    return {name: p.default for name, p in inspect.signature(fn).parameters.items()
-            if p.kind is inspect.Parameter.KEYWORD_ONLY}
+    return {
+        name: p.default
+        for name, p in inspect.signature(fn).parameters.items()
+        if p.kind is inspect.Parameter.KEYWORD_ONLY
+    }
 
 
 def test_stub_matches_the_compiled_module(tmp_path):
     pytest.importorskip("mypy")
-    result = subprocess.run([sys.executable, "-m", "mypy.stubtest", "adr._core"], cwd=tmp_path,
-                            capture_output=True, text=True, timeout=300)
+    result = subprocess.run(
+        [sys.executable, "-m", "mypy.stubtest", "adr._core"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert result.returncode == 0, result.stdout + result.stderr
 
 
@@ -40,8 +48,18 @@ def test_bias_profile_defaults_are_the_engines_defaults():
 def test_bias_profile_takes_every_option_that_changes_a_profile():
     # Options a profile depends on: what omission, binning and the gate read.
     assert set(keyword_defaults(adr.bias_profile)) == {
-        "gate", "z_bins", "deadzone", "omit_unstable", "f_rate", "window", "f_omit", "turn_deg",
-        "min_step", "sample_rate", "min_bin_samples"}
+        "gate",
+        "z_bins",
+        "deadzone",
+        "omit_unstable",
+        "f_rate",
+        "window",
+        "f_omit",
+        "turn_deg",
+        "min_step",
+        "sample_rate",
+        "min_bin_samples",
+    }
 
 
 def test_reference_defaults_are_the_engines_defaults():

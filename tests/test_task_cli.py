@@ -30,8 +30,19 @@ def test_subcommand_is_added_with_its_runner(tmp_path):
 
 @pytest.mark.skipif(not hasattr(adr, "Remapper"), reason="adr.Remapper is not in this build")
 def test_scripted_headless_dry_run_completes_the_protocol(tmp_path, capsys):
-    args = parse(["task", "--participant", "P01", "--out", str(tmp_path), "--input", "scripted",
-                  "--headless", *QUICK])
+    args = parse(
+        [
+            "task",
+            "--participant",
+            "P01",
+            "--out",
+            str(tmp_path),
+            "--input",
+            "scripted",
+            "--headless",
+            *QUICK,
+        ]
+    )
     assert args.run(args) == 0
     out = capsys.readouterr().out
     assert "status: training done, baseline done, ADR done, ADR_s done" in out
@@ -41,8 +52,18 @@ def test_scripted_headless_dry_run_completes_the_protocol(tmp_path, capsys):
 
 
 def test_resume_with_other_rules_exits_with_a_message(tmp_path, capsys):
-    base = ["--participant", "P01", "--out", str(tmp_path), "--input", "scripted", "--headless",
-            "--phase", "training", *QUICK]
+    base = [
+        "--participant",
+        "P01",
+        "--out",
+        str(tmp_path),
+        "--input",
+        "scripted",
+        "--headless",
+        "--phase",
+        "training",
+        *QUICK,
+    ]
     assert main(base) == 0
     assert main([*base, "--hold", "0.4"]) == 2
     err = capsys.readouterr().err
@@ -57,26 +78,64 @@ def test_headless_needs_a_replay_or_scripted_input(tmp_path, capsys):
 def test_replay_runs_until_the_recording_ends(tmp_path, capsys):
     rec = tmp_path / "rec.csv"
     write_recording(rec, np.zeros((150, 3)), np.arange(150) / 60)  # 2.5 s: 2 trials need 4
-    code = main(["--participant", "P01", "--out", str(tmp_path / "s"), "--input", "replay",
-                 "--replay", str(rec), "--headless", "--phase", "training", *QUICK])
+    code = main(
+        [
+            "--participant",
+            "P01",
+            "--out",
+            str(tmp_path / "s"),
+            "--input",
+            "replay",
+            "--replay",
+            str(rec),
+            "--headless",
+            "--phase",
+            "training",
+            *QUICK,
+        ]
+    )
     assert code == 0
     out = capsys.readouterr().out
     assert "no more samples" in out and "training partial" in out
 
 
 def test_map_options_reach_the_map_build(tmp_path):
-    assert main(["--participant", "P01", "--out", str(tmp_path), "--input", "scripted",
-                 "--headless", "--phase", "baseline", "--map-option", "lookup=bilinear",
-                 "--map-option", "max_gain=null", "--map-option", "resolution=40", *QUICK]) == 0
+    assert (
+        main(
+            [
+                "--participant",
+                "P01",
+                "--out",
+                str(tmp_path),
+                "--input",
+                "scripted",
+                "--headless",
+                "--phase",
+                "baseline",
+                "--map-option",
+                "lookup=bilinear",
+                "--map-option",
+                "max_gain=null",
+                "--map-option",
+                "resolution=40",
+                *QUICK,
+            ]
+        )
+        == 0
+    )
     remap = adr.RemapSet.load(tmp_path / "map.npz")
     assert remap.options["lookup"] == "bilinear" and remap.options["max_gain"] is None
     assert remap.table.shape[1] == 40
     session = json.loads((tmp_path / "session.json").read_text())
-    assert session["options"]["map_options"] == {"lookup": "bilinear", "max_gain": None,
-                                                 "resolution": 40}
+    assert session["options"]["map_options"] == {
+        "lookup": "bilinear",
+        "max_gain": None,
+        "resolution": 40,
+    }
 
 
 def test_module_entry_point_prints_help():
-    proc = subprocess.run([sys.executable, "-m", "adr.task", "--help"], capture_output=True,
-                          text=True, timeout=60)
+    proc = subprocess.run(
+        [sys.executable, "-m", "adr.task", "--help"], capture_output=True, text=True, timeout=60
+    )
     assert proc.returncode == 0 and "--participant" in proc.stdout and "--phase" in proc.stdout

@@ -15,11 +15,13 @@ from adr.task import PHASES, TaskOptions, read_ticks, read_trials, run_protocol
 from adr.task.logs import LogWriter
 from adr.task.scripted import ScriptedSource
 
-OPTIONS = dict(participant="P03", training_targets=3, targets=5, hold=0.5, timeout=3.0,
-               break_every=2)
+OPTIONS = dict(
+    participant="P03", training_targets=3, targets=5, hold=0.5, timeout=3.0, break_every=2
+)
 
-pytestmark = pytest.mark.skipif(not hasattr(adr, "Remapper"),
-                                reason="adr.Remapper (the runtime) is not in this build")
+pytestmark = pytest.mark.skipif(
+    not hasattr(adr, "Remapper"), reason="adr.Remapper (the runtime) is not in this build"
+)
 
 
 def options():
@@ -52,8 +54,14 @@ def assert_same_logs(a, b):
         x, y = read(a / name), read(b / name)
         for column in x:
             if x[column].dtype.kind == "f":
-                np.testing.assert_allclose(x[column], y[column], rtol=0, atol=1e-9,
-                                           equal_nan=True, err_msg=f"{name} {column}")
+                np.testing.assert_allclose(
+                    x[column],
+                    y[column],
+                    rtol=0,
+                    atol=1e-9,
+                    equal_nan=True,
+                    err_msg=f"{name} {column}",
+                )
             else:
                 np.testing.assert_array_equal(x[column], y[column], err_msg=f"{name} {column}")
 
@@ -148,9 +156,13 @@ CHILD = textwrap.dedent("""
 @pytest.mark.parametrize("reads", [250, 480])
 def test_killed_process_then_resume(tmp_path, reference, reads):
     folder = tmp_path / "study"
-    proc = subprocess.run([sys.executable, "-c", CHILD, str(folder), json.dumps(OPTIONS),
-                           str(reads)], capture_output=True, text=True, timeout=120,
-                          env={**os.environ, "PYTHONHASHSEED": "random"})
+    proc = subprocess.run(
+        [sys.executable, "-c", CHILD, str(folder), json.dumps(OPTIONS), str(reads)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "PYTHONHASHSEED": "random"},
+    )
     assert proc.returncode == -signal.SIGKILL, proc.stderr
     before = trial_keys(folder)
     assert 0 < len(before) < len(trial_keys(reference))

@@ -16,24 +16,40 @@ KEY2 = TrialKey("P01", "baseline", "noADR", 1, 0, (-0.8, -0.8, -0.8))
 def ticks(n, start=10.0):
     out = [(start - 1 / 60, [0.2, 0.0, 0.0], [0.2, 0.0, 0.0], "waiting_neutral", False)]
     for k in range(n):
-        out.append((start + k / 60, None if k == 1 else [0.0, 0.0, 0.0], [0.0, 0.0, 0.0],
-                    "holding", k == 1))
+        out.append(
+            (
+                start + k / 60,
+                None if k == 1 else [0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0],
+                "holding",
+                k == 1,
+            )
+        )
     return out
 
 
 def commit(w, key, n=3, completed=True):
-    w.commit_trial(key, ticks(n), start=10.0, completed=completed,
-                   time_to_first_reach=0.0, time_to_complete=2.0 if completed else None,
-                   path_length=0.5, raw_path_length=0.25)
+    w.commit_trial(
+        key,
+        ticks(n),
+        start=10.0,
+        completed=completed,
+        time_to_first_reach=0.0,
+        time_to_complete=2.0 if completed else None,
+        path_length=0.5,
+        raw_path_length=0.25,
+    )
 
 
 def test_columns_are_the_contracts():
     assert ",".join(TICK_COLUMNS) == (
         "participant,phase,condition,trial,target_id,target_x,target_y,target_z,t,raw_x,raw_y,"
-        "raw_z,cmd_x,cmd_y,cmd_z,state,fault")
+        "raw_z,cmd_x,cmd_y,cmd_z,state,fault"
+    )
     assert ",".join(TRIAL_COLUMNS) == (
         "participant,phase,condition,trial,target_id,target_x,target_y,target_z,completed,"
-        "time_to_first_reach,time_to_complete,path_length,raw_path_length")
+        "time_to_first_reach,time_to_complete,path_length,raw_path_length"
+    )
 
 
 def test_written_trials_read_back(tmp_path):
@@ -86,8 +102,11 @@ def test_hand_edited_value_names_line_and_column(tmp_path):
     with pytest.raises(ValueError, match=r"ticks\.csv: line 3: column state: must be one of"):
         logs.read_ticks(tick_path)
     edit_line(trial_path, 2, lambda s: s.replace(",0.5,", ",half,"))
-    with pytest.raises(ValueError, match=r"trials\.csv: line 2: column path_length: must be a "
-                                         r"finite number, got 'half'"):
+    with pytest.raises(
+        ValueError,
+        match=r"trials\.csv: line 2: column path_length: must be a "
+        r"finite number, got 'half'",
+    ):
         logs.read_trials(trial_path)
 
 
@@ -115,7 +134,9 @@ def test_target_that_does_not_match_its_id_is_reported(tmp_path):
 def test_condition_must_belong_to_the_phase(tmp_path):
     _, trial_path = written(tmp_path)
     edit_line(trial_path, 2, lambda s: s.replace(",noADR,", ",ADR,"))
-    with pytest.raises(ValueError, match=r"line 2: condition ADR does not belong to phase baseline"):
+    with pytest.raises(
+        ValueError, match=r"line 2: condition ADR does not belong to phase baseline"
+    ):
         logs.read_trials(trial_path)
 
 

@@ -10,13 +10,27 @@ import pytest
 import adr
 from adr.input import ReplaySource
 from adr.mapfile import map_checksum
-from adr.task import (PHASES, TICK_COLUMNS, TRIAL_COLUMNS, Passthrough, PhaseRunner, Session,
-                      SessionMismatch, TaskOptions, condition_order, read_ticks, read_trials,
-                      run_phase, run_protocol, target)
+from adr.task import (
+    PHASES,
+    TICK_COLUMNS,
+    TRIAL_COLUMNS,
+    Passthrough,
+    PhaseRunner,
+    Session,
+    SessionMismatch,
+    TaskOptions,
+    condition_order,
+    read_ticks,
+    read_trials,
+    run_phase,
+    run_protocol,
+    target,
+)
 from adr.task.scripted import ScriptedSource
 
-needs_remapper = pytest.mark.skipif(not hasattr(adr, "Remapper"),
-                                    reason="adr.Remapper (the runtime) is not in this build")
+needs_remapper = pytest.mark.skipif(
+    not hasattr(adr, "Remapper"), reason="adr.Remapper (the runtime) is not in this build"
+)
 
 
 class StandIn:
@@ -181,8 +195,9 @@ def test_resume_with_other_options_is_refused(tmp_path):
     with pytest.raises(SessionMismatch, match=r"--hold: started with 0.5, now 1.0"):
         run_protocol(tmp_path, small(hold=1.0), ScriptedSource())
     with pytest.raises(SessionMismatch, match=r"--order"):
-        run_protocol(tmp_path, small(order=tuple(reversed(condition_order("P01")[0]))),
-                     ScriptedSource())
+        run_protocol(
+            tmp_path, small(order=tuple(reversed(condition_order("P01")[0]))), ScriptedSource()
+        )
     with pytest.raises(SessionMismatch, match=r"holds participant 'P01', not 'P02'"):
         run_protocol(tmp_path, small("P02"), ScriptedSource())
 
@@ -212,39 +227,56 @@ def test_folder_in_use_is_refused(tmp_path):
 
 
 def test_a_phase_runs_alone_and_the_rest_later(tmp_path):
-    status = run_protocol(tmp_path, small(), ScriptedSource(), phase="baseline",
-                          controller_factory=stand_in)
-    assert status == {"training": "pending", "baseline": "done", "ADR": "pending",
-                      "ADR_s": "pending"}
+    status = run_protocol(
+        tmp_path, small(), ScriptedSource(), phase="baseline", controller_factory=stand_in
+    )
+    assert status == {
+        "training": "pending",
+        "baseline": "done",
+        "ADR": "pending",
+        "ADR_s": "pending",
+    }
     assert (tmp_path / "map.npz").exists() and (tmp_path / "reach.png").exists()
-    status = run_protocol(tmp_path, small(), ScriptedSource(), phase="ADR_s",
-                          controller_factory=stand_in)
+    status = run_protocol(
+        tmp_path, small(), ScriptedSource(), phase="ADR_s", controller_factory=stand_in
+    )
     assert status["ADR_s"] == "done" and status["ADR"] == "pending"
-    assert run_protocol(tmp_path, small(), ScriptedSource(), controller_factory=stand_in) \
-        == {p: "done" for p in PHASES}
+    assert run_protocol(tmp_path, small(), ScriptedSource(), controller_factory=stand_in) == {
+        p: "done" for p in PHASES
+    }
     counts, _ = trials_by_phase(tmp_path / "trials.csv")
     assert counts == {"training": 3, "baseline": 6, "ADR": 6, "ADR_s": 6}
 
 
 def test_remapped_phase_without_a_map_is_refused(tmp_path):
     with pytest.raises(ValueError, match="phase ADR needs a map"):
-        run_protocol(tmp_path, small(), ScriptedSource(), phase="ADR",
-                     controller_factory=stand_in)
+        run_protocol(tmp_path, small(), ScriptedSource(), phase="ADR", controller_factory=stand_in)
 
 
 def test_a_given_map_is_copied_in_and_must_not_change(tmp_path):
     run_protocol(tmp_path / "a", small(), ScriptedSource(), phase="baseline")
     given = tmp_path / "a" / "map.npz"
-    run_protocol(tmp_path / "b", small(), ScriptedSource(), phase="ADR", map_path=given,
-                 controller_factory=stand_in)
+    run_protocol(
+        tmp_path / "b",
+        small(),
+        ScriptedSource(),
+        phase="ADR",
+        map_path=given,
+        controller_factory=stand_in,
+    )
     session = json.loads((tmp_path / "b" / "session.json").read_text())
     assert session["map_source"] == "file map.npz"
     assert session["map_checksum"] == map_checksum(adr.RemapSet.load(given))
     other = adr.build_map(np.random.default_rng(0).uniform(-0.5, 0.5, (400, 3)))
     other.save(tmp_path / "other.npz")
     with pytest.raises(SessionMismatch, match="not the map this session already uses"):
-        run_protocol(tmp_path / "b", small(), ScriptedSource(), map_path=tmp_path / "other.npz",
-                     controller_factory=stand_in)
+        run_protocol(
+            tmp_path / "b",
+            small(),
+            ScriptedSource(),
+            map_path=tmp_path / "other.npz",
+            controller_factory=stand_in,
+        )
     other.save(tmp_path / "b" / "map.npz")  # swapped behind the session's back
     with pytest.raises(SessionMismatch, match="not the map this session recorded"):
         run_protocol(tmp_path / "b", small(), ScriptedSource(), controller_factory=stand_in)
@@ -266,8 +298,9 @@ def test_hidden_condition_shows_only_the_part(tmp_path):
     run_protocol(tmp_path, small(), ScriptedSource(), phase="baseline")
     with Session(tmp_path, small()) as s:
         first = s.phases[2]
-        hidden = PhaseRunner(s, first, ScriptedSource(), controller_factory=stand_in,
-                             hide_condition=True)
+        hidden = PhaseRunner(
+            s, first, ScriptedSource(), controller_factory=stand_in, hide_condition=True
+        )
         shown = PhaseRunner(s, first, ScriptedSource(), controller_factory=stand_in)
         assert hidden.view().label == "Part 3" and "ADR" not in hidden.view().message
         assert "ADR" in shown.view().label

@@ -17,8 +17,9 @@ def test_grid_has_125_targets_at_the_five_levels():
 def test_target_id_follows_the_contract_formula():
     levels = [-0.8, -0.4, 0.0, 0.4, 0.8]
     for ix, iy, iz in itertools.product(range(5), repeat=3):
-        np.testing.assert_array_equal(tg.target(25 * iz + 5 * iy + ix),
-                                      [levels[ix], levels[iy], levels[iz]])
+        np.testing.assert_array_equal(
+            tg.target(25 * iz + 5 * iy + ix), [levels[ix], levels[iy], levels[iz]]
+        )
 
 
 def test_centre_target_is_id_62():

@@ -126,8 +126,9 @@ def test_time_going_back_is_refused():
         tr.update(0.5, ZERO, ZERO)
 
 
-@pytest.mark.parametrize("kw", [{"hold": 0}, {"timeout": float("nan")}, {"hold": 5, "timeout": 4},
-                                {"position_tol": -1}])
+@pytest.mark.parametrize(
+    "kw", [{"hold": 0}, {"timeout": float("nan")}, {"hold": 5, "timeout": 4}, {"position_tol": -1}]
+)
 def test_config_refuses_bad_rules(kw):
     with pytest.raises(ValueError):
         TrialConfig(**kw)

@@ -11,10 +11,22 @@ SIZE = 400
 
 
 def view(**kw):
-    base = dict(phase="baseline", condition="noADR", label="No remapping", status="running",
-                state="reaching", trial=3, n_trials=125, target=np.array([-0.4, -0.4, 0.0]),
-                shown=np.array([0.5, 0.5, 0.0]), on_target=False, hold_progress=0.0,
-                message=None, position_tol=0.08, size_tol=0.1)
+    base = dict(
+        phase="baseline",
+        condition="noADR",
+        label="No remapping",
+        status="running",
+        state="reaching",
+        trial=3,
+        n_trials=125,
+        target=np.array([-0.4, -0.4, 0.0]),
+        shown=np.array([0.5, 0.5, 0.0]),
+        on_target=False,
+        hold_progress=0.0,
+        message=None,
+        position_tol=0.08,
+        size_tol=0.1,
+    )
     base.update(kw)
     return TaskView(**base)
 

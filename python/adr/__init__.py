@@ -12,7 +12,16 @@ from adr.runtime import Remapper, RemapperState
 
 __version__ = "0.1.0"
 
-__all__ = ["BiasProfile", "RemapSet", "Remapper", "RemapperState", "bias_profile", "build_map", "reference", "__version__"]
+__all__ = [
+    "BiasProfile",
+    "RemapSet",
+    "Remapper",
+    "RemapperState",
+    "bias_profile",
+    "build_map",
+    "reference",
+    "__version__",
+]
 
 
 def __getattr__(name: str) -> Any:

@@ -41,7 +41,9 @@ def atomic_open(path: str | PathLike[str], mode: str = "w", **kwargs: Any) -> It
         raise ValueError(f"atomic_open writes whole files: mode must be 'w' or 'wb', got {mode!r}")
     target = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(target))
-    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(target) + ".", suffix=".tmp", dir=folder)
+    fd, tmp = tempfile.mkstemp(
+        prefix="." + os.path.basename(target) + ".", suffix=".tmp", dir=folder
+    )
     try:
         with os.fdopen(fd, mode, **kwargs) as f:
             yield f

@@ -18,9 +18,15 @@ def _build(args: argparse.Namespace) -> int:
 
     source = Path(args.log) if args.log else example_path()
     xyz, t = read_recording(source)
-    options = {"resolution": args.resolution, "z_bins": args.z_bins, "gate": args.gate,
-               "lookup": args.lookup, "max_gain": None if args.max_gain <= 0 else args.max_gain,
-               "deadzone": args.deadzone, "blend": args.blend}
+    options = {
+        "resolution": args.resolution,
+        "z_bins": args.z_bins,
+        "gate": args.gate,
+        "lookup": args.lookup,
+        "max_gain": None if args.max_gain <= 0 else args.max_gain,
+        "deadzone": args.deadzone,
+        "blend": args.blend,
+    }
     start = time.perf_counter()
     remap = adr.build_map(xyz, t, **options)
     elapsed = time.perf_counter() - start
@@ -32,22 +38,31 @@ def _build(args: argparse.Namespace) -> int:
         f.write("\n")
     print(f"recording       {source}{'' if args.log else ' (the example shipped with adr)'}")
     print(remap.profile.summary())
-    print(f"map             {remap.table.shape[0]} twist bins x {args.resolution}x{args.resolution} cells, "
-          f"built in {elapsed * 1e3:.1f} ms")
+    print(
+        f"map             {remap.table.shape[0]} twist bins x {args.resolution}x{args.resolution} cells, "
+        f"built in {elapsed * 1e3:.1f} ms"
+    )
     print(f"wrote           {out / 'map.npz'}, {out / 'profile.json'}")
     return 0
 
 
 def _add_build(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("build", help="build a personal map from a recording (CSV t,x,y,z)",
-                       description="Build a map from a recording; without LOG, from the example recording.")
-    p.add_argument("log", nargs="?", help="recording CSV with header t,x,y,z (default: the shipped example)")
+    p = sub.add_parser(
+        "build",
+        help="build a personal map from a recording (CSV t,x,y,z)",
+        description="Build a map from a recording; without LOG, from the example recording.",
+    )
+    p.add_argument(
+        "log", nargs="?", help="recording CSV with header t,x,y,z (default: the shipped example)"
+    )
     p.add_argument("-o", "--out", default="adr-map", help="output folder (default: adr-map)")
     p.add_argument("--resolution", type=int, default=160, help="table cells per axis")
     p.add_argument("--z-bins", type=int, default=5, help="twist bins")
     p.add_argument("--gate", choices=["square", "circle"], default="square")
     p.add_argument("--lookup", choices=["nearest", "bilinear", "exact"], default="nearest")
-    p.add_argument("--max-gain", type=float, default=5.0, help="stretch cap; 0 for the paper's full stretch")
+    p.add_argument(
+        "--max-gain", type=float, default=5.0, help="stretch cap; 0 for the paper's full stretch"
+    )
     p.add_argument("--deadzone", type=float, default=0.0)
     p.add_argument("--blend", type=float, default=0.0)
     p.set_defaults(run=_build)
@@ -59,7 +74,9 @@ def parser() -> argparse.ArgumentParser:
     from adr.sim import cli as sim_cli
     from adr.task import cli as task_cli
 
-    ap = argparse.ArgumentParser(prog="adr", description="Fit a joystick to the person who uses it.")
+    ap = argparse.ArgumentParser(
+        prog="adr", description="Fit a joystick to the person who uses it."
+    )
     sub = ap.add_subparsers(dest="command", required=True)
     _add_build(sub)
     live.add_command(sub)

@@ -60,7 +60,9 @@ def synthetic_recording(
             pos[:2] *= limit / r_xy
         pos[2] = np.clip(pos[2], *z_range)
         xyz[i] = pos + rng.normal(0.0, 0.0003, 3)
-    for start in rng.choice(np.arange(int(20 * rate), n - int(5 * rate)), tremor_bursts, replace=False):
+    for start in rng.choice(
+        np.arange(int(20 * rate), n - int(5 * rate)), tremor_bursts, replace=False
+    ):
         k = np.arange(int(1.5 * rate))
         wobble = 0.06 * np.sin(2 * np.pi * 12.0 * k / rate)
         xyz[start + k, 0] += wobble
@@ -77,7 +79,9 @@ def example_path() -> Path:
 def main(argv: list[str] | None = None) -> None:
     from adr.recording import write_recording
 
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("-o", "--out", type=Path, default=Path(__file__).parent / "data" / EXAMPLE_NAME)
     args = ap.parse_args(argv)
     xyz, t = synthetic_recording()

@@ -18,7 +18,8 @@ from __future__ import annotations
 import os
 import sys
 import time
-from typing import Any, Callable, Protocol, Sequence, Union, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -227,8 +228,7 @@ class JoystickSource(_ContextSource):
         for label, a in zip(("x", "y"), axes[:2]):
             if a not in have:
                 raise ValueError(
-                    f"joystick {_device_name(js)!r} has no {a!r} axis for {label}; "
-                    f"it has {have}"
+                    f"joystick {_device_name(js)!r} has no {a!r} axis for {label}; it has {have}"
                 )
         twist = axes[2]
         if twist is not None and twist not in have:
@@ -275,8 +275,11 @@ class JoystickSource(_ContextSource):
 
     def _available(self) -> bool:
         device = self.joystick.device
-        return (not self._closed and getattr(device, "is_open", True)
-                and getattr(device, "connected", True))
+        return (
+            not self._closed
+            and getattr(device, "is_open", True)
+            and getattr(device, "connected", True)
+        )
 
     def _raw(self) -> np.ndarray | None:
         """Signed normalised axis values before the centre offset, or None if unavailable."""
@@ -469,8 +472,9 @@ class MouseKeyboardSource(_ContextSource):
     def on_mouse_motion(self, x: float, y: float, dx: float, dy: float) -> None:
         self._move(x, y)
 
-    def on_mouse_drag(self, x: float, y: float, dx: float, dy: float,
-                      buttons: int, modifiers: int) -> None:
+    def on_mouse_drag(
+        self, x: float, y: float, dx: float, dy: float, buttons: int, modifiers: int
+    ) -> None:
         self._move(x, y)
 
     def on_mouse_leave(self, x: float, y: float) -> None:
@@ -550,7 +554,7 @@ class ReplaySource(_ContextSource):
 
     def __init__(
         self,
-        recording: Union[str, "os.PathLike[str]", tuple[np.ndarray, np.ndarray]],
+        recording: str | os.PathLike[str] | tuple[np.ndarray, np.ndarray],
         *,
         realtime: bool = True,
         clock: Clock = time.monotonic,

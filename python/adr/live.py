@@ -25,7 +25,8 @@ import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Sequence
+from typing import TYPE_CHECKING, Any
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -116,7 +117,7 @@ class Layout:
     PANEL = 420.0
 
     @classmethod
-    def fit(cls, width: int, height: int) -> "Layout":
+    def fit(cls, width: int, height: int) -> Layout:
         """The layout for a window of this size: the largest square that leaves room for the
         twist bars and the status panel (never smaller than 40 pixels)."""
         m, bw, gap = cls.MARGIN, cls.BAR_WIDTH, cls.BAR_GAP
@@ -127,9 +128,16 @@ class Layout:
         raw_bar_x = m + side + gap
         mapped_bar_x = raw_bar_x + bw + gap
         return cls(
-            width=int(width), height=int(height), square_x=m, square_y=square_y, side=side,
-            raw_bar_x=raw_bar_x, mapped_bar_x=mapped_bar_x, bar_width=bw,
-            text_x=mapped_bar_x + bw + gap, text_top=height - m,
+            width=int(width),
+            height=int(height),
+            square_x=m,
+            square_y=square_y,
+            side=side,
+            raw_bar_x=raw_bar_x,
+            mapped_bar_x=mapped_bar_x,
+            bar_width=bw,
+            text_x=mapped_bar_x + bw + gap,
+            text_top=height - m,
         )
 
     @property
@@ -146,8 +154,10 @@ class Layout:
         """Control-space (x, y) in [-1, 1] to window pixels; shape (..., 2) in and out."""
         p = np.asarray(xy, dtype=np.float64)[..., :2]
         return np.stack(
-            [self.square_x + (p[..., 0] + 1.0) * (self.side / 2),
-             self.square_y + (p[..., 1] + 1.0) * (self.side / 2)],
+            [
+                self.square_x + (p[..., 0] + 1.0) * (self.side / 2),
+                self.square_y + (p[..., 1] + 1.0) * (self.side / 2),
+            ],
             axis=-1,
         )
 
@@ -312,14 +322,18 @@ def view_model(
         status.append(StatusLine("twist bin  -  (no sample: pooled reach shown)", "dim"))
     else:
         note = ", pooled hull" if b in profile.fallback_bins else ""
-        status.append(StatusLine(
-            f"twist bin {b + 1} of {bins}  (z {bin_range[0]:+.2f} .. {bin_range[1]:+.2f}{note})"
-        ))
+        status.append(
+            StatusLine(
+                f"twist bin {b + 1} of {bins}  (z {bin_range[0]:+.2f} .. {bin_range[1]:+.2f}{note})"
+            )
+        )
     mode = "" if smoothing is None else ("ADR_s  " if smoothing else "ADR    ")
-    status.append(StatusLine(
-        f"smooth   {mode}alpha {state.alpha:.2f}  f {state.frequency:4.1f} Hz",
-        "warn" if state.alpha > 0 else "info",
-    ))
+    status.append(
+        StatusLine(
+            f"smooth   {mode}alpha {state.alpha:.2f}  f {state.frequency:4.1f} Hz",
+            "warn" if state.alpha > 0 else "info",
+        )
+    )
     if state.fault:
         why = FAULT_TEXT.get(state.fault_reason or "", state.fault_reason or "unknown")
         status.append(StatusLine(f"guard    FAULT: {why}", "fault"))
@@ -445,7 +459,7 @@ class LiveWindow:
         width: int | None = None,
         height: int | None = None,
         title: str = "adr live",
-        mouse: "MouseKeyboardSource | None" = None,
+        mouse: MouseKeyboardSource | None = None,
         rate: float = 60.0,
     ) -> None:
         try:
@@ -507,40 +521,94 @@ class LiveWindow:
             shapes.Line(cx, y, cx, y + side, thickness=1.0, color=AXES, batch=b, group=g[0]),
         ]
         if vm.gate == "circle":
-            st.append(shapes.Arc(cx, cy, side / 2, segments=128, thickness=1.5, color=AXES,
-                                 batch=b, group=g[1]))
+            st.append(
+                shapes.Arc(
+                    cx, cy, side / 2, segments=128, thickness=1.5, color=AXES, batch=b, group=g[1]
+                )
+            )
         for bar in (vm.raw_twist, vm.mapped_twist):
             tx, ty, tw, th = bar.track
             st.append(shapes.Box(tx, ty, tw, th, thickness=1.0, color=TRACK, batch=b, group=g[1]))
             zero = lay.twist_y(0.0)
-            st.append(shapes.Line(tx - 4, zero, tx + tw + 4, zero, thickness=1.0, color=DIM,
-                                  batch=b, group=g[1]))
+            st.append(
+                shapes.Line(
+                    tx - 4, zero, tx + tw + 4, zero, thickness=1.0, color=DIM, batch=b, group=g[1]
+                )
+            )
         for ty in vm.bin_ticks:
-            st.append(shapes.Line(lay.raw_bar_x - 4, ty, lay.raw_bar_x + lay.bar_width + 4, ty,
-                                  thickness=1.0, color=HULL_LINE, batch=b, group=g[1]))
+            st.append(
+                shapes.Line(
+                    lay.raw_bar_x - 4,
+                    ty,
+                    lay.raw_bar_x + lay.bar_width + 4,
+                    ty,
+                    thickness=1.0,
+                    color=HULL_LINE,
+                    batch=b,
+                    group=g[1],
+                )
+            )
         small = lay.font_size - 1
         for label, bx in (("raw z", lay.raw_bar_x), ("out z", lay.mapped_bar_x)):
-            st.append(text.Label(label, x=bx + lay.bar_width / 2, y=y - 18, anchor_x="center",
-                                 font_size=small, color=(*DIM, 255), batch=b, group=g[4]))
+            st.append(
+                text.Label(
+                    label,
+                    x=bx + lay.bar_width / 2,
+                    y=y - 18,
+                    anchor_x="center",
+                    font_size=small,
+                    color=(*DIM, 255),
+                    batch=b,
+                    group=g[4],
+                )
+            )
         for label, lx, ly, ax, ay in (
             ("forward +y", cx, y + side + 6, "center", "bottom"),
             ("right +x", x + side - 4, cy + 6, "right", "bottom"),
         ):
-            st.append(text.Label(label, x=lx, y=ly, anchor_x=ax, anchor_y=ay, font_size=small,
-                                 color=(*DIM, 255), batch=b, group=g[4]))
+            st.append(
+                text.Label(
+                    label,
+                    x=lx,
+                    y=ly,
+                    anchor_x=ax,
+                    anchor_y=ay,
+                    font_size=small,
+                    color=(*DIM, 255),
+                    batch=b,
+                    group=g[4],
+                )
+            )
         legend = (("raw stick", RAW), ("output", MAPPED), ("reach of this twist bin", HULL_LINE))
         ly = lay.square_y + 12
         for i, (label, colour) in enumerate(reversed(legend)):
             yy = ly + i * lay.line_height
             st.append(shapes.Circle(lay.text_x + 6, yy + 5, 6, color=colour, batch=b, group=g[2]))
-            st.append(text.Label(label, x=lay.text_x + 20, y=yy, font_size=small,
-                                 color=(*TEXT, 255), batch=b, group=g[4]))
+            st.append(
+                text.Label(
+                    label,
+                    x=lay.text_x + 20,
+                    y=yy,
+                    font_size=small,
+                    color=(*TEXT, 255),
+                    batch=b,
+                    group=g[4],
+                )
+            )
         for lab in self._labels:
             lab.delete()
         self._labels = [
-            text.Label("", x=lay.text_x, y=lay.text_top - i * lay.line_height, anchor_y="top",
-                       font_name=["DejaVu Sans Mono", "Menlo", "Consolas", "monospace"],
-                       font_size=lay.font_size, color=(*TEXT, 255), batch=b, group=g[4])
+            text.Label(
+                "",
+                x=lay.text_x,
+                y=lay.text_top - i * lay.line_height,
+                anchor_y="top",
+                font_name=["DejaVu Sans Mono", "Menlo", "Consolas", "monospace"],
+                font_size=lay.font_size,
+                color=(*TEXT, 255),
+                batch=b,
+                group=g[4],
+            )
             for i in range(12)
         ]
         self._static = st
@@ -553,12 +621,20 @@ class LiveWindow:
         pts = [(float(px), float(py)) for px, py in vm.hull]  # pyglet wants plain floats
         self._hull = []
         if len(pts) >= 3:
-            self._hull.append(shapes.Polygon(*pts, color=HULL_FILL, batch=self._batch,
-                                             group=self._groups[0]))
+            self._hull.append(
+                shapes.Polygon(*pts, color=HULL_FILL, batch=self._batch, group=self._groups[0])
+            )
         if len(pts) >= 2:
-            self._hull.append(shapes.MultiLine(*pts, closed=True, thickness=2.0,
-                                               color=(*HULL_LINE, 255), batch=self._batch,
-                                               group=self._groups[1]))
+            self._hull.append(
+                shapes.MultiLine(
+                    *pts,
+                    closed=True,
+                    thickness=2.0,
+                    color=(*HULL_LINE, 255),
+                    batch=self._batch,
+                    group=self._groups[1],
+                )
+            )
         self._hull_key = (vm.layout, vm.bin)
 
     def show(self, vm: ViewModel) -> None:
@@ -628,8 +704,9 @@ class LiveWindow:
         if self._mouse is not None:
             self._mouse.on_mouse_motion(*self._to_square(x, y), dx, dy)
 
-    def on_mouse_drag(self, x: float, y: float, dx: float, dy: float, buttons: int,
-                      modifiers: int) -> None:
+    def on_mouse_drag(
+        self, x: float, y: float, dx: float, dy: float, buttons: int, modifiers: int
+    ) -> None:
         if self._mouse is not None:
             self._mouse.on_mouse_drag(*self._to_square(x, y), dx, dy, buttons, modifiers)
 
@@ -673,7 +750,9 @@ class LiveWindow:
         if self.window.context:
             self.window.close()
 
-    def run(self, frames: int | None = None, screenshot: str | os.PathLike[str] | None = None) -> int:
+    def run(
+        self, frames: int | None = None, screenshot: str | os.PathLike[str] | None = None
+    ) -> int:
         """Runs until the window is closed (Escape), or for ``frames`` frames.
 
         Args:
@@ -755,8 +834,13 @@ def run_live(
     else:
         src = source
     try:
-        session = LiveSession(remapper, src, Layout.fit(*DEFAULT_SIZE), notes=notes,
-                              smoothing=smoothing if not isinstance(remap, Remapper) else None)
+        session = LiveSession(
+            remapper,
+            src,
+            Layout.fit(*DEFAULT_SIZE),
+            notes=notes,
+            smoothing=smoothing if not isinstance(remap, Remapper) else None,
+        )
         win = LiveWindow(session, width=width, height=height, mouse=mouse)
         return win.run(frames=frames, screenshot=screenshot)
     finally:
@@ -779,7 +863,9 @@ def _run(args: argparse.Namespace) -> int:
         remap = _example_map()
         map_note = "map      from the example recording"
     o = remap.options
-    map_detail = f"         {len(remap.profile.bin_hulls)} twist bins, {o['gate']} gate, {o['lookup']}"
+    map_detail = (
+        f"         {len(remap.profile.bin_hulls)} twist bins, {o['gate']} gate, {o['lookup']}"
+    )
 
     # Open the device before the window, so a missing joystick is reported without one.
     source: InputSource | str
@@ -789,8 +875,10 @@ def _run(args: argparse.Namespace) -> int:
             js = JoystickSource(device)
         except NoJoystickError as e:
             print(f"adr live: {e}", file=sys.stderr)
-            print("adr live: to try a map without a joystick, use --source mouse or "
-                  "--source replay", file=sys.stderr)
+            print(
+                "adr live: to try a map without a joystick, use --source mouse or --source replay",
+                file=sys.stderr,
+            )
             return 1
         source, source_note = js, f"source   joystick {js.name!r}"
     elif source_kind == "replay":
@@ -802,11 +890,20 @@ def _run(args: argparse.Namespace) -> int:
     else:
         source, source_note = "mouse", "source   mouse; twist: wheel or Q/E"
 
-    notes = (StatusLine(source_note, "dim"), StatusLine(map_note, "dim"),
-             StatusLine(map_detail, "dim"))
+    notes = (
+        StatusLine(source_note, "dim"),
+        StatusLine(map_note, "dim"),
+        StatusLine(map_detail, "dim"),
+    )
     try:
-        run_live(remap, source, frames=args.frames, screenshot=args.screenshot,
-                 smoothing=args.smoothing, notes=notes)
+        run_live(
+            remap,
+            source,
+            frames=args.frames,
+            screenshot=args.screenshot,
+            smoothing=args.smoothing,
+            notes=notes,
+        )
     except RuntimeError as e:
         print(f"adr live: {e}; is there a display (DISPLAY)?", file=sys.stderr)
         return 1
@@ -817,30 +914,39 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _configure(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--map", help="a map saved by `adr build` (default: build one from the "
-                                 "example recording)")
-    p.add_argument("--source", choices=["joystick", "mouse", "replay"],
-                   help="where samples come from (default: replay with --recording, else joystick)")
-    p.add_argument("--recording", help="CSV (t,x,y,z) to replay in real time (default for "
-                                       "--source replay: the example recording)")
-    p.add_argument("--device", default="0",
-                   help="joystick index or part of its name (default: 0)")
+    p.add_argument(
+        "--map", help="a map saved by `adr build` (default: build one from the example recording)"
+    )
+    p.add_argument(
+        "--source",
+        choices=["joystick", "mouse", "replay"],
+        help="where samples come from (default: replay with --recording, else joystick)",
+    )
+    p.add_argument(
+        "--recording",
+        help="CSV (t,x,y,z) to replay in real time (default for "
+        "--source replay: the example recording)",
+    )
+    p.add_argument("--device", default="0", help="joystick index or part of its name (default: 0)")
     p.add_argument("--smoothing", action="store_true", help="run ADR_s (smooth shaky input)")
     p.add_argument("--frames", type=int, help="close after this many frames")
     p.add_argument("--screenshot", help="save the last frame as a PNG")
     p.set_defaults(run=_run)
 
 
-DESCRIPTION = ("Show a map at work: the raw stick and the output in the control square, the "
-               "reach hull of the current twist bin, the twist, and the guard and smoothing.")
+DESCRIPTION = (
+    "Show a map at work: the raw stick and the output in the control square, the "
+    "reach hull of the current twist bin, the twist, and the guard and smoothing."
+)
 
 
 def add_command(
     subparsers: argparse._SubParsersAction[argparse.ArgumentParser],
 ) -> argparse.ArgumentParser:
     """Adds the ``live`` subcommand to an ``adr`` command line's subparsers."""
-    p: argparse.ArgumentParser = subparsers.add_parser("live", help="watch a map work live in a window",
-                              description=DESCRIPTION)
+    p: argparse.ArgumentParser = subparsers.add_parser(
+        "live", help="watch a map work live in a window", description=DESCRIPTION
+    )
     _configure(p)
     return p
 

@@ -36,7 +36,7 @@ def _checksum(arrays: dict[str, np.ndarray]) -> str:
     return h.hexdigest()
 
 
-def _contents(remap: "RemapSet") -> dict[str, np.ndarray]:
+def _contents(remap: RemapSet) -> dict[str, np.ndarray]:
     parts = remap.parts()
     arrays: dict[str, np.ndarray] = {
         "format": np.array(FORMAT),
@@ -53,12 +53,12 @@ def _contents(remap: "RemapSet") -> dict[str, np.ndarray]:
     return arrays
 
 
-def map_checksum(remap: "RemapSet") -> str:
+def map_checksum(remap: RemapSet) -> str:
     """SHA-256 of a map's contents: the same map gives the same checksum, whatever the file."""
     return _checksum(_contents(remap))
 
 
-def save_map(remap: "RemapSet", path: str | PathLike[str]) -> None:
+def save_map(remap: RemapSet, path: str | PathLike[str]) -> None:
     """Writes `remap` to `path` whole or not at all (temporary file, then rename)."""
     arrays = _contents(remap)
     arrays["checksum"] = np.array(_checksum(arrays))
@@ -78,7 +78,7 @@ def _read(path: str) -> dict[str, np.ndarray]:
         raise ValueError(f"{path}: not a readable adr map file ({type(e).__name__}: {e})") from None
 
 
-def load_map(path: str | PathLike[str]) -> "RemapSet":
+def load_map(path: str | PathLike[str]) -> RemapSet:
     """Reads a map file; any damage or foreign content is a ValueError naming the file."""
     from adr.remap import RemapSet
 

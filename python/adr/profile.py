@@ -59,7 +59,7 @@ class BiasProfile:
     gate: str
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "BiasProfile":
+    def from_dict(cls, d: dict[str, Any]) -> BiasProfile:
         """Builds a profile from `to_dict()` output (or the engine's dict); checks every field."""
         names = {f.name for f in fields(cls)}
         missing = sorted(names - set(d))
@@ -126,7 +126,9 @@ class BiasProfile:
             f"speed bound     {self.speed_bound:.2f} units/s",
         ]
         if self.fallback_bins:
-            lines.append(f"fallback bins   {list(self.fallback_bins)} use the pooled hull (too few samples)")
+            lines.append(
+                f"fallback bins   {list(self.fallback_bins)} use the pooled hull (too few samples)"
+            )
         return "\n".join(lines)
 
     def __repr__(self) -> str:

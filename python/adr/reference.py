@@ -10,7 +10,7 @@ names. It is not a fallback and imports nothing else from ``adr``.
 from __future__ import annotations
 
 import math
-from typing import Any, Optional
+from typing import Any
 
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
@@ -474,8 +474,19 @@ def bias_profile(xyz: Any, t: Any = None, **options: Any) -> dict[str, Any]:
     masks = omission(
         xyz,
         t,
-        **{k: opts[k] for k in ("deadzone", "omit_unstable", "f_rate", "window", "f_omit",
-                                "turn_deg", "min_step", "sample_rate")},
+        **{
+            k: opts[k]
+            for k in (
+                "deadzone",
+                "omit_unstable",
+                "f_rate",
+                "window",
+                "f_omit",
+                "turn_deg",
+                "min_step",
+                "sample_rate",
+            )
+        },
     )
     stable, kept = masks["stable"], masks["kept"]
     n_kept = int(np.count_nonzero(kept))
@@ -551,7 +562,7 @@ def build_map(
     gate: str = "square",
     lookup: str = "nearest",
     deadzone: float = 0.0,
-    max_gain: Optional[float] = 5.0,
+    max_gain: float | None = 5.0,
     gamma: float = 1.0,
     anti_deadzone: float = 0.0,
     twist: str = "stretch",
@@ -568,11 +579,25 @@ def build_map(
 ) -> ReferenceMap:
     """Build the whole map from raw samples: omission, profile, per-bin hulls, tables and twist."""
     opts = _options(
-        resolution=resolution, z_bins=z_bins, gate=gate, lookup=lookup, deadzone=deadzone,
-        max_gain=max_gain, gamma=gamma, anti_deadzone=anti_deadzone, twist=twist,
-        twist_deadzone=twist_deadzone, blend=blend, omit_unstable=omit_unstable, f_rate=f_rate,
-        window=window, f_omit=f_omit, turn_deg=turn_deg, min_step=min_step,
-        sample_rate=sample_rate, min_bin_samples=min_bin_samples,
+        resolution=resolution,
+        z_bins=z_bins,
+        gate=gate,
+        lookup=lookup,
+        deadzone=deadzone,
+        max_gain=max_gain,
+        gamma=gamma,
+        anti_deadzone=anti_deadzone,
+        twist=twist,
+        twist_deadzone=twist_deadzone,
+        blend=blend,
+        omit_unstable=omit_unstable,
+        f_rate=f_rate,
+        window=window,
+        f_omit=f_omit,
+        turn_deg=turn_deg,
+        min_step=min_step,
+        sample_rate=sample_rate,
+        min_bin_samples=min_bin_samples,
     )
     profile = bias_profile(xyz, t, **opts)
     n_axes = np.asarray(xyz).shape[1]

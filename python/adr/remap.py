@@ -87,7 +87,7 @@ class RemapSet:
         }
 
     @classmethod
-    def from_parts(cls, parts: dict[str, Any]) -> "RemapSet":
+    def from_parts(cls, parts: dict[str, Any]) -> RemapSet:
         """Rebuilds a map from `parts()` output; the tables are recomputed, not trusted."""
         hulls = [np.ascontiguousarray(h, dtype=np.float64) for h in parts["bin_hulls"]]
         engine = _core.MapEngine.from_parts(
@@ -120,7 +120,7 @@ class RemapSet:
         save_map(self, path)
 
     @classmethod
-    def load(cls, path: str | PathLike[str]) -> "RemapSet":
+    def load(cls, path: str | PathLike[str]) -> RemapSet:
         """Reads a map written by `save`. A truncated, altered or foreign file is a ValueError."""
         from adr.mapfile import load_map
 

@@ -90,8 +90,10 @@ class Remapper:
         elif isinstance(remap, Mapping):
             maps = dict(remap)
         else:
-            raise TypeError(f"remap must be a RemapSet or a mapping of context names to RemapSets, "
-                            f"got {type(remap).__name__}")
+            raise TypeError(
+                f"remap must be a RemapSet or a mapping of context names to RemapSets, "
+                f"got {type(remap).__name__}"
+            )
         if not maps:
             raise ValueError("Remapper needs at least one map")
         for name, m in maps.items():
@@ -107,9 +109,18 @@ class Remapper:
             names,
             [m.profile.speed_bound for m in maps.values()],
             active,
-            smoothing=bool(smoothing), k=k, f_lower=f_lower, f_upper=f_upper, f_rate=f_rate,
-            window=window, turn_deg=turn_deg, min_step=float(first.options["min_step"]),
-            guard=bool(guard), max_hold=max_hold, decay=decay, speed_margin=speed_margin,
+            smoothing=bool(smoothing),
+            k=k,
+            f_lower=f_lower,
+            f_upper=f_upper,
+            f_rate=f_rate,
+            window=window,
+            turn_deg=turn_deg,
+            min_step=float(first.options["min_step"]),
+            guard=bool(guard),
+            max_hold=max_hold,
+            decay=decay,
+            speed_margin=speed_margin,
         )
         self._names = names
         self._maps = maps
@@ -119,7 +130,9 @@ class Remapper:
         try:
             return names.index(name)
         except ValueError:
-            raise KeyError(f"no context {name!r}; contexts are {', '.join(map(repr, names))}") from None
+            raise KeyError(
+                f"no context {name!r}; contexts are {', '.join(map(repr, names))}"
+            ) from None
 
     def step(self, u: ArrayLike | None, t: float) -> NDArray[np.float64]:
         """One tick: the command for sample `u` (None or NaN when missing) at time `t` (s)."""
@@ -130,8 +143,10 @@ class Remapper:
         x = np.ascontiguousarray(xyz, dtype=np.float64)
         tt = np.ascontiguousarray(t, dtype=np.float64)
         if x.ndim != 2 or tt.ndim != 1:
-            raise ValueError(f"run takes xyz of shape (n, {self._rt.columns}) and t of shape (n,), "
-                             f"got {x.shape} and {tt.shape}")
+            raise ValueError(
+                f"run takes xyz of shape (n, {self._rt.columns}) and t of shape (n,), "
+                f"got {x.shape} and {tt.shape}"
+            )
         return self._rt.run(x, tt)
 
     def switch(self, name: str, seconds: float = 0.5) -> None:
@@ -157,5 +172,6 @@ class Remapper:
 
     def __repr__(self) -> str:
         s = self.state
-        return f"Remapper(contexts={self._names}, active={s.context!r}, interlocked={s.interlocked})"
-
+        return (
+            f"Remapper(contexts={self._names}, active={s.context!r}, interlocked={s.interlocked})"
+        )

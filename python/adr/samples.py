@@ -6,7 +6,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 
-def as_samples(xyz: ArrayLike, t: ArrayLike | None) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+def as_samples(
+    xyz: ArrayLike, t: ArrayLike | None
+) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
     """Returns xyz as a C-contiguous (n, 2|3) float64 array and t as (n,) float64 or None."""
     try:
         x = np.ascontiguousarray(xyz, dtype=np.float64)

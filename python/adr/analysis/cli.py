@@ -21,18 +21,25 @@ def add_command(subparsers: Any) -> argparse.ArgumentParser:
         "analyze",
         help="report on study folders: target tallies, path length, time to first reach",
         description="Analyse one or more study folders written by 'adr task' (or 'adr "
-                    "simulate') and write report.html, tallies.csv, per_target.csv and "
-                    "summary.json. A folder whose subfolders are studies counts as all of them. "
-                    "Missing or damaged files are listed in the report, not fatal.",
+        "simulate') and write report.html, tallies.csv, per_target.csv and "
+        "summary.json. A folder whose subfolders are studies counts as all of them. "
+        "Missing or damaged files are listed in the report, not fatal.",
     )
     p.add_argument("dirs", nargs="+", metavar="DIR", help="study folder(s)")
-    p.add_argument("--out", required=True, metavar="REPORT",
-                   help="folder to write the report into (created if needed)")
-    p.add_argument("--outcome", choices=OUTCOMES, default="completed",
-                   help="what counts as reaching a target: completed (held for the hold "
-                        "time; the default, as in the paper) or reached (entered once)")
-    p.add_argument("--no-figures", action="store_true",
-                   help="write the tables only (faster)")
+    p.add_argument(
+        "--out",
+        required=True,
+        metavar="REPORT",
+        help="folder to write the report into (created if needed)",
+    )
+    p.add_argument(
+        "--outcome",
+        choices=OUTCOMES,
+        default="completed",
+        help="what counts as reaching a target: completed (held for the hold "
+        "time; the default, as in the paper) or reached (entered once)",
+    )
+    p.add_argument("--no-figures", action="store_true", help="write the tables only (faster)")
     p.add_argument("--quiet", action="store_true", help="print only the report's path")
     p.set_defaults(run=run_command)
     return p
@@ -47,8 +54,9 @@ def run_command(args: argparse.Namespace) -> int:
         if not args.quiet:
             print(text, file=sys.stderr)
 
-    report = analyze(args.dirs, args.out, outcome=args.outcome, figures=not args.no_figures,
-                     progress=progress)
+    report = analyze(
+        args.dirs, args.out, outcome=args.outcome, figures=not args.no_figures, progress=progress
+    )
     if not args.quiet:
         if report.analyses:
             print(tally_table_text(report.analyses))

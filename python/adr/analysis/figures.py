@@ -18,7 +18,8 @@ from __future__ import annotations
 
 import io
 import math
-from typing import Any, Sequence
+from typing import Any
+from collections.abc import Sequence
 
 import numpy as np
 from matplotlib.cm import ScalarMappable
@@ -75,7 +76,7 @@ def _cell(target_id: int) -> tuple[int, int]:
 
 def _rgb(hex_colour: str) -> tuple[float, float, float]:
     h = hex_colour.lstrip("#")
-    return tuple(int(h[i:i + 2], 16) / 255.0 for i in (0, 2, 4))  # type: ignore[return-value]
+    return tuple(int(h[i : i + 2], 16) / 255.0 for i in (0, 2, 4))  # type: ignore[return-value]
 
 
 def target_effects_figure(pa: ParticipantAnalysis) -> Figure | None:
@@ -86,8 +87,13 @@ def target_effects_figure(pa: ParticipantAnalysis) -> Figure | None:
     if not conds:
         return None
     rows = [(c, kind) for c in conds for kind in ("colour", "path", "raw")]
-    changes = [v for c in conds for cmp in pa.comparisons[c]
-               for v in (cmp.path_change, cmp.raw_path_change) if math.isfinite(v)]
+    changes = [
+        v
+        for c in conds
+        for cmp in pa.comparisons[c]
+        for v in (cmp.path_change, cmp.raw_path_change)
+        if math.isfinite(v)
+    ]
     # A robust scale: one trial that wandered for its whole time limit would wash out the rest.
     vmax = float(np.percentile(np.abs(changes), 95)) if changes else 0.0
     vmax = max(vmax, 1e-6)
@@ -95,8 +101,13 @@ def target_effects_figure(pa: ParticipantAnalysis) -> Figure | None:
     label = {"colour": "reaching", "path": "Δ delivered\npath", "raw": "Δ raw path"}
     width = 5 * _BLOCK - 1
     fig = Figure(figsize=(8.0, 1.45 * len(rows) + 0.9))
-    fig.subplots_adjust(left=0.12, right=0.86, top=1 - 0.55 / fig.get_figheight(),
-                        bottom=0.5 / fig.get_figheight(), hspace=0.25)
+    fig.subplots_adjust(
+        left=0.12,
+        right=0.86,
+        top=1 - 0.55 / fig.get_figheight(),
+        bottom=0.5 / fig.get_figheight(),
+        hspace=0.25,
+    )
     axes = fig.subplots(len(rows), 1, squeeze=False)[:, 0]
     for r, (cond, kind) in enumerate(rows):
         img = np.ones((5, width, 3))
@@ -108,14 +119,26 @@ def target_effects_figure(pa: ParticipantAnalysis) -> Figure | None:
                 img[i, j] = _rgb(COLOUR_HEX[cmp.colour])
             else:
                 v = cmp.path_change if kind == "path" else cmp.raw_path_change
-                img[i, j] = (_CHANGE_CMAP(norm(min(max(v, -vmax), vmax)))[:3]
-                             if math.isfinite(v) else (0.0, 0.0, 0.0))
+                img[i, j] = (
+                    _CHANGE_CMAP(norm(min(max(v, -vmax), vmax)))[:3]
+                    if math.isfinite(v)
+                    else (0.0, 0.0, 0.0)
+                )
         ax = axes[r]
         ax.imshow(img, origin="lower", interpolation="nearest", aspect="equal")
         for tid in sorted(missing):
             i, j = _cell(tid)
-            ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch="////",
-                                   edgecolor="#bbbbbb", linewidth=0))
+            ax.add_patch(
+                Rectangle(
+                    (j - 0.5, i - 0.5),
+                    1,
+                    1,
+                    fill=False,
+                    hatch="////",
+                    edgecolor="#bbbbbb",
+                    linewidth=0,
+                )
+            )
         for iz in range(1, 5):
             ax.axvspan(iz * _BLOCK - 1.5, iz * _BLOCK - 0.5, color="white")
         ax.set_yticks([0, 2, 4], [f"{LEVELS[k]:g}" for k in (0, 2, 4)], fontsize=6)
@@ -130,19 +153,41 @@ def target_effects_figure(pa: ParticipantAnalysis) -> Figure | None:
             ax.set_xticks([])
         if r == 0:
             for iz in range(5):
-                ax.text(iz * _BLOCK + 2, 5.0, f"twist {LEVELS[iz]:g}", ha="center",
-                        va="bottom", fontsize=8)
+                ax.text(
+                    iz * _BLOCK + 2,
+                    5.0,
+                    f"twist {LEVELS[iz]:g}",
+                    ha="center",
+                    va="bottom",
+                    fontsize=8,
+                )
     handles = [Rectangle((0, 0), 1, 1, color=COLOUR_HEX[c]) for c in COLOURS]
-    handles += [Rectangle((0, 0), 1, 1, color="black"),
-                Rectangle((0, 0), 1, 1, fill=False, hatch="////", edgecolor="#bbbbbb")]
-    fig.legend(handles, ["only remapped", "both", "only ¬ADR", "neither",
-                         "Δ: not reached both ways", "not compared"],
-               loc="lower center", ncol=6, fontsize=7, frameon=False,
-               bbox_to_anchor=(0.5, 0.0))
+    handles += [
+        Rectangle((0, 0), 1, 1, color="black"),
+        Rectangle((0, 0), 1, 1, fill=False, hatch="////", edgecolor="#bbbbbb"),
+    ]
+    fig.legend(
+        handles,
+        [
+            "only remapped",
+            "both",
+            "only ¬ADR",
+            "neither",
+            "Δ: not reached both ways",
+            "not compared",
+        ],
+        loc="lower center",
+        ncol=6,
+        fontsize=7,
+        frameon=False,
+        bbox_to_anchor=(0.5, 0.0),
+    )
     cax = fig.add_axes((0.89, 0.2, 0.018, 0.6))
     bar = fig.colorbar(ScalarMappable(norm=norm, cmap=_CHANGE_CMAP), cax=cax, extend="both")
-    bar.set_label("path length change, remapped − ¬ADR (control units; ends: 95th "
-                  "percentile of |change|)", fontsize=6)
+    bar.set_label(
+        "path length change, remapped − ¬ADR (control units; ends: 95th percentile of |change|)",
+        fontsize=6,
+    )
     bar.ax.tick_params(labelsize=6)
     fig.suptitle(f"{pa.participant}: effect of remapping per target", fontsize=10)
     return fig
@@ -165,8 +210,15 @@ def time_figure(analyses: Sequence[ParticipantAnalysis]) -> Figure | None:
             if ts is None:
                 continue
             sd = ts.sd if math.isfinite(ts.sd) else 0.0
-            ax.bar(i + (j - 1) * width, ts.mean, width, yerr=sd, color=_CONDITION_HEX[cond],
-                   capsize=2, label=None if cond in labelled else CONDITION_LABELS[cond])
+            ax.bar(
+                i + (j - 1) * width,
+                ts.mean,
+                width,
+                yerr=sd,
+                color=_CONDITION_HEX[cond],
+                capsize=2,
+                label=None if cond in labelled else CONDITION_LABELS[cond],
+            )
             labelled.add(cond)
             top = max(top, ts.mean + sd)
     # Brackets from ¬ADR to each remapped bar, above everything drawn so far.
@@ -182,17 +234,24 @@ def time_figure(analyses: Sequence[ParticipantAnalysis]) -> Figure | None:
     ax.set_ylim(0, top * 1.35 if top > 0 else 1.0)
     ax.set_xticks(range(len(rows)), [pa.participant for pa in rows], fontsize=8)
     ax.set_ylabel("time to first reach (s)")
-    ax.legend(fontsize=8, frameon=False, loc="upper left", bbox_to_anchor=(1.0, 1.0),
-              title="Welch's t-test\nvs ¬ADR:\n* p<.05\n** p<.01\n*** p<.001",
-              title_fontsize=7, alignment="left")
+    ax.legend(
+        fontsize=8,
+        frameon=False,
+        loc="upper left",
+        bbox_to_anchor=(1.0, 1.0),
+        title="Welch's t-test\nvs ¬ADR:\n* p<.05\n** p<.01\n*** p<.001",
+        title_fontsize=7,
+        alignment="left",
+    )
     ax.set_title("Time to first reach (mean ± sd)", fontsize=9)
     return fig
 
 
 def tally_figure(analyses: Sequence[ParticipantAnalysis]) -> Figure | None:
     """Stacked bars of the colour tallies, one bar per participant and remapped condition."""
-    bars = [(pa.participant, c, pa.tallies[c]) for pa in analyses for c in REMAPPED
-            if c in pa.tallies]
+    bars = [
+        (pa.participant, c, pa.tallies[c]) for pa in analyses for c in REMAPPED if c in pa.tallies
+    ]
     if not bars:
         return None
     fig = Figure(figsize=(7.0, 0.32 * len(bars) + 1.0), layout="constrained")
@@ -232,8 +291,9 @@ def reach_profile_figure(profile: Any, title: str = "") -> Figure:
     ax.tick_params(labelsize=7)
     ax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(-0.15, -0.15), frameon=False)
     zm, zp = (float(v) for v in profile.z_reach)
-    ax.set_title(f"{title}\ncoverage {profile.coverage:.0%}, twist Z- {zm:.2f}, Z+ {zp:.2f}",
-                 fontsize=8)
+    ax.set_title(
+        f"{title}\ncoverage {profile.coverage:.0%}, twist Z- {zm:.2f}, Z+ {zp:.2f}", fontsize=8
+    )
     return fig
 
 
@@ -278,8 +338,9 @@ def _square_axes(ax: Any, title: str, first: bool = True) -> None:
     ax.tick_params(labelsize=6, labelleft=first)
 
 
-def reach_hulls_figure(remap: Any, samples: NDArray[np.float64] | None = None,
-                       title: str = "", n_rays: int = 16) -> Figure:
+def reach_hulls_figure(
+    remap: Any, samples: NDArray[np.float64] | None = None, title: str = "", n_rays: int = 16
+) -> Figure:
     """Per twist bin: baseline samples in the bin, its reach hull, the map's level sets (the
     stick positions sent to 25/50/75/100 % of the way to the gate) and rays (solid up to where
     the map reaches the gate, dashed beyond, where it saturates)."""
@@ -304,16 +365,25 @@ def reach_hulls_figure(remap: Any, samples: NDArray[np.float64] | None = None,
             pts = samples[inside]
             if len(pts) > 4000:  # enough to show the cloud; keeps the image small
                 pts = pts[np.linspace(0, len(pts) - 1, 4000).astype(int)]
-            ax.scatter(pts[:, 0], pts[:, 1], s=3, color="#777777", alpha=0.3, linewidths=0,
-                       zorder=1)
+            ax.scatter(
+                pts[:, 0], pts[:, 1], s=3, color="#777777", alpha=0.3, linewidths=0, zorder=1
+            )
         level = _gate_level(_apply(remap, grid_xy, zc), gate).reshape(n, n)
-        cs = ax.contour(gx, gy, level, levels=[0.25, 0.5, 0.75, 0.995],
-                        colors=["#9ecae1", "#6baed6", "#3182bd", "#08519c"], linewidths=0.9,
-                        linestyles=["solid", "solid", "solid", "dashed"], zorder=2)
+        cs = ax.contour(
+            gx,
+            gy,
+            level,
+            levels=[0.25, 0.5, 0.75, 0.995],
+            colors=["#9ecae1", "#6baed6", "#3182bd", "#08519c"],
+            linewidths=0.9,
+            linestyles=["solid", "solid", "solid", "dashed"],
+            zorder=2,
+        )
         ax.clabel(cs, fmt=lambda v: f"{min(v, 1.0):.0%}", fontsize=5)
         hull = np.asarray(profile.bin_hulls[b] if b < len(profile.bin_hulls) else profile.hull)
-        ax.add_patch(Polygon(hull, closed=True, fill=False, edgecolor="#d62728", linewidth=1.2,
-                             zorder=4))
+        ax.add_patch(
+            Polygon(hull, closed=True, fill=False, edgecolor="#d62728", linewidth=1.2, zorder=4)
+        )
         # Each ray: solid up to where the map first sends it to the gate, dotted beyond.
         solid, dotted = [], []
         for a in angles:
@@ -332,8 +402,10 @@ def reach_hulls_figure(remap: Any, samples: NDArray[np.float64] | None = None,
         if b in getattr(profile, "fallback_bins", ()):
             label += " (pooled hull)"
         _square_axes(ax, label, first=b == 0)
-    fig.suptitle(f"{title}: reach hull (red), level sets of the map (blue), rays; grey: "
-                 "baseline samples", fontsize=9)
+    fig.suptitle(
+        f"{title}: reach hull (red), level sets of the map (blue), rays; grey: baseline samples",
+        fontsize=9,
+    )
     return fig
 
 
@@ -349,13 +421,23 @@ def displacement_figure(remap: Any, title: str = "", n: int = 13) -> Figure:
     g = np.linspace(-0.9, 0.9, n)
     gx, gy = np.meshgrid(g, g)
     xy = np.column_stack([gx.ravel(), gy.ravel()])
-    for b, (lo, zc, hi) in enumerate(bins):
+    for b, (_lo, zc, _hi) in enumerate(bins):
         ax = axes[b]
         out = _apply(remap, xy, zc)[:, :2]
         move = out - xy
         size = np.hypot(move[:, 0], move[:, 1])
-        ax.quiver(xy[:, 0], xy[:, 1], move[:, 0], move[:, 1], size, cmap="viridis",
-                  angles="xy", scale_units="xy", scale=1.0, width=0.006)
+        ax.quiver(
+            xy[:, 0],
+            xy[:, 1],
+            move[:, 0],
+            move[:, 1],
+            size,
+            cmap="viridis",
+            angles="xy",
+            scale_units="xy",
+            scale=1.0,
+            width=0.006,
+        )
         hull = np.asarray(profile.bin_hulls[b] if b < len(profile.bin_hulls) else profile.hull)
         ax.add_patch(Polygon(hull, closed=True, fill=False, edgecolor="#d62728", linewidth=1.0))
         _draw_gate(ax, gate)
@@ -371,6 +453,7 @@ def displacement_figure(remap: Any, title: str = "", n: int = 13) -> Figure:
         ax.axvline(zp, color="#d62728", linewidth=0.8)
         ax.set_xlabel("raw twist", fontsize=7)
         _square_axes(ax, "twist: raw → command (red: reach)")
-    fig.suptitle(f"{title}: where the map moves each stick position (arrow: stick → command)",
-                 fontsize=9)
+    fig.suptitle(
+        f"{title}: where the map moves each stick position (arrow: stick → command)", fontsize=9
+    )
     return fig

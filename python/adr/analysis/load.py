@@ -17,7 +17,8 @@ import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
+from collections.abc import Iterable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -144,11 +145,14 @@ def find_studies(dirs: Iterable[str | os.PathLike[str]]) -> tuple[list[Path], li
             if subs:
                 found.extend(subs)
             else:
-                problems.append(Problem(
-                    str(p), "folder",
-                    "no study here: neither session.json nor trials.csv, in it or in its "
-                    "subfolders",
-                ))
+                problems.append(
+                    Problem(
+                        str(p),
+                        "folder",
+                        "no study here: neither session.json nor trials.csv, in it or in its "
+                        "subfolders",
+                    )
+                )
     return found, problems
 
 
@@ -193,8 +197,11 @@ def _read_json(path: Path) -> tuple[Any, str | None]:
 def _read_session(study: Study) -> dict[str, Any] | None:
     data, err = _read_json(study.path / "session.json")
     if err is not None:
-        study.note("session.json", f"{err}; the condition order, options and phase status are "
-                                   "unknown, the rest is read from the other files")
+        study.note(
+            "session.json",
+            f"{err}; the condition order, options and phase status are "
+            "unknown, the rest is read from the other files",
+        )
         return None
     if not isinstance(data, dict):
         study.note("session.json", f"holds a {type(data).__name__}, not an object; ignored")
@@ -217,8 +224,9 @@ def _check_phases(study: Study) -> None:
             why = f"was not run (session.json: {status})" if status else "has no trials"
             study.note(cond, f"phase {phase} {why}; nothing is computed for {cond}")
         elif status not in (None, "done"):
-            study.note(cond, f"phase {phase} is {status}: {got} trials; {cond} is compared "
-                             "on those only")
+            study.note(
+                cond, f"phase {phase} is {status}: {got} trials; {cond} is compared on those only"
+            )
 
 
 # -- trials.csv -----------------------------------------------------------------------------
@@ -228,8 +236,10 @@ def _header(study: Study, name: str, line: str, needed: tuple[str, ...]) -> dict
     cols = [c.strip() for c in line.rstrip("\r\n").split(",")]
     missing = [c for c in needed if c not in cols]
     if missing:
-        study.note(name, f"header lacks {', '.join(missing)} (found {','.join(cols)}); "
-                         "the file is not read")
+        study.note(
+            name,
+            f"header lacks {', '.join(missing)} (found {','.join(cols)}); the file is not read",
+        )
         return None
     return {c: i for i, c in enumerate(cols)}
 
@@ -289,8 +299,10 @@ def _read_trials(study: Study) -> None:
     name = "trials.csv"
     lines = _lines(study, name)
     if lines is None:
-        study.note(name, "missing; no per-target outcome, path length or time to first reach "
-                         "can be computed")
+        study.note(
+            name,
+            "missing; no per-target outcome, path length or time to first reach can be computed",
+        )
         return
     if not lines:
         if not any(pr.what == name for pr in study.problems):
@@ -299,9 +311,21 @@ def _read_trials(study: Study) -> None:
     col = _header(study, name, lines[0], TRIAL_COLUMNS)
     if col is None:
         return
-    rows: dict[str, list[Any]] = {k: [] for k in (
-        "participant", "phase", "condition", "trial", "target_id", "completed",
-        "time_to_first_reach", "time_to_complete", "path_length", "raw_path_length")}
+    rows: dict[str, list[Any]] = {
+        k: []
+        for k in (
+            "participant",
+            "phase",
+            "condition",
+            "trial",
+            "target_id",
+            "completed",
+            "time_to_first_reach",
+            "time_to_complete",
+            "path_length",
+            "raw_path_length",
+        )
+    }
     bad: list[str] = []
     width = len(col)
     for lineno, line in enumerate(lines[1:], start=2):
@@ -316,10 +340,14 @@ def _read_trials(study: Study) -> None:
                 raise _RowError(f"column phase: unknown phase {phase!r}")
             condition = f[col["condition"]]
             if condition != CONDITION_OF_PHASE[phase]:
-                raise _RowError(f"column condition: {condition!r} does not belong to phase "
-                                f"{phase} (expected {CONDITION_OF_PHASE[phase]})")
+                raise _RowError(
+                    f"column condition: {condition!r} does not belong to phase "
+                    f"{phase} (expected {CONDITION_OF_PHASE[phase]})"
+                )
             values = (
-                f[col["participant"]], phase, condition,
+                f[col["participant"]],
+                phase,
+                condition,
                 _whole(f[col["trial"]], "trial", 0, None),
                 _whole(f[col["target_id"]], "target_id", 0, N_TARGETS - 1),
                 _flag(f[col["completed"]], "completed"),
@@ -337,8 +365,13 @@ def _read_trials(study: Study) -> None:
             rows[key].append(v)
     if bad:
         more = f" and {len(bad) - _MAX_ROW_PROBLEMS} more" if len(bad) > _MAX_ROW_PROBLEMS else ""
-        study.note(name, f"{len(bad)} row(s) could not be read and are left out ("
-                         + "; ".join(bad[:_MAX_ROW_PROBLEMS]) + more + ")")
+        study.note(
+            name,
+            f"{len(bad)} row(s) could not be read and are left out ("
+            + "; ".join(bad[:_MAX_ROW_PROBLEMS])
+            + more
+            + ")",
+        )
     study.trials = {
         "participant": np.array(rows["participant"], dtype=str),
         "phase": np.array(rows["phase"], dtype=str),
@@ -351,8 +384,9 @@ def _read_trials(study: Study) -> None:
         "path_length": np.array(rows["path_length"], dtype=np.float64),
         "raw_path_length": np.array(rows["raw_path_length"], dtype=np.float64),
     }
-    if (study.session is None or not isinstance(study.session.get("participant"), str)) \
-            and len(rows["participant"]):
+    if (study.session is None or not isinstance(study.session.get("participant"), str)) and len(
+        rows["participant"]
+    ):
         study.participant = str(rows["participant"][0])
 
 
@@ -418,8 +452,11 @@ def _read_map(study: Study) -> None:
         study.profile = study.remap.profile
         expected = (study.session or {}).get("map_checksum")
         if isinstance(expected, str) and expected != map_checksum(study.remap):
-            study.note("map.npz", "is not the map session.json says the remapped conditions "
-                                  "used (checksum differs); its figures may not match the trials")
+            study.note(
+                "map.npz",
+                "is not the map session.json says the remapped conditions "
+                "used (checksum differs); its figures may not match the trials",
+            )
         return
     data, err = _read_json(study.path / "profile.json")
     if err is not None:

@@ -182,8 +182,9 @@ def compare_targets(
 ) -> list[TargetComparison]:
     """Targets presented in both conditions, in target_id order, each with its colour."""
     return [
-        TargetComparison(tid, condition, colour(before[tid].success, after[tid].success),
-                         before[tid], after[tid])
+        TargetComparison(
+            tid, condition, colour(before[tid].success, after[tid].success), before[tid], after[tid]
+        )
         for tid in sorted(set(before) & set(after))
     ]
 
@@ -210,8 +211,9 @@ class Tally:
         return self.green + self.blue + self.red + self.gray
 
 
-def tally(comparisons: list[TargetComparison], participant: str, condition: str,
-          n_targets: int = 125) -> Tally:
+def tally(
+    comparisons: list[TargetComparison], participant: str, condition: str, n_targets: int = 125
+) -> Tally:
     """Table I row of one participant and condition."""
     counts = {c: 0 for c in COLOURS}
     for cmp in comparisons:
@@ -242,7 +244,9 @@ def _sd(a: NDArray[np.float64]) -> float:
     return float(np.std(a, ddof=1)) if a.size >= 2 else math.nan
 
 
-def path_change(comparisons: list[TargetComparison], participant: str, condition: str) -> PathChange:
+def path_change(
+    comparisons: list[TargetComparison], participant: str, condition: str
+) -> PathChange:
     """Summary of the path length change over the targets reached in both conditions."""
     blue = [c for c in comparisons if c.colour == "blue"]
     d = np.array([c.path_change for c in blue], dtype=np.float64)
@@ -253,8 +257,18 @@ def path_change(comparisons: list[TargetComparison], participant: str, condition
     by = tuple(
         (int((iz == k).sum()), _mean(d[iz == k]), _mean(r[iz == k])) for k in range(len(LEVELS))
     )
-    return PathChange(participant, condition, len(blue), _mean(d), _sd(d), _mean(r), _sd(r),
-                      _mean(dr), _mean(rr), by)
+    return PathChange(
+        participant,
+        condition,
+        len(blue),
+        _mean(d),
+        _sd(d),
+        _mean(r),
+        _sd(r),
+        _mean(dr),
+        _mean(rr),
+        by,
+    )
 
 
 @dataclass(frozen=True)
@@ -307,8 +321,9 @@ def time_stats(times: NDArray[np.float64], participant: str, condition: str) -> 
     return TimeStats(participant, condition, int(times.size), _mean(times), _sd(times))
 
 
-def time_test(reference: NDArray[np.float64], other: NDArray[np.float64], participant: str,
-              condition: str) -> TimeTest | None:
+def time_test(
+    reference: NDArray[np.float64], other: NDArray[np.float64], participant: str, condition: str
+) -> TimeTest | None:
     """Welch's two-sided t-test of ``other`` against ``reference``; None when undefined
     (fewer than 2 values in either, or no variance in both)."""
     if reference.size < 2 or other.size < 2:
@@ -318,8 +333,15 @@ def time_test(reference: NDArray[np.float64], other: NDArray[np.float64], partic
     from scipy import stats  # SciPy loads only when a test is run, not for the command line
 
     res = stats.ttest_ind(other, reference, equal_var=False)
-    return TimeTest(participant, condition, float(res.statistic), float(res.pvalue),
-                    float(res.df), int(reference.size), int(other.size))
+    return TimeTest(
+        participant,
+        condition,
+        float(res.statistic),
+        float(res.pvalue),
+        float(res.df),
+        int(reference.size),
+        int(other.size),
+    )
 
 
 @dataclass
@@ -371,27 +393,34 @@ def analyse_study(study: Study, *, outcome: str = "completed") -> ParticipantAna
         if cond not in present:
             continue  # the study's reading problems already say it was not run
         if REFERENCE not in present:
-            pa.note(cond, "no ¬ADR (baseline) trials to compare with: no colours, path or "
-                          "time comparison")
+            pa.note(
+                cond,
+                "no ¬ADR (baseline) trials to compare with: no colours, path or time comparison",
+            )
             continue
         cmp = compare_targets(pa.targets[REFERENCE], pa.targets[cond], cond)
         if not cmp:
-            pa.note(cond, "no target was presented in both ¬ADR and this condition: no "
-                          "colours or path length change")
+            pa.note(
+                cond,
+                "no target was presented in both ¬ADR and this condition: no "
+                "colours or path length change",
+            )
         else:
             pa.comparisons[cond] = cmp
             pa.tallies[cond] = tally(cmp, who, cond)
             pa.paths[cond] = path_change(cmp, who, cond)
             if pa.paths[cond].n == 0:
-                pa.note(cond, "no target was reached in both conditions: no path length "
-                              "change")
+                pa.note(cond, "no target was reached in both conditions: no path length change")
         # The times compare trials, not targets: they need no target in common.
         test = time_test(ref_times, times_to_first_reach(study.trials, cond), who, cond)
         if test is None:
-            pa.note(cond, f"time-to-first-reach t-test undefined (needs at least 2 reaching "
-                          f"trials in each condition with some spread; have "
-                          f"{ref_times.size} in ¬ADR and "
-                          f"{times_to_first_reach(study.trials, cond).size} in {cond})")
+            pa.note(
+                cond,
+                f"time-to-first-reach t-test undefined (needs at least 2 reaching "
+                f"trials in each condition with some spread; have "
+                f"{ref_times.size} in ¬ADR and "
+                f"{times_to_first_reach(study.trials, cond).size} in {cond})",
+            )
         else:
             pa.tests[cond] = test
     return pa

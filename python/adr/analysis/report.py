@@ -20,7 +20,8 @@ import re
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any
+from collections.abc import Callable, Iterable, Sequence
 
 from adr.atomic import atomic_open
 from adr.analysis import figures as fg
@@ -173,8 +174,10 @@ def _unique_ids(studies: Sequence[Any]) -> None:
 
 def tally_table_text(analyses: Sequence[ParticipantAnalysis]) -> str:
     """The tallies as a plain-text table in the layout of the paper's Table I."""
-    head = f"{'Participant':<14}{'Condition':<11}{'Green':>6}{'Blue':>6}{'Red':>6}{'Gray':>6}" \
-           f"{'Not compared':>14}"
+    head = (
+        f"{'Participant':<14}{'Condition':<11}{'Green':>6}{'Blue':>6}{'Red':>6}{'Gray':>6}"
+        f"{'Not compared':>14}"
+    )
     lines = [head, "-" * len(head)]
     for pa in analyses:
         first = True
@@ -184,8 +187,10 @@ def tally_table_text(analyses: Sequence[ParticipantAnalysis]) -> str:
             if t is None:
                 lines.append(f"{name:<14}{cond:<11}{'(not computed)':>38}")
             else:
-                lines.append(f"{name:<14}{cond:<11}{t.green:>6}{t.blue:>6}{t.red:>6}{t.gray:>6}"
-                             f"{t.not_compared:>14}")
+                lines.append(
+                    f"{name:<14}{cond:<11}{t.green:>6}{t.blue:>6}{t.red:>6}{t.gray:>6}"
+                    f"{t.not_compared:>14}"
+                )
             first = False
     return "\n".join(lines)
 
@@ -227,7 +232,9 @@ def _write_text(path: Path, text: str) -> None:
 def _tally_rows(analyses: Sequence[ParticipantAnalysis]) -> list[list[Any]]:
     return [
         [pa.participant, c, t.green, t.blue, t.red, t.gray, t.compared, t.not_compared]
-        for pa in analyses for c in REMAPPED if (t := pa.tallies.get(c)) is not None
+        for pa in analyses
+        for c in REMAPPED
+        if (t := pa.tallies.get(c)) is not None
     ]
 
 
@@ -241,26 +248,58 @@ def _per_target_rows(analyses: Sequence[ParticipantAnalysis]) -> list[list[Any]]
                 r = results[tid]
                 ix, iy, iz = target_levels(tid)
                 c = cmps.get(tid)
-                rows.append([
-                    pa.participant, cond, tid, LEVELS[ix], LEVELS[iy], LEVELS[iz], r.n_trials,
-                    r.success, r.time_to_first_reach, r.path_length, r.raw_path_length,
-                    c.colour if c else "", c.path_change if c else None,
-                    c.raw_path_change if c else None,
-                ])
+                rows.append(
+                    [
+                        pa.participant,
+                        cond,
+                        tid,
+                        LEVELS[ix],
+                        LEVELS[iy],
+                        LEVELS[iz],
+                        r.n_trials,
+                        r.success,
+                        r.time_to_first_reach,
+                        r.path_length,
+                        r.raw_path_length,
+                        c.colour if c else "",
+                        c.path_change if c else None,
+                        c.raw_path_change if c else None,
+                    ]
+                )
     return rows
 
 
 _PER_TARGET_HEADER = (
-    "participant", "condition", "target_id", "target_x", "target_y", "target_z", "n_trials",
-    "success", "time_to_first_reach", "path_length", "raw_path_length", "colour_vs_noADR",
-    "path_change_vs_noADR", "raw_path_change_vs_noADR",
+    "participant",
+    "condition",
+    "target_id",
+    "target_x",
+    "target_y",
+    "target_z",
+    "n_trials",
+    "success",
+    "time_to_first_reach",
+    "path_length",
+    "raw_path_length",
+    "colour_vs_noADR",
+    "path_change_vs_noADR",
+    "raw_path_change_vs_noADR",
 )
-_TALLY_HEADER = ("participant", "condition", "green", "blue", "red", "gray", "compared",
-                 "not_compared")
+_TALLY_HEADER = (
+    "participant",
+    "condition",
+    "green",
+    "blue",
+    "red",
+    "gray",
+    "compared",
+    "not_compared",
+)
 
 
-def _summary(analyses: Sequence[ParticipantAnalysis], problems: Sequence[Problem],
-             outcome: str) -> dict[str, Any]:
+def _summary(
+    analyses: Sequence[ParticipantAnalysis], problems: Sequence[Problem], outcome: str
+) -> dict[str, Any]:
     import adr
 
     people = {}
@@ -273,34 +312,56 @@ def _summary(analyses: Sequence[ParticipantAnalysis], problems: Sequence[Problem
             "phases": (s.session or {}).get("phases"),
             "conditions": s.conditions(),
             "trials": s.n_trials,
-            "profile": None if prof is None else {
+            "profile": None
+            if prof is None
+            else {
                 "coverage": float(prof.coverage),
                 "z_reach": [float(v) for v in prof.z_reach],
-                "n_kept": int(prof.n_kept), "n_samples": int(prof.n_samples),
+                "n_kept": int(prof.n_kept),
+                "n_samples": int(prof.n_samples),
             },
-            "tallies": {c: {k: getattr(t, k) for k in COLOURS + ("compared", "not_compared")}
-                        for c, t in pa.tallies.items()},
-            "path_change": {c: {
-                "n": p.n, "delivered_mean": _num(p.delivered_mean),
-                "delivered_sd": _num(p.delivered_sd), "raw_mean": _num(p.raw_mean),
-                "raw_sd": _num(p.raw_sd), "delivered_relative": _num(p.delivered_relative),
-                "raw_relative": _num(p.raw_relative),
-                "by_twist": [{"twist": LEVELS[k], "n": n, "delivered_mean": _num(d),
-                              "raw_mean": _num(r)} for k, (n, d, r) in enumerate(p.by_twist)],
-            } for c, p in pa.paths.items()},
-            "time_to_first_reach": {c: {"n": t.n, "mean": _num(t.mean), "sd": _num(t.sd)}
-                                    for c, t in pa.times.items()},
-            "tests": {c: {"vs": REFERENCE, "test": t.test, "t": _num(t.t), "p": _num(t.p),
-                          "df": _num(t.df), "n_reference": t.n_reference,
-                          "n_condition": t.n_condition}
-                      for c, t in pa.tests.items()},
+            "tallies": {
+                c: {k: getattr(t, k) for k in COLOURS + ("compared", "not_compared")}
+                for c, t in pa.tallies.items()
+            },
+            "path_change": {
+                c: {
+                    "n": p.n,
+                    "delivered_mean": _num(p.delivered_mean),
+                    "delivered_sd": _num(p.delivered_sd),
+                    "raw_mean": _num(p.raw_mean),
+                    "raw_sd": _num(p.raw_sd),
+                    "delivered_relative": _num(p.delivered_relative),
+                    "raw_relative": _num(p.raw_relative),
+                    "by_twist": [
+                        {"twist": LEVELS[k], "n": n, "delivered_mean": _num(d), "raw_mean": _num(r)}
+                        for k, (n, d, r) in enumerate(p.by_twist)
+                    ],
+                }
+                for c, p in pa.paths.items()
+            },
+            "time_to_first_reach": {
+                c: {"n": t.n, "mean": _num(t.mean), "sd": _num(t.sd)} for c, t in pa.times.items()
+            },
+            "tests": {
+                c: {
+                    "vs": REFERENCE,
+                    "test": t.test,
+                    "t": _num(t.t),
+                    "p": _num(t.p),
+                    "df": _num(t.df),
+                    "n_reference": t.n_reference,
+                    "n_condition": t.n_condition,
+                }
+                for c, t in pa.tests.items()
+            },
         }
     return {
         "software": f"adr {adr.__version__}",
-        "created": _dt.datetime.now(_dt.timezone.utc).astimezone().isoformat(timespec="seconds"),
+        "created": _dt.datetime.now(_dt.UTC).astimezone().isoformat(timespec="seconds"),
         "outcome": outcome,
         "time_test": "Welch's t-test (unequal variances), two-sided, each remapped condition "
-                     "against noADR, over trials that reached their target",
+        "against noADR, over trials that reached their target",
         "participants": people,
         "could_not_compute": [
             {"where": p.where, "what": p.what, "message": p.message} for p in problems
@@ -312,8 +373,15 @@ def _summary(analyses: Sequence[ParticipantAnalysis], problems: Sequence[Problem
 # Figures
 
 
-def _draw(key: str, section: str, caption: str, make: Callable[[], Any],
-          figures: list[Figure], problems: list[Problem], who: str) -> None:
+def _draw(
+    key: str,
+    section: str,
+    caption: str,
+    make: Callable[[], Any],
+    figures: list[Figure],
+    problems: list[Problem],
+    who: str,
+) -> None:
     try:
         fig = make()
     except Exception as e:  # one figure that cannot be drawn must not cost the report
@@ -333,10 +401,24 @@ def overview_figures(
     """The figures across participants (tallies, time to first reach)."""
     figs: list[Figure] = []
     problems: list[Problem] = []
-    _draw("tallies", "overview", "Effect of remapping on reaching: tally per participant",
-          lambda: fg.tally_figure(analyses), figs, problems, "all participants")
-    _draw("time_to_first_reach", "overview", "Time to first reach",
-          lambda: fg.time_figure(analyses), figs, problems, "all participants")
+    _draw(
+        "tallies",
+        "overview",
+        "Effect of remapping on reaching: tally per participant",
+        lambda: fg.tally_figure(analyses),
+        figs,
+        problems,
+        "all participants",
+    )
+    _draw(
+        "time_to_first_reach",
+        "overview",
+        "Time to first reach",
+        lambda: fg.time_figure(analyses),
+        figs,
+        problems,
+        "all participants",
+    )
     return figs, problems
 
 
@@ -346,20 +428,48 @@ def participant_figures(pa: ParticipantAnalysis) -> tuple[list[Figure], list[Pro
     problems: list[Problem] = []
     who = pa.participant
     slug = _slug(who)
-    _draw(f"{slug}_targets", who, "Per-target effect of remapping and path length change",
-          lambda: fg.target_effects_figure(pa), figs, problems, who)
+    _draw(
+        f"{slug}_targets",
+        who,
+        "Per-target effect of remapping and path length change",
+        lambda: fg.target_effects_figure(pa),
+        figs,
+        problems,
+        who,
+    )
     prof = pa.study.profile
     if prof is not None:
-        _draw(f"{slug}_reach_profile", who, "Polar reach profile against the gate",
-              lambda: fg.reach_profile_figure(prof, who), figs, problems, who)
+        _draw(
+            f"{slug}_reach_profile",
+            who,
+            "Polar reach profile against the gate",
+            lambda: fg.reach_profile_figure(prof, who),
+            figs,
+            problems,
+            who,
+        )
     remap = pa.study.remap
     if remap is not None:
         samples = pa.study.baseline_samples()
         xyz = None if samples is None else samples[0]
-        _draw(f"{slug}_reach_hulls", who, "Reach hulls with the map's level sets and rays",
-              lambda: fg.reach_hulls_figure(remap, xyz, who), figs, problems, who)
-        _draw(f"{slug}_displacement", who, "How the map moves points",
-              lambda: fg.displacement_figure(remap, who), figs, problems, who)
+        _draw(
+            f"{slug}_reach_hulls",
+            who,
+            "Reach hulls with the map's level sets and rays",
+            lambda: fg.reach_hulls_figure(remap, xyz, who),
+            figs,
+            problems,
+            who,
+        )
+        _draw(
+            f"{slug}_displacement",
+            who,
+            "How the map moves points",
+            lambda: fg.displacement_figure(remap, who),
+            figs,
+            problems,
+            who,
+        )
     return figs, problems
 
 
@@ -397,16 +507,21 @@ def _html_tally(analyses: Sequence[ParticipantAnalysis]) -> str:
     rows = []
     for pa in analyses:
         for i, cond in enumerate(REMAPPED):
-            name = (f'<td class="l" rowspan="{len(REMAPPED)}">{html.escape(pa.participant)}</td>'
-                    if i == 0 else "")
+            name = (
+                f'<td class="l" rowspan="{len(REMAPPED)}">{html.escape(pa.participant)}</td>'
+                if i == 0
+                else ""
+            )
             t = pa.tallies.get(cond)
             if t is None:
                 cells = '<td colspan="5" class="l">not computed (see below)</td>'
             else:
-                cells = (f'<td class="green">{t.green}</td><td class="blue">{t.blue}</td>'
-                         f'<td class="red">{t.red}</td><td class="gray">{t.gray}</td>'
-                         f"<td>{t.not_compared}</td>")
-            rows.append(f"<tr>{name}<td class=\"l\">{_LABEL[cond]}</td>{cells}</tr>")
+                cells = (
+                    f'<td class="green">{t.green}</td><td class="blue">{t.blue}</td>'
+                    f'<td class="red">{t.red}</td><td class="gray">{t.gray}</td>'
+                    f"<td>{t.not_compared}</td>"
+                )
+            rows.append(f'<tr>{name}<td class="l">{_LABEL[cond]}</td>{cells}</tr>')
     return (
         '<table id="tally-table"><thead><tr><th class="l">Participant</th>'
         '<th class="l">Condition</th><th>Green</th><th>Blue</th><th>Red</th><th>Gray</th>'
@@ -427,8 +542,10 @@ def _html_times(analyses: Sequence[ParticipantAnalysis]) -> str:
             elif test is None:
                 cmp = '<td colspan="4" class="l">not computed (see above)</td>'
             else:
-                cmp = (f"<td>{test.t:+.2f}</td><td>{test.df:.1f}</td><td>{_fmt_p(test.p)}</td>"
-                       f"<td>{test.stars}</td>")
+                cmp = (
+                    f"<td>{test.t:+.2f}</td><td>{test.df:.1f}</td><td>{_fmt_p(test.p)}</td>"
+                    f"<td>{test.stars}</td>"
+                )
             rows.append(
                 f'<tr><td class="l">{html.escape(pa.participant)}</td>'
                 f'<td class="l">{_LABEL[cond]}</td><td>{ts.n}</td>'
@@ -450,8 +567,8 @@ def _html_paths(analyses: Sequence[ParticipantAnalysis]) -> str:
             p = pa.paths.get(cond)
             if p is None:
                 continue
-            rel = (f"{p.delivered_relative:+.0%}" if math.isfinite(p.delivered_relative) else "–")
-            rrel = (f"{p.raw_relative:+.0%}" if math.isfinite(p.raw_relative) else "–")
+            rel = f"{p.delivered_relative:+.0%}" if math.isfinite(p.delivered_relative) else "–"
+            rrel = f"{p.raw_relative:+.0%}" if math.isfinite(p.raw_relative) else "–"
             rows.append(
                 f'<tr><td class="l">{html.escape(pa.participant)}</td>'
                 f'<td class="l">{_LABEL[cond]}</td><td>{p.n}</td>'
@@ -463,7 +580,8 @@ def _html_paths(analyses: Sequence[ParticipantAnalysis]) -> str:
     return (
         '<table id="path-table"><thead><tr><th class="l">Participant</th><th class="l">'
         "Condition</th><th>targets</th><th>Δ delivered path</th><th>relative</th>"
-        "<th>Δ raw path</th><th>relative</th></tr></thead><tbody>" + "".join(rows)
+        "<th>Δ raw path</th><th>relative</th></tr></thead><tbody>"
+        + "".join(rows)
         + "</tbody></table>"
     )
 
@@ -471,8 +589,10 @@ def _html_paths(analyses: Sequence[ParticipantAnalysis]) -> str:
 def _html_figure(f: Figure) -> str:
     data = base64.b64encode(f.png).decode("ascii")
     cap = html.escape(f.caption)
-    return (f'<figure id="fig-{html.escape(f.key)}"><img src="data:image/png;base64,{data}" '
-            f'alt="{cap}"><figcaption>{cap}</figcaption></figure>')
+    return (
+        f'<figure id="fig-{html.escape(f.key)}"><img src="data:image/png;base64,{data}" '
+        f'alt="{cap}"><figcaption>{cap}</figcaption></figure>'
+    )
 
 
 def _html_problems(problems: Sequence[Problem]) -> str:
@@ -485,29 +605,38 @@ def _html_problems(problems: Sequence[Problem]) -> str:
     return f'<ul class="problems">{items}</ul>'
 
 
-def _html(analyses: Sequence[ParticipantAnalysis], problems: Sequence[Problem],
-          figures: Sequence[Figure], outcome: str) -> str:
+def _html(
+    analyses: Sequence[ParticipantAnalysis],
+    problems: Sequence[Problem],
+    figures: Sequence[Figure],
+    outcome: str,
+) -> str:
     import adr
 
     created = _dt.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M")
     fig_of: dict[str, list[Figure]] = {}
     for f in figures:
         fig_of.setdefault(f.section, []).append(f)
-    reached = ("completed: the dot held on the target for the whole hold time"
-               if outcome == "completed" else
-               "reached: the dot entered the target's tolerance at least once")
+    reached = (
+        "completed: the dot held on the target for the whole hold time"
+        if outcome == "completed"
+        else "reached: the dot entered the target's tolerance at least once"
+    )
     people = []
     for pa in analyses:
         s = pa.study
         facts = [f"{s.n_trials} trials from folder <code>{html.escape(s.path.name)}</code>"]
         if s.order:
-            facts.append("remapped order " + " then ".join(_LABEL.get(c, html.escape(str(c)))
-                                                          for c in s.order))
+            facts.append(
+                "remapped order "
+                + " then ".join(_LABEL.get(c, html.escape(str(c))) for c in s.order)
+            )
         if s.profile is not None:
             facts.append(f"reach coverage {s.profile.coverage:.0%}")
         body = "".join(_html_figure(f) for f in fig_of.get(pa.participant, []))
-        people.append(f"<h3>{html.escape(pa.participant)}</h3><p class=\"note\">"
-                      f"{'; '.join(facts)}.</p>{body}")
+        people.append(
+            f'<h3>{html.escape(pa.participant)}</h3><p class="note">{"; ".join(facts)}.</p>{body}'
+        )
     overview = "".join(_html_figure(f) for f in fig_of.get("overview", []))
     names = ", ".join(html.escape(pa.participant) for pa in analyses) or "none"
     return f"""<!DOCTYPE html>
@@ -543,7 +672,7 @@ path, raw = the stick path (the person's effort). Relative: mean of per-target r
 {overview}
 
 <h2>Participants</h2>
-{''.join(people)}
+{"".join(people)}
 </body></html>
 """
 
@@ -582,5 +711,4 @@ def write_report(
     _write_text(folder / "summary.json", json.dumps(summary, indent=2, allow_nan=False) + "\n")
     _write_text(folder / "report.html", _html(analyses, all_problems, figures, outcome))
     say(f"report written to {folder / 'report.html'}")
-    return Report(out=folder, analyses=list(analyses), problems=all_problems,
-                  figures=list(figures))
+    return Report(out=folder, analyses=list(analyses), problems=all_problems, figures=list(figures))

@@ -3,7 +3,12 @@
 See :mod:`adr.sim.participant` for the model and :mod:`adr.sim.presets` for named people.
 """
 
-from adr.sim.participant import ParticipantParams, ParticipantState, ReachRegion, SimulatedParticipant
+from adr.sim.participant import (
+    ParticipantParams,
+    ParticipantState,
+    ReachRegion,
+    SimulatedParticipant,
+)
 from adr.sim.presets import PRESETS, make_participant, preset_names
 
 __all__ = [

@@ -23,7 +23,8 @@ def _presets(text: str) -> list[str]:
     if unknown or not names:
         raise argparse.ArgumentTypeError(
             f"unknown preset(s) {', '.join(unknown) or '(none given)'}; choose from "
-            f"{', '.join(PRESETS)}")
+            f"{', '.join(PRESETS)}"
+        )
     return names
 
 
@@ -43,31 +44,55 @@ def _options(args: argparse.Namespace) -> dict[str, Any]:
 def add_commands(subparsers: Any) -> tuple[argparse.ArgumentParser, argparse.ArgumentParser]:
     """Add ``simulate`` and ``demo`` to an ``argparse`` subparsers object."""
     sim = subparsers.add_parser(
-        "simulate", help="run simulated participants through the whole study protocol",
+        "simulate",
+        help="run simulated participants through the whole study protocol",
         description="Each participant (a preset person model) plays training, baseline, the "
-                    "map build, ADR and ADR_s in the counterbalanced order, headless and "
-                    "faster than real time, in its own folder DIR/ID and its own process. "
-                    f"Presets: {', '.join(PRESETS)}. Analyse with: adr analyze DIR --out "
-                    "REPORT.")
-    sim.add_argument("--participants", type=_presets, required=True,
-                     metavar="PRESET[,PRESET...]",
-                     help="one participant per preset; a repeated preset gives ID preset-2, ...")
+        "map build, ADR and ADR_s in the counterbalanced order, headless and "
+        "faster than real time, in its own folder DIR/ID and its own process. "
+        f"Presets: {', '.join(PRESETS)}. Analyse with: adr analyze DIR --out "
+        "REPORT.",
+    )
+    sim.add_argument(
+        "--participants",
+        type=_presets,
+        required=True,
+        metavar="PRESET[,PRESET...]",
+        help="one participant per preset; a repeated preset gives ID preset-2, ...",
+    )
     sim.add_argument("--out", required=True, metavar="DIR", help="folder for the studies")
-    sim.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
-                     help="participants run at once (default: the number of CPUs)")
-    sim.add_argument("--seed", type=int, default=0,
-                     help="seed of the first participant; the i-th gets seed + i (default 0)")
+    sim.add_argument(
+        "--jobs",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="participants run at once (default: the number of CPUs)",
+    )
+    sim.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="seed of the first participant; the i-th gets seed + i (default 0)",
+    )
     _task_rules(sim)
     sim.set_defaults(run=run_simulate)
 
     demo = subparsers.add_parser(
-        "demo", help="simulate six participants, analyse them, print the tally table",
+        "demo",
+        help="simulate six participants, analyse them, print the tally table",
         description="Simulate six participants spanning the presets through the whole "
-                    "protocol, write the study report, print its tally table and path.")
-    demo.add_argument("--out", default="adr-demo", metavar="DIR",
-                      help="folder for the studies and the report (default adr-demo)")
-    demo.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
-                      help="processes (default: the number of CPUs)")
+        "protocol, write the study report, print its tally table and path.",
+    )
+    demo.add_argument(
+        "--out",
+        default="adr-demo",
+        metavar="DIR",
+        help="folder for the studies and the report (default adr-demo)",
+    )
+    demo.add_argument(
+        "--jobs",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="processes (default: the number of CPUs)",
+    )
     demo.add_argument("--seed", type=int, default=0, help="seed (default 0)")
     _task_rules(demo)
     demo.set_defaults(run=run_demo)
@@ -86,14 +111,24 @@ def run_simulate(args: argparse.Namespace) -> int:
     from adr.sim.study import simulate
 
     start = time.perf_counter()
-    results = simulate(args.participants, args.out, jobs=args.jobs, seed=args.seed,
-                       options=_options(args), progress=True)
+    results = simulate(
+        args.participants,
+        args.out,
+        jobs=args.jobs,
+        seed=args.seed,
+        options=_options(args),
+        progress=True,
+    )
     for r in results:
         phases = ", ".join(f"{k} {v}" for k, v in r.phases.items())
-        print(f"{r.planned.participant:<16} {r.planned.preset:<13} seed {r.planned.seed:<4} "
-              f"{r.seconds:6.1f} s  {phases or '-'}  -> {r.planned.folder}")
-    print(f"{len(results)} participants in {time.perf_counter() - start:.1f} s; "
-          f"analyse with: adr analyze {args.out} --out REPORT")
+        print(
+            f"{r.planned.participant:<16} {r.planned.preset:<13} seed {r.planned.seed:<4} "
+            f"{r.seconds:6.1f} s  {phases or '-'}  -> {r.planned.folder}"
+        )
+    print(
+        f"{len(results)} participants in {time.perf_counter() - start:.1f} s; "
+        f"analyse with: adr analyze {args.out} --out REPORT"
+    )
     return 1 if _failures(results) else 0
 
 
@@ -104,9 +139,11 @@ def run_demo(args: argparse.Namespace) -> int:
 
     d = demo(args.out, jobs=args.jobs, seed=args.seed, options=_options(args), progress=True)
     print(tally_table_text(d.report.analyses))
-    print(f"\nsimulated {len(d.results)} participants in {d.simulate_seconds:.1f} s, "
-          f"analysed in {d.analyze_seconds:.1f} s "
-          f"(total {d.simulate_seconds + d.analyze_seconds:.1f} s, {args.jobs} processes)")
+    print(
+        f"\nsimulated {len(d.results)} participants in {d.simulate_seconds:.1f} s, "
+        f"analysed in {d.analyze_seconds:.1f} s "
+        f"(total {d.simulate_seconds + d.analyze_seconds:.1f} s, {args.jobs} processes)"
+    )
     if d.report.problems:
         print(f"could not compute: {len(d.report.problems)} item(s), listed in the report")
     print(f"report: {d.report.html}")

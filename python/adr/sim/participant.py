@@ -235,13 +235,31 @@ class ParticipantParams:
     rate: float = 60.0
 
     def __post_init__(self) -> None:
-        positive = ("gain", "twist_gain", "max_speed", "max_twist_speed", "spasm_duration",
-                    "spasm_jerk_hz", "release_time", "rate")
+        positive = (
+            "gain",
+            "twist_gain",
+            "max_speed",
+            "max_twist_speed",
+            "spasm_duration",
+            "spasm_jerk_hz",
+            "release_time",
+            "rate",
+        )
         for name in positive:
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
-        nonneg = ("delay", "aim", "motor_noise", "noise_floor", "tremor_hz", "tremor_amplitude",
-                  "tremor_twist", "rest_tremor", "spasm_rate", "spasm_amplitude")
+        nonneg = (
+            "delay",
+            "aim",
+            "motor_noise",
+            "noise_floor",
+            "tremor_hz",
+            "tremor_amplitude",
+            "tremor_twist",
+            "rest_tremor",
+            "spasm_rate",
+            "spasm_amplitude",
+        )
         for name in nonneg:
             if not getattr(self, name) >= 0.0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
@@ -250,7 +268,7 @@ class ParticipantParams:
         if not isinstance(self.reach, ReachRegion):
             raise ValueError(f"reach must be a ReachRegion, got {type(self.reach).__name__}")
 
-    def with_overrides(self, **overrides: Any) -> "ParticipantParams":
+    def with_overrides(self, **overrides: Any) -> ParticipantParams:
         """A copy with some fields changed; :class:`ReachRegion` fields may be given directly.
 
         Raises:
@@ -546,8 +564,10 @@ class SimulatedParticipant(_ContextSource):
         if self._spasm_next_jerk <= 0.0:
             self._spasm_next_jerk = 1.0 / p.spasm_jerk_hz
             dx, dy, dz = normals[3], normals[4], normals[5]
-            size = p.spasm_amplitude * (0.5 + 0.5 * uniforms[2]) / max(
-                math.sqrt(dx * dx + dy * dy + dz * dz), 1e-12
+            size = (
+                p.spasm_amplitude
+                * (0.5 + 0.5 * uniforms[2])
+                / max(math.sqrt(dx * dx + dy * dy + dz * dz), 1e-12)
             )
             self._spasm_offset = (dx * size, dy * size, dz * size)
 

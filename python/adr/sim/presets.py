@@ -30,58 +30,107 @@ PRESETS: dict[str, ParticipantParams] = {
     "full": ParticipantParams(
         name="full",
         reach=ReachRegion(radius=(1.6,), twist_minus=0.95, twist_plus=0.95, twist_shrink=0.1),
-        gain=4.5, twist_gain=4.5, delay=0.14, max_speed=2.0, max_twist_speed=2.0,
+        gain=4.5,
+        twist_gain=4.5,
+        delay=0.14,
+        max_speed=2.0,
+        max_twist_speed=2.0,
         motor_noise=0.1,
     ),
     "limited": ParticipantParams(
         name="limited",
         reach=ReachRegion(
             radius=(1.0, 0.12, -0.1, 0.04, 0.0),
-            twist_minus=0.85, twist_plus=0.9, twist_shrink=0.15,
+            twist_minus=0.85,
+            twist_plus=0.9,
+            twist_shrink=0.15,
         ),
-        gain=3.2, twist_gain=3.2, delay=0.18, max_speed=1.1, max_twist_speed=1.1,
+        gain=3.2,
+        twist_gain=3.2,
+        delay=0.18,
+        max_speed=1.1,
+        max_twist_speed=1.1,
         motor_noise=0.2,
     ),
     "severe": ParticipantParams(
         name="severe",
         reach=ReachRegion(
             radius=(0.78, 0.1, -0.05, 0.03, 0.0),
-            twist_minus=0.75, twist_plus=0.8, twist_shrink=0.25,
+            twist_minus=0.75,
+            twist_plus=0.8,
+            twist_shrink=0.25,
         ),
-        gain=3.0, twist_gain=3.0, delay=0.2, max_speed=0.9, max_twist_speed=0.9,
+        gain=3.0,
+        twist_gain=3.0,
+        delay=0.2,
+        max_speed=0.9,
+        max_twist_speed=0.9,
         motor_noise=0.2,
     ),
     "twist_biased": ParticipantParams(
         name="twist_biased",
         reach=ReachRegion(
-            radius=(1.15, 0.05, 0.0), twist_minus=0.6, twist_plus=0.9, twist_shrink=0.4,
+            radius=(1.15, 0.05, 0.0),
+            twist_minus=0.6,
+            twist_plus=0.9,
+            twist_shrink=0.4,
         ),
-        gain=3.5, twist_gain=3.0, delay=0.18, max_speed=1.4, max_twist_speed=1.0,
+        gain=3.5,
+        twist_gain=3.0,
+        delay=0.18,
+        max_speed=1.4,
+        max_twist_speed=1.0,
         motor_noise=0.15,
     ),
     "tremor": ParticipantParams(
         name="tremor",
         reach=ReachRegion(radius=(1.25,), twist_minus=0.85, twist_plus=0.85, twist_shrink=0.15),
-        gain=3.5, twist_gain=3.5, delay=0.16, max_speed=1.5, max_twist_speed=1.5,
-        motor_noise=0.15, tremor_hz=5.0, tremor_amplitude=0.035, tremor_twist=0.02,
+        gain=3.5,
+        twist_gain=3.5,
+        delay=0.16,
+        max_speed=1.5,
+        max_twist_speed=1.5,
+        motor_noise=0.15,
+        tremor_hz=5.0,
+        tremor_amplitude=0.035,
+        tremor_twist=0.02,
         rest_tremor=0.15,
     ),
     "nonconvex": ParticipantParams(
         name="nonconvex",
         reach=ReachRegion(
-            radius=(0.85, 0.0, 0.08), notch_deg=135.0, notch_width_deg=18.0, notch_depth=0.55,
-            twist_minus=0.8, twist_plus=0.8, twist_shrink=0.2,
+            radius=(0.85, 0.0, 0.08),
+            notch_deg=135.0,
+            notch_width_deg=18.0,
+            notch_depth=0.55,
+            twist_minus=0.8,
+            twist_plus=0.8,
+            twist_shrink=0.2,
         ),
-        gain=3.5, twist_gain=3.5, delay=0.17, max_speed=1.3, max_twist_speed=1.3,
+        gain=3.5,
+        twist_gain=3.5,
+        delay=0.17,
+        max_speed=1.3,
+        max_twist_speed=1.3,
         motor_noise=0.15,
     ),
     "spasm": ParticipantParams(
         name="spasm",
         reach=ReachRegion(
-            radius=(0.9, -0.08, 0.04), twist_minus=0.75, twist_plus=0.75, twist_shrink=0.25,
+            radius=(0.9, -0.08, 0.04),
+            twist_minus=0.75,
+            twist_plus=0.75,
+            twist_shrink=0.25,
         ),
-        gain=3.2, twist_gain=3.2, delay=0.18, max_speed=1.1, max_twist_speed=1.1,
-        motor_noise=0.2, spasm_rate=1.0 / 15.0, spasm_duration=0.35, spasm_amplitude=0.45,
+        gain=3.2,
+        twist_gain=3.2,
+        delay=0.18,
+        max_speed=1.1,
+        max_twist_speed=1.1,
+        motor_noise=0.2,
+        spasm_rate=1.0 / 15.0,
+        spasm_duration=0.35,
+        spasm_amplitude=0.45,
     ),
 }
 
@@ -91,7 +140,9 @@ def preset_names() -> list[str]:
     return list(PRESETS)
 
 
-def make_participant(preset: str | ParticipantParams, seed: int = 0, **overrides: Any) -> SimulatedParticipant:
+def make_participant(
+    preset: str | ParticipantParams, seed: int = 0, **overrides: Any
+) -> SimulatedParticipant:
     """A simulated participant from a preset name (or params), with some parameters changed.
 
     Args:

@@ -17,16 +17,24 @@ import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
+from collections.abc import Callable, Mapping, Sequence
 
 from adr.sim.presets import PRESETS, make_participant
 
-__all__ = ["DEMO_PRESETS", "Demo", "Planned", "SimResult", "demo", "plan", "simulate",
-           "simulate_one"]
+__all__ = [
+    "DEMO_PRESETS",
+    "Demo",
+    "Planned",
+    "SimResult",
+    "demo",
+    "plan",
+    "simulate",
+    "simulate_one",
+]
 
 #: The demo's six participants: one of each kind in the paper's population and past it.
-DEMO_PRESETS: tuple[str, ...] = ("full", "limited", "twist_biased", "tremor", "nonconvex",
-                                 "spasm")
+DEMO_PRESETS: tuple[str, ...] = ("full", "limited", "twist_biased", "tremor", "nonconvex", "spasm")
 
 
 @dataclass(frozen=True)
@@ -60,8 +68,10 @@ def plan(presets: Sequence[str], out: str | os.PathLike[str], *, seed: int = 0) 
         raise ValueError(f"no participants given; choose presets from {', '.join(PRESETS)}")
     unknown = [p for p in presets if p not in PRESETS]
     if unknown:
-        raise ValueError(f"unknown participant preset(s) {', '.join(map(repr, unknown))}; "
-                         f"choose from {', '.join(PRESETS)}")
+        raise ValueError(
+            f"unknown participant preset(s) {', '.join(map(repr, unknown))}; "
+            f"choose from {', '.join(PRESETS)}"
+        )
     seen: dict[str, int] = {}
     out_dir = Path(out)
     planned = []
@@ -86,8 +96,9 @@ def simulate_one(p: Planned, options: Mapping[str, Any] | None = None) -> SimRes
     source = make_participant(p.preset, seed=p.seed)
     run = {"input": "simulated", "preset": p.preset, "participant_seed": p.seed}
     try:
-        phases = run_protocol(p.folder, _task_options(p, options or {}), source,
-                              headless=True, run=run)
+        phases = run_protocol(
+            p.folder, _task_options(p, options or {}), source, headless=True, run=run
+        )
     except Exception as e:  # one participant's failure is reported, the others go on
         return SimResult(p, {}, time.perf_counter() - start, f"{type(e).__name__}: {e}")
     return SimResult(p, dict(phases), time.perf_counter() - start)
@@ -105,8 +116,10 @@ def _bar(done: int, total: int, finished: int, count: int, elapsed: float) -> st
     width = 30
     frac = min(done / total, 1.0) if total else 1.0
     fill = int(round(frac * width))
-    return (f"[{'#' * fill}{'.' * (width - fill)}] {frac:4.0%}  {done}/{total} trials, "
-            f"{finished}/{count} participants, {elapsed:4.0f} s")
+    return (
+        f"[{'#' * fill}{'.' * (width - fill)}] {frac:4.0%}  {done}/{total} trials, "
+        f"{finished}/{count} participants, {elapsed:4.0f} s"
+    )
 
 
 class _Progress:
@@ -191,8 +204,10 @@ def simulate(
             for f in finished:
                 results[futures[f]] = f.result()
             if bar is not None:
-                done = sum(per_person if i in results else _trials_done(p.folder)
-                           for i, p in enumerate(planned))
+                done = sum(
+                    per_person if i in results else _trials_done(p.folder)
+                    for i, p in enumerate(planned)
+                )
                 bar.show(done, total, len(results), len(planned), time.perf_counter() - start)
     if bar is not None:
         bar.close()
@@ -229,8 +244,14 @@ def demo(
     jobs = jobs or os.cpu_count() or 1
     root = Path(out)
     t0 = time.perf_counter()
-    results = simulate(DEMO_PRESETS, root / "participants", jobs=jobs, seed=seed,
-                       options=options, progress=progress)
+    results = simulate(
+        DEMO_PRESETS,
+        root / "participants",
+        jobs=jobs,
+        seed=seed,
+        options=options,
+        progress=progress,
+    )
     t1 = time.perf_counter()
     report = analyze([r.planned.folder for r in results], root / "report", jobs=jobs)
     t2 = time.perf_counter()

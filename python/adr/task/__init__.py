@@ -5,8 +5,7 @@ when a window is opened.
 """
 
 from .conditions import CONDITIONS, Passthrough, make_controller
-from .logs import CONDITION_OF_PHASE, PHASES, TICK_COLUMNS, TRIAL_COLUMNS, read_ticks, \
-    read_trials
+from .logs import CONDITION_OF_PHASE, PHASES, TICK_COLUMNS, TRIAL_COLUMNS, read_ticks, read_trials
 from .protocol import (
     TICK_RATE,
     PhaseRunner,
@@ -18,14 +17,45 @@ from .protocol import (
     run_phase,
     run_protocol,
 )
-from .targets import LEVELS, N_TARGETS, condition_order, grid, presentation_order, target, \
-    training_draw
+from .targets import (
+    LEVELS,
+    N_TARGETS,
+    condition_order,
+    grid,
+    presentation_order,
+    target,
+    training_draw,
+)
 from .trial import FINAL_STATES, STATES, Trial, TrialConfig
 
 __all__ = [
-    "CONDITIONS", "CONDITION_OF_PHASE", "FINAL_STATES", "LEVELS", "N_TARGETS", "PHASES",
-    "STATES", "TICK_COLUMNS", "TICK_RATE", "TRIAL_COLUMNS", "Passthrough", "PhaseRunner",
-    "Session", "SessionMismatch", "TaskOptions", "TaskView", "Trial", "TrialConfig",
-    "baseline_samples", "condition_order", "grid", "make_controller", "presentation_order",
-    "read_ticks", "read_trials", "run_phase", "run_protocol", "target", "training_draw",
+    "CONDITIONS",
+    "CONDITION_OF_PHASE",
+    "FINAL_STATES",
+    "LEVELS",
+    "N_TARGETS",
+    "PHASES",
+    "STATES",
+    "TICK_COLUMNS",
+    "TICK_RATE",
+    "TRIAL_COLUMNS",
+    "Passthrough",
+    "PhaseRunner",
+    "Session",
+    "SessionMismatch",
+    "TaskOptions",
+    "TaskView",
+    "Trial",
+    "TrialConfig",
+    "baseline_samples",
+    "condition_order",
+    "grid",
+    "make_controller",
+    "presentation_order",
+    "read_ticks",
+    "read_trials",
+    "run_phase",
+    "run_protocol",
+    "target",
+    "training_draw",
 ]

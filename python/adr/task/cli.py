@@ -9,7 +9,8 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from typing import Any, Sequence
+from typing import Any
+from collections.abc import Sequence
 
 from .logs import PHASES
 from .protocol import SessionMismatch, TaskOptions, run_protocol
@@ -39,68 +40,137 @@ def _device(text: str) -> int | str:
 
 
 def _configure(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--participant", required=True, metavar="ID",
-                   help="participant ID (letters, digits, _ . -); goes into every log row")
-    p.add_argument("--out", required=True, metavar="DIR",
-                   help="the participant's study folder; running again on it resumes")
-    p.add_argument("--phase", choices=PHASES,
-                   help="run only this phase (default: every phase not yet done, in order)")
-    p.add_argument("--order", type=_order, metavar="A,B",
-                   help="order of the remapped phases: ADR,ADR_s or ADR_s,ADR (default: from "
-                        "the participant ID, alternating for IDs numbered in sequence)")
+    p.add_argument(
+        "--participant",
+        required=True,
+        metavar="ID",
+        help="participant ID (letters, digits, _ . -); goes into every log row",
+    )
+    p.add_argument(
+        "--out",
+        required=True,
+        metavar="DIR",
+        help="the participant's study folder; running again on it resumes",
+    )
+    p.add_argument(
+        "--phase",
+        choices=PHASES,
+        help="run only this phase (default: every phase not yet done, in order)",
+    )
+    p.add_argument(
+        "--order",
+        type=_order,
+        metavar="A,B",
+        help="order of the remapped phases: ADR,ADR_s or ADR_s,ADR (default: from "
+        "the participant ID, alternating for IDs numbered in sequence)",
+    )
     p.add_argument("--seed", type=int, help="seed of the target orders (default: from the ID)")
-    p.add_argument("--map", metavar="FILE",
-                   help="use this map for the ADR phases instead of building one from the "
-                        "baseline")
+    p.add_argument(
+        "--map",
+        metavar="FILE",
+        help="use this map for the ADR phases instead of building one from the baseline",
+    )
 
     src = p.add_argument_group("input")
-    src.add_argument("--input", choices=("joystick", "mouse", "replay", "scripted"),
-                     default="joystick",
-                     help="joystick (default), mouse (x-y; wheel or Q/E keys twist), a "
-                          "recording to replay, or scripted (a stand-in that reaches every "
-                          "target: a dry run of the protocol)")
-    src.add_argument("--device", type=_device, default=0,
-                     help="joystick index or part of its name (default 0)")
-    src.add_argument("--axes", type=lambda s: tuple(a or None for a in s.split(",")),
-                     default=("x", "y", "rz"), metavar="X,Y,TWIST",
-                     help="joystick axes for x, y and twist (default x,y,rz)")
-    src.add_argument("--calibrate", type=float, default=0.0, metavar="SECONDS",
-                     help="measure the stick's resting centre for this long at start "
-                          "(leave the stick alone)")
+    src.add_argument(
+        "--input",
+        choices=("joystick", "mouse", "replay", "scripted"),
+        default="joystick",
+        help="joystick (default), mouse (x-y; wheel or Q/E keys twist), a "
+        "recording to replay, or scripted (a stand-in that reaches every "
+        "target: a dry run of the protocol)",
+    )
+    src.add_argument(
+        "--device", type=_device, default=0, help="joystick index or part of its name (default 0)"
+    )
+    src.add_argument(
+        "--axes",
+        type=lambda s: tuple(a or None for a in s.split(",")),
+        default=("x", "y", "rz"),
+        metavar="X,Y,TWIST",
+        help="joystick axes for x, y and twist (default x,y,rz)",
+    )
+    src.add_argument(
+        "--calibrate",
+        type=float,
+        default=0.0,
+        metavar="SECONDS",
+        help="measure the stick's resting centre for this long at start (leave the stick alone)",
+    )
     src.add_argument("--replay", metavar="CSV", help="the recording for --input replay")
-    src.add_argument("--headless", action="store_true",
-                     help="no window, faster than real time (--input replay or scripted)")
+    src.add_argument(
+        "--headless",
+        action="store_true",
+        help="no window, faster than real time (--input replay or scripted)",
+    )
 
     show = p.add_argument_group("display")
     show.add_argument("--fullscreen", action="store_true", help="use the whole screen")
     show.add_argument("--screen", type=int, help="which screen to use (index)")
-    show.add_argument("--hide-condition", action="store_true",
-                      help='show "Part n" instead of the condition name to the participant')
+    show.add_argument(
+        "--hide-condition",
+        action="store_true",
+        help='show "Part n" instead of the condition name to the participant',
+    )
 
     rules = p.add_argument_group("trial rules (a resume must use the same)")
-    rules.add_argument("--position-tol", type=float, default=_DEFAULTS.position_tol,
-                       help="x-y tolerance in control units (default %(default)s)")
-    rules.add_argument("--size-tol", type=float, default=_DEFAULTS.size_tol,
-                       help="size tolerance in control units (default %(default)s)")
-    rules.add_argument("--hold", type=float, default=_DEFAULTS.hold,
-                       help="seconds to hold on the target (default %(default)s)")
-    rules.add_argument("--timeout", type=float, default=_DEFAULTS.timeout,
-                       help="seconds before a trial times out (default %(default)s)")
-    rules.add_argument("--neutral-tol", type=float, default=_DEFAULTS.neutral_tol,
-                       help="x-y deflection that counts as neutral for a trial's start "
-                            "(default %(default)s)")
-    rules.add_argument("--twist-neutral-tol", type=float, default=_DEFAULTS.twist_neutral_tol,
-                       help="twist that counts as neutral (default %(default)s)")
-    rules.add_argument("--break-every", type=int, default=25,
-                       help="a break after this many targets (default %(default)s)")
-    rules.add_argument("--training-targets", type=int, default=25,
-                       help="targets in training (default %(default)s)")
-    rules.add_argument("--targets", type=int,
-                       help="targets in each main phase (default all 125; fewer for pilots)")
-    rules.add_argument("--map-option", type=_map_option, action="append", default=[],
-                       metavar="NAME=VALUE",
-                       help="an adr.build_map option for the map built after the baseline, "
-                            "e.g. max_gain=null or lookup=bilinear (repeatable)")
+    rules.add_argument(
+        "--position-tol",
+        type=float,
+        default=_DEFAULTS.position_tol,
+        help="x-y tolerance in control units (default %(default)s)",
+    )
+    rules.add_argument(
+        "--size-tol",
+        type=float,
+        default=_DEFAULTS.size_tol,
+        help="size tolerance in control units (default %(default)s)",
+    )
+    rules.add_argument(
+        "--hold",
+        type=float,
+        default=_DEFAULTS.hold,
+        help="seconds to hold on the target (default %(default)s)",
+    )
+    rules.add_argument(
+        "--timeout",
+        type=float,
+        default=_DEFAULTS.timeout,
+        help="seconds before a trial times out (default %(default)s)",
+    )
+    rules.add_argument(
+        "--neutral-tol",
+        type=float,
+        default=_DEFAULTS.neutral_tol,
+        help="x-y deflection that counts as neutral for a trial's start (default %(default)s)",
+    )
+    rules.add_argument(
+        "--twist-neutral-tol",
+        type=float,
+        default=_DEFAULTS.twist_neutral_tol,
+        help="twist that counts as neutral (default %(default)s)",
+    )
+    rules.add_argument(
+        "--break-every",
+        type=int,
+        default=25,
+        help="a break after this many targets (default %(default)s)",
+    )
+    rules.add_argument(
+        "--training-targets", type=int, default=25, help="targets in training (default %(default)s)"
+    )
+    rules.add_argument(
+        "--targets", type=int, help="targets in each main phase (default all 125; fewer for pilots)"
+    )
+    rules.add_argument(
+        "--map-option",
+        type=_map_option,
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="an adr.build_map option for the map built after the baseline, "
+        "e.g. max_gain=null or lookup=bilinear (repeatable)",
+    )
 
 
 def add_command(subparsers: Any) -> argparse.ArgumentParser:
@@ -110,10 +180,12 @@ def add_command(subparsers: Any) -> argparse.ArgumentParser:
     with the status it returns.
     """
     p = subparsers.add_parser(
-        "task", help="run the 3D center-out study with a participant",
+        "task",
+        help="run the 3D center-out study with a participant",
         description="Run or resume a participant's center-out study: training, baseline "
-                    "(no remapping), map build, then ADR and ADR_s in a counterbalanced "
-                    "order. Running the same command on the same --out resumes it.")
+        "(no remapping), map build, then ADR and ADR_s in a counterbalanced "
+        "order. Running the same command on the same --out resumes it.",
+    )
     _configure(p)
     p.set_defaults(run=run_command)
     return p
@@ -121,8 +193,10 @@ def add_command(subparsers: Any) -> argparse.ArgumentParser:
 
 def build_parser() -> argparse.ArgumentParser:
     """A parser for the subcommand on its own (``python -m adr.task``)."""
-    p = argparse.ArgumentParser(prog="adr task", description="Run or resume a participant's "
-                                "center-out study (see adr task --help).")
+    p = argparse.ArgumentParser(
+        prog="adr task",
+        description="Run or resume a participant's center-out study (see adr task --help).",
+    )
     _configure(p)
     p.set_defaults(run=run_command)
     return p
@@ -130,11 +204,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _options(args: argparse.Namespace) -> TaskOptions:
     return TaskOptions(
-        participant=args.participant, seed=args.seed, order=args.order,
-        position_tol=args.position_tol, size_tol=args.size_tol, hold=args.hold,
-        timeout=args.timeout, neutral_tol=args.neutral_tol,
-        twist_neutral_tol=args.twist_neutral_tol, break_every=args.break_every,
-        training_targets=args.training_targets, targets=args.targets,
+        participant=args.participant,
+        seed=args.seed,
+        order=args.order,
+        position_tol=args.position_tol,
+        size_tol=args.size_tol,
+        hold=args.hold,
+        timeout=args.timeout,
+        neutral_tol=args.neutral_tol,
+        twist_neutral_tol=args.twist_neutral_tol,
+        break_every=args.break_every,
+        training_targets=args.training_targets,
+        targets=args.targets,
         map_options=dict(args.map_option),
     )
 
@@ -145,18 +226,25 @@ def _open_source(args: argparse.Namespace, window: Any) -> tuple[Any, dict[str, 
     if args.input == "replay":
         if not args.replay:
             raise ValueError("--input replay needs --replay CSV")
-        return adr_input.ReplaySource(args.replay, realtime=not args.headless), \
-            {"input": "replay", "replay": args.replay}
+        return adr_input.ReplaySource(args.replay, realtime=not args.headless), {
+            "input": "replay",
+            "replay": args.replay,
+        }
     if args.input == "scripted":
         from .scripted import ScriptedSource
 
         return ScriptedSource(), {"input": "scripted"}
     if args.input == "mouse":
         return adr_input.MouseKeyboardSource(window=window.window), {"input": "mouse"}
-    js = adr_input.JoystickSource(args.device, axes=args.axes,
-                                  calibrate_seconds=args.calibrate, window=window.window)
-    return js, {"input": "joystick", "device": js.name, "axes": list(js.axes),
-                "offset": js.offset.tolist()}
+    js = adr_input.JoystickSource(
+        args.device, axes=args.axes, calibrate_seconds=args.calibrate, window=window.window
+    )
+    return js, {
+        "input": "joystick",
+        "device": js.name,
+        "axes": list(js.axes),
+        "offset": js.offset.tolist(),
+    }
 
 
 def run_command(args: argparse.Namespace) -> int:
@@ -164,8 +252,10 @@ def run_command(args: argparse.Namespace) -> int:
     try:
         options = _options(args)
         if args.headless and args.input not in ("replay", "scripted"):
-            raise ValueError("--headless runs faster than real time, so it only works with "
-                             "--input replay or --input scripted")
+            raise ValueError(
+                "--headless runs faster than real time, so it only works with "
+                "--input replay or --input scripted"
+            )
         window = None
         if not args.headless:
             from .window import TaskWindow
@@ -175,9 +265,16 @@ def run_command(args: argparse.Namespace) -> int:
             source, info = _open_source(args, window)
             try:
                 status = run_protocol(
-                    args.out, options, source, phase=args.phase, headless=args.headless,
-                    window=window, map_path=args.map, hide_condition=args.hide_condition,
-                    run={**info, "fullscreen": args.fullscreen}, report=print,
+                    args.out,
+                    options,
+                    source,
+                    phase=args.phase,
+                    headless=args.headless,
+                    window=window,
+                    map_path=args.map,
+                    hide_condition=args.hide_condition,
+                    run={**info, "fullscreen": args.fullscreen},
+                    report=print,
                 )
             finally:
                 source.close()

@@ -13,7 +13,8 @@ called before each trial when it exists, so that a trial does not depend on the 
 from __future__ import annotations
 
 from types import SimpleNamespace
-from typing import Any, Callable, Optional, Protocol
+from typing import Any, Protocol
+from collections.abc import Callable
 
 import numpy as np
 
@@ -36,7 +37,7 @@ class Controller(Protocol):
 
 
 #: Makes the controller of a condition from the map (None for noADR).
-ControllerFactory = Callable[[str, Optional[Any]], Controller]
+ControllerFactory = Callable[[str, Any | None], Controller]
 
 
 class Passthrough:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import os
-from typing import Any, Union
+from typing import Any
 
 import numpy as np
 
@@ -17,7 +17,7 @@ def _closed(points: np.ndarray) -> np.ndarray:
     return np.vstack([p, p[:1]]) if len(p) else p
 
 
-def save_reach_figure(profile: Any, path: Union[str, "os.PathLike[str]"]) -> None:
+def save_reach_figure(profile: Any, path: str | os.PathLike[str]) -> None:
     """Draw the pooled reach hull and each twist bin's hull over the gate, as a PNG.
 
     Args:
@@ -44,8 +44,13 @@ def save_reach_figure(profile: Any, path: Union[str, "os.PathLike[str]"]) -> Non
     for b, hull in enumerate(profile.bin_hulls):
         h = _closed(hull)
         note = " (pooled: few samples)" if b in profile.fallback_bins else ""
-        ax.plot(h[:, 0], h[:, 1], color=cmap[b], lw=1.0,
-                label=f"twist {edges[b]:+.2f}..{edges[b + 1]:+.2f}{note}")
+        ax.plot(
+            h[:, 0],
+            h[:, 1],
+            color=cmap[b],
+            lw=1.0,
+            label=f"twist {edges[b]:+.2f}..{edges[b + 1]:+.2f}{note}",
+        )
     pooled = _closed(profile.hull)
     ax.fill(pooled[:, 0], pooled[:, 1], color="tab:orange", alpha=0.25)
     ax.plot(pooled[:, 0], pooled[:, 1], color="tab:orange", lw=2.0, label="all twist (pooled)")
@@ -59,8 +64,10 @@ def save_reach_figure(profile: Any, path: Union[str, "os.PathLike[str]"]) -> Non
     ax.axvline(0.0, color="0.85", lw=0.8, zorder=0)
     ax.set_xlabel("x (right)")
     ax.set_ylabel("y (forward)")
-    ax.set_title(f"Reach: coverage {profile.coverage:.0%}, "
-                 f"{profile.n_kept} of {profile.n_samples} samples kept")
+    ax.set_title(
+        f"Reach: coverage {profile.coverage:.0%}, "
+        f"{profile.n_kept} of {profile.n_samples} samples kept"
+    )
     ax.legend(loc="lower left", fontsize=7, framealpha=0.85)
     with atomic_open(path, "wb") as f:
         fig.savefig(f, format="png")

@@ -22,7 +22,8 @@ import json
 import math
 import os
 from dataclasses import dataclass
-from typing import IO, Any, Sequence, Union
+from typing import IO, Any, Union
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -52,24 +53,56 @@ PathLike = Union[str, "os.PathLike[str]"]
 PHASES: tuple[str, ...] = ("training", "baseline", "ADR", "ADR_s")
 #: The condition each phase runs under.
 CONDITION_OF_PHASE: dict[str, str] = {
-    "training": "noADR", "baseline": "noADR", "ADR": "ADR", "ADR_s": "ADR_s",
+    "training": "noADR",
+    "baseline": "noADR",
+    "ADR": "ADR",
+    "ADR_s": "ADR_s",
 }
 
-_KEY_COLUMNS = ("participant", "phase", "condition", "trial", "target_id",
-                "target_x", "target_y", "target_z")
+_KEY_COLUMNS = (
+    "participant",
+    "phase",
+    "condition",
+    "trial",
+    "target_id",
+    "target_x",
+    "target_y",
+    "target_z",
+)
 #: Columns of ticks.csv.
 TICK_COLUMNS: tuple[str, ...] = _KEY_COLUMNS + (
-    "t", "raw_x", "raw_y", "raw_z", "cmd_x", "cmd_y", "cmd_z", "state", "fault")
+    "t",
+    "raw_x",
+    "raw_y",
+    "raw_z",
+    "cmd_x",
+    "cmd_y",
+    "cmd_z",
+    "state",
+    "fault",
+)
 #: Columns of trials.csv.
 TRIAL_COLUMNS: tuple[str, ...] = _KEY_COLUMNS + (
-    "completed", "time_to_first_reach", "time_to_complete", "path_length", "raw_path_length")
+    "completed",
+    "time_to_first_reach",
+    "time_to_complete",
+    "path_length",
+    "raw_path_length",
+)
 
 TICKS_FILE = "ticks.csv"
 TRIALS_FILE = "trials.csv"
 
 # How each column is parsed and checked: kind, and for "choice" the allowed values.
 _TEXT, _CHOICE, _INT, _FLOAT, _FINITE, _OPTIONAL, _FLAG = (
-    "text", "choice", "int", "float", "finite", "optional", "flag")
+    "text",
+    "choice",
+    "int",
+    "float",
+    "finite",
+    "optional",
+    "flag",
+)
 _KINDS: dict[str, tuple[str, tuple[str, ...]]] = {
     "participant": (_TEXT, ()),
     "phase": (_CHOICE, PHASES),
@@ -79,7 +112,9 @@ _KINDS: dict[str, tuple[str, tuple[str, ...]]] = {
     "target_id": (_INT, ()),
     "fault": (_FLAG, ()),
     "completed": (_FLAG, ()),
-    "raw_x": (_FLOAT, ()), "raw_y": (_FLOAT, ()), "raw_z": (_FLOAT, ()),
+    "raw_x": (_FLOAT, ()),
+    "raw_y": (_FLOAT, ()),
+    "raw_z": (_FLOAT, ()),
     "time_to_first_reach": (_OPTIONAL, ()),
     "time_to_complete": (_OPTIONAL, ()),
 }  # every other column: a finite float
@@ -113,8 +148,10 @@ def read_json(path: PathLike) -> Any:
     try:
         return json.loads(text)
     except json.JSONDecodeError as e:
-        raise ValueError(f"{name}: line {e.lineno}, column {e.colno}: not valid JSON "
-                         f"({e.msg}); the file is damaged or was edited by hand") from None
+        raise ValueError(
+            f"{name}: line {e.lineno}, column {e.colno}: not valid JSON "
+            f"({e.msg}); the file is damaged or was edited by hand"
+        ) from None
 
 
 # --------------------------------------------------------------------------------------------
@@ -134,8 +171,19 @@ class TrialKey:
 
     def prefix(self) -> str:
         """The first fields of this trial's rows, with the trailing comma."""
-        return ",".join([self.participant, self.phase, self.condition, str(self.trial),
-                         str(self.target_id), *map(_fmt, self.target)]) + ","
+        return (
+            ",".join(
+                [
+                    self.participant,
+                    self.phase,
+                    self.condition,
+                    str(self.trial),
+                    str(self.target_id),
+                    *map(_fmt, self.target),
+                ]
+            )
+            + ","
+        )
 
 
 def _header(columns: Sequence[str]) -> str:
@@ -186,12 +234,16 @@ class LogWriter:
         lines = []
         for t, raw, cmd, state, fault in ticks:
             r = nan3 if raw is None else tuple(map(_fmt, raw))
-            lines.append(f"{prefix}{_fmt(t - start)},{','.join(r)},"
-                         f"{','.join(map(_fmt, cmd))},{state},{int(bool(fault))}\n")
+            lines.append(
+                f"{prefix}{_fmt(t - start)},{','.join(r)},"
+                f"{','.join(map(_fmt, cmd))},{state},{int(bool(fault))}\n"
+            )
         self._append(self._ticks, "".join(lines))
-        row = (f"{prefix}{int(bool(completed))},{_fmt_optional(time_to_first_reach)},"
-               f"{_fmt_optional(time_to_complete)},{_fmt(path_length)},"
-               f"{_fmt(raw_path_length)}\n")
+        row = (
+            f"{prefix}{int(bool(completed))},{_fmt_optional(time_to_first_reach)},"
+            f"{_fmt_optional(time_to_complete)},{_fmt(path_length)},"
+            f"{_fmt(raw_path_length)}\n"
+        )
         self._append(self._trials, row)
 
     @staticmethod
@@ -205,7 +257,7 @@ class LogWriter:
         for f in self._files:
             f.close()
 
-    def __enter__(self) -> "LogWriter":
+    def __enter__(self) -> LogWriter:
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -221,8 +273,9 @@ def _lines(name: str, columns: Sequence[str]) -> list[str]:
     with open(name, encoding="utf-8", newline=None) as f:
         text = f.read()
     if not text:
-        raise ValueError(f"{name}: the file is empty (expected the header line "
-                         f"{','.join(columns)!r})")
+        raise ValueError(
+            f"{name}: the file is empty (expected the header line {','.join(columns)!r})"
+        )
     lines = text.split("\n")
     if lines[-1] != "":
         raise ValueError(
@@ -232,8 +285,7 @@ def _lines(name: str, columns: Sequence[str]) -> list[str]:
         )
     lines.pop()
     if lines[0] != ",".join(columns):
-        raise ValueError(f"{name}: line 1: bad header {lines[0]!r}; expected "
-                         f"{','.join(columns)!r}")
+        raise ValueError(f"{name}: line 1: bad header {lines[0]!r}; expected {','.join(columns)!r}")
     return lines[1:]
 
 
@@ -272,8 +324,11 @@ def _parse_column(name: str, column: str, fields: Sequence[str]) -> np.ndarray:
     return _float_column(name, column, fields, kind)
 
 
-_FLOAT_WHAT = {_FINITE: "a finite number", _FLOAT: "a finite number or nan",
-               _OPTIONAL: "a finite number or empty"}
+_FLOAT_WHAT = {
+    _FINITE: "a finite number",
+    _FLOAT: "a finite number or nan",
+    _OPTIONAL: "a finite number or empty",
+}
 
 
 def _float_column(name: str, column: str, fields: Sequence[str], kind: str) -> np.ndarray:
@@ -281,8 +336,11 @@ def _float_column(name: str, column: str, fields: Sequence[str], kind: str) -> n
     values = ["nan" if kind == _OPTIONAL and v == "" else v for v in fields]
 
     def allowed(x: float, field: str) -> bool:
-        return math.isfinite(x) or (kind == _FLOAT and math.isnan(x)) \
+        return (
+            math.isfinite(x)
+            or (kind == _FLOAT and math.isnan(x))
             or (kind == _OPTIONAL and field == "")
+        )
 
     try:
         arr = np.array(values, dtype=np.float64)
@@ -310,8 +368,10 @@ def _read_table(path: PathLike, columns: Sequence[str]) -> dict[str, np.ndarray]
     n = len(columns)
     for i, line in enumerate(lines):
         if line.count(",") != n - 1:
-            raise ValueError(f"{name}: line {i + 2}: {line.count(',') + 1} fields, expected "
-                             f"{n} ({','.join(columns)})")
+            raise ValueError(
+                f"{name}: line {i + 2}: {line.count(',') + 1} fields, expected "
+                f"{n} ({','.join(columns)})"
+            )
     # Every line has n fields, so one split of the whole body lays them out row by row.
     flat = ",".join(lines).split(",") if lines else []
     table = {c: _parse_column(name, c, flat[j::n]) for j, c in enumerate(columns)}
@@ -332,14 +392,18 @@ def _check_keys(name: str, table: dict[str, np.ndarray]) -> None:
     wrong = np.flatnonzero(np.abs(xyz - grid()[ids]).max(axis=1) > 1e-9)
     if len(wrong):
         i = int(wrong[0])
-        raise ValueError(f"{name}: line {i + 2}: target ({', '.join(map(str, xyz[i]))}) is not "
-                         f"the position of target_id {ids[i]} ({grid()[ids[i]].tolist()})")
+        raise ValueError(
+            f"{name}: line {i + 2}: target ({', '.join(map(str, xyz[i]))}) is not "
+            f"the position of target_id {ids[i]} ({grid()[ids[i]].tolist()})"
+        )
     expected = np.array([CONDITION_OF_PHASE[p] for p in table["phase"]])
     wrong = np.flatnonzero(expected != table["condition"])
     if len(wrong):
         i = int(wrong[0])
-        raise ValueError(f"{name}: line {i + 2}: condition {table['condition'][i]} does not "
-                         f"belong to phase {table['phase'][i]} (expected {expected[i]})")
+        raise ValueError(
+            f"{name}: line {i + 2}: condition {table['condition'][i]} does not "
+            f"belong to phase {table['phase'][i]} (expected {expected[i]})"
+        )
 
 
 def read_ticks(path: PathLike) -> dict[str, np.ndarray]:
@@ -367,11 +431,15 @@ def read_trials(path: PathLike) -> dict[str, np.ndarray]:
     """
     name = os.fspath(path)
     table = _read_table(name, TRIAL_COLUMNS)
-    mismatch = np.flatnonzero(table["completed"].astype(bool) == np.isnan(table["time_to_complete"]))
+    mismatch = np.flatnonzero(
+        table["completed"].astype(bool) == np.isnan(table["time_to_complete"])
+    )
     if len(mismatch):
         i = int(mismatch[0])
-        raise ValueError(f"{name}: line {i + 2}: completed is {table['completed'][i]} but "
-                         f"time_to_complete is {'empty' if np.isnan(table['time_to_complete'][i]) else 'given'}")
+        raise ValueError(
+            f"{name}: line {i + 2}: completed is {table['completed'][i]} but "
+            f"time_to_complete is {'empty' if np.isnan(table['time_to_complete'][i]) else 'given'}"
+        )
     return table
 
 

@@ -19,15 +19,22 @@ import datetime as _dt
 import os
 import re
 from dataclasses import asdict, dataclass, field
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
 from . import logs
 from .conditions import ControllerFactory, make_controller
 from .logs import CONDITION_OF_PHASE, PHASES, LogWriter, TrialKey
-from .targets import N_TARGETS, condition_order, derive_seed, presentation_order, target, \
-    training_draw
+from .targets import (
+    N_TARGETS,
+    condition_order,
+    derive_seed,
+    presentation_order,
+    target,
+    training_draw,
+)
 from .trial import Trial, TrialConfig, finite_sample
 
 __all__ = [
@@ -59,7 +66,7 @@ class SessionMismatch(ValueError):
 
 
 def _now() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).astimezone().isoformat(timespec="seconds")
+    return _dt.datetime.now(_dt.UTC).astimezone().isoformat(timespec="seconds")
 
 
 @dataclass(frozen=True)
@@ -105,16 +112,19 @@ class TaskOptions:
                 f"a letter or digit), got {self.participant!r}"
             )
         self.trial_config()  # checks the rule values
-        for name, lo, hi in (("break_every", 1, None), ("training_targets", 1, N_TARGETS),
-                             ("targets", 1, N_TARGETS)):
+        for name, lo, hi in (
+            ("break_every", 1, None),
+            ("training_targets", 1, N_TARGETS),
+            ("targets", 1, N_TARGETS),
+        ):
             v = getattr(self, name)
             if v is None and name == "targets":
                 continue
             if isinstance(v, bool) or not isinstance(v, int) or v < lo or (hi and v > hi):
-                raise ValueError(f"{name} must be a whole number in {lo}..{hi or 'inf'}, "
-                                 f"got {v!r}")
-        if self.seed is not None and (isinstance(self.seed, bool)
-                                      or not isinstance(self.seed, int) or self.seed < 0):
+                raise ValueError(f"{name} must be a whole number in {lo}..{hi or 'inf'}, got {v!r}")
+        if self.seed is not None and (
+            isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0
+        ):
             raise ValueError(f"seed must be a non-negative whole number, got {self.seed!r}")
         if self.order is not None:
             condition_order(self.participant, self.order)  # checks it
@@ -122,8 +132,11 @@ class TaskOptions:
     def trial_config(self) -> TrialConfig:
         """The trial rules these options set."""
         return TrialConfig(
-            position_tol=self.position_tol, size_tol=self.size_tol, hold=self.hold,
-            timeout=self.timeout, neutral_tol=self.neutral_tol,
+            position_tol=self.position_tol,
+            size_tol=self.size_tol,
+            hold=self.hold,
+            timeout=self.timeout,
+            neutral_tol=self.neutral_tol,
             twist_neutral_tol=self.twist_neutral_tol,
         )
 
@@ -229,21 +242,32 @@ class Session:
         else:
             for name in (logs.TICKS_FILE, logs.TRIALS_FILE):
                 if os.path.exists(self.path(name)):
-                    raise SessionMismatch(f"{self.folder}: has {name} but no {SESSION_FILE}; "
-                                          "use an empty folder for a new session")
+                    raise SessionMismatch(
+                        f"{self.folder}: has {name} but no {SESSION_FILE}; "
+                        "use an empty folder for a new session"
+                    )
             self.record = self._new_record(resolved)
             self.resumed = False
         seeds = self.record["seeds"]
         self._targets = {
-            p: training_draw(seeds[p], self.options.training_targets) if p == "training"
-            else presentation_order(seeds[p], self.options.targets) for p in PHASES}
+            p: training_draw(seeds[p], self.options.training_targets)
+            if p == "training"
+            else presentation_order(seeds[p], self.options.targets)
+            for p in PHASES
+        }
         self.repaired = logs.repair_logs(self.folder)
         self._done = self._count_done()
         self._writer = LogWriter(self.folder)  # creates the logs with their headers
         self.record["phases"] = {p: self.phase_status(p) for p in PHASES}
         self.record.setdefault("runs", []).append(
-            {"started": _now(), "ended": None, "software": _software(), **run,
-             "dropped_ticks_of_interrupted_trial": self.repaired["ticks_dropped"]})
+            {
+                "started": _now(),
+                "ended": None,
+                "software": _software(),
+                **run,
+                "dropped_ticks_of_interrupted_trial": self.repaired["ticks_dropped"],
+            }
+        )
         self._save()
         if map_path is not None:
             self._adopt_map(map_path)
@@ -276,10 +300,18 @@ class Session:
         if not isinstance(record, dict) or record.get("format") != _FORMAT:
             raise ValueError(f"{where}: not an adr task session file")
         if record.get("version") != _VERSION:
-            raise ValueError(f"{where}: session file version {record.get('version')!r}; this "
-                             f"adr reads version {_VERSION}")
-        for key, kind in (("participant", str), ("options", dict), ("seeds", dict),
-                          ("order", list), ("phases", dict), ("runs", list)):
+            raise ValueError(
+                f"{where}: session file version {record.get('version')!r}; this "
+                f"adr reads version {_VERSION}"
+            )
+        for key, kind in (
+            ("participant", str),
+            ("options", dict),
+            ("seeds", dict),
+            ("order", list),
+            ("phases", dict),
+            ("runs", list),
+        ):
             if not isinstance(record.get(key), kind):
                 raise ValueError(f"{where}: {key!r} is missing or not a {kind.__name__}")
         if record["participant"] != self.options.participant:
@@ -291,12 +323,17 @@ class Session:
         if diff:
             raise SessionMismatch(
                 f"{self.folder} was started with other options, so it cannot be resumed with "
-                "these (the sittings would not be comparable):\n  " + "\n  ".join(diff)
+                "these (the sittings would not be comparable):\n  "
+                + "\n  ".join(diff)
                 + "\nrun the same command as before, or use a new --out folder"
             )
-        if record["seeds"] != _phase_seeds(resolved["seed"]) or record["order"] != resolved["order"]:
-            raise ValueError(f"{where}: seeds or order do not match its own options; the file "
-                             "was edited by hand")
+        if (
+            record["seeds"] != _phase_seeds(resolved["seed"])
+            or record["order"] != resolved["order"]
+        ):
+            raise ValueError(
+                f"{where}: seeds or order do not match its own options; the file was edited by hand"
+            )
         return record
 
     def _count_done(self) -> dict[str, int]:
@@ -306,19 +343,26 @@ class Session:
         if not os.path.exists(path):
             return done
         trials = logs.read_trials(path)
-        for i, (phase, trial, tid, who) in enumerate(zip(
-                trials["phase"], trials["trial"], trials["target_id"], trials["participant"])):
+        for i, (phase, trial, tid, who) in enumerate(
+            zip(trials["phase"], trials["trial"], trials["target_id"], trials["participant"])
+        ):
             order = self.targets(str(phase))
             where = f"{path}: line {i + 2}"
             if who != self.options.participant:
-                raise ValueError(f"{where}: participant {who!r}, but this session is "
-                                 f"{self.options.participant!r}")
+                raise ValueError(
+                    f"{where}: participant {who!r}, but this session is "
+                    f"{self.options.participant!r}"
+                )
             if trial != done[phase]:
-                raise ValueError(f"{where}: trial {trial} of phase {phase}, expected trial "
-                                 f"{done[phase]} (a trial is missing or listed twice)")
+                raise ValueError(
+                    f"{where}: trial {trial} of phase {phase}, expected trial "
+                    f"{done[phase]} (a trial is missing or listed twice)"
+                )
             if trial >= len(order) or order[trial] != tid:
-                raise ValueError(f"{where}: target {tid} is not trial {trial} of phase {phase}'s "
-                                 "presentation order")
+                raise ValueError(
+                    f"{where}: target {tid} is not trial {trial} of phase {phase}'s "
+                    "presentation order"
+                )
             done[phase] += 1
         return done
 
@@ -363,9 +407,14 @@ class Session:
             raise ValueError("the session is closed")
         assert trial.start is not None
         self._writer.commit_trial(
-            key, ticks, start=trial.start, completed=trial.state == "done",
-            time_to_first_reach=trial.first_reach, time_to_complete=trial.completed_at,
-            path_length=trial.path_length, raw_path_length=trial.raw_path_length,
+            key,
+            ticks,
+            start=trial.start,
+            completed=trial.state == "done",
+            time_to_first_reach=trial.first_reach,
+            time_to_complete=trial.completed_at,
+            path_length=trial.path_length,
+            raw_path_length=trial.raw_path_length,
         )
         self._done[key.phase] += 1
         status = self.phase_status(key.phase)
@@ -399,8 +448,9 @@ class Session:
         try:
             remap = adr.build_map(xyz, t, **self.options.map_options)
         except ValueError as e:
-            raise ValueError(f"cannot build the map from the baseline in {self.folder}: {e}") \
-                from None
+            raise ValueError(
+                f"cannot build the map from the baseline in {self.folder}: {e}"
+            ) from None
         self._set_map(remap, "baseline")
 
     def _load_map(self) -> None:
@@ -448,7 +498,7 @@ class Session:
             self._lock.release()
             self._lock = None  # type: ignore[assignment]
 
-    def __enter__(self) -> "Session":
+    def __enter__(self) -> Session:
         return self
 
     def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> None:
@@ -556,16 +606,20 @@ class PhaseRunner:
         self.phase = phase
         self.condition = CONDITION_OF_PHASE[phase]
         if self.condition != "noADR" and session.remap is None:
-            raise ValueError(f"phase {phase} needs a map: run the baseline first, or give a "
-                             "map file")
+            raise ValueError(
+                f"phase {phase} needs a map: run the baseline first, or give a map file"
+            )
         self.source = source
         self._observe = getattr(source, "observe", None)
         self.controller = controller_factory(self.condition, session.remap)
         self.targets = session.targets(phase)
         self.index = session.done(phase)
         part = session.phases.index(phase) + 1
-        self.label = f"Part {part}" if hide_condition else \
-            {"noADR": "No remapping", "ADR": "ADR", "ADR_s": "ADR (smoothed)"}[self.condition]
+        self.label = (
+            f"Part {part}"
+            if hide_condition
+            else {"noADR": "No remapping", "ADR": "ADR", "ADR_s": "ADR (smoothed)"}[self.condition]
+        )
         if phase == "training":
             self.label = f"Practice ({self.label})" if not hide_condition else "Practice"
         self.status = "break" if self.index < len(self.targets) else "finished"
@@ -582,8 +636,10 @@ class PhaseRunner:
         n = len(self.targets)
         if self.index == 0:
             return f"{self.label}: {n} targets. Press a button or key to start."
-        return (f"{self.label}: continuing at target {self.index + 1} of {n}. "
-                "Press a button or key to start.")
+        return (
+            f"{self.label}: continuing at target {self.index + 1} of {n}. "
+            "Press a button or key to start."
+        )
 
     # -- control ---------------------------------------------------------------------------
 
@@ -608,8 +664,14 @@ class PhaseRunner:
         tid = self.targets[self.index]
         tgt = target(tid)
         self._trial = Trial(tgt, self._config)
-        self._key = TrialKey(self.session.options.participant, self.phase, self.condition,
-                             self.index, tid, (float(tgt[0]), float(tgt[1]), float(tgt[2])))
+        self._key = TrialKey(
+            self.session.options.participant,
+            self.phase,
+            self.condition,
+            self.index,
+            tid,
+            (float(tgt[0]), float(tgt[1]), float(tgt[2])),
+        )
         self._ticks = []
         reset = getattr(self.controller, "reset", None)
         if callable(reset):
@@ -623,8 +685,9 @@ class PhaseRunner:
         assert trial is not None and self._key is not None
         self._last_t = t
         if self._observe is not None:
-            self._observe(t, trial.target.copy() if trial.target_shown else None,
-                          self._shown.copy())
+            self._observe(
+                t, trial.target.copy() if trial.target_shown else None, self._shown.copy()
+            )
         _, u = self.source.read()
         if u is None and getattr(self.source, "finished", False):
             self.stop("the input source has no more samples")
@@ -633,8 +696,7 @@ class PhaseRunner:
         cmd = np.asarray(self.controller.step(raw, t), dtype=np.float64)
         state = trial.update(t, raw, cmd)
         fault = bool(getattr(self.controller.state, "fault", False))
-        self._ticks.append((t, None if raw is None else raw.tolist(), cmd.tolist(), state,
-                            fault))
+        self._ticks.append((t, None if raw is None else raw.tolist(), cmd.tolist(), state, fault))
         self._shown = cmd
         if trial.finished:
             self.session.commit_trial(self._key, self._ticks, trial)
@@ -649,8 +711,10 @@ class PhaseRunner:
             self._message = f"{self.label} is complete. Thank you!"
         elif self.index % self.session.options.break_every == 0:
             self.status = "break"
-            self._message = (f"{self.index} of {n} targets done. Take a rest; press a "
-                             "button or key when you are ready to go on.")
+            self._message = (
+                f"{self.index} of {n} targets done. Take a rest; press a "
+                "button or key when you are ready to go on."
+            )
         else:
             self._begin_trial()
 
@@ -670,13 +734,24 @@ class PhaseRunner:
                 on_target = trial.state == "holding"
                 progress = trial.hold_progress(t)
             else:
-                message = "Return the stick to the centre: the next target appears when it is there."
+                message = (
+                    "Return the stick to the centre: the next target appears when it is there."
+                )
         return TaskView(
-            phase=self.phase, condition=self.condition, label=self.label, status=self.status,
-            state=None if trial is None else trial.state, trial=self.index,
-            n_trials=len(self.targets), target=shown_target, shown=self._shown.copy(),
-            on_target=on_target, hold_progress=progress, message=message,
-            position_tol=self._config.position_tol, size_tol=self._config.size_tol,
+            phase=self.phase,
+            condition=self.condition,
+            label=self.label,
+            status=self.status,
+            state=None if trial is None else trial.state,
+            trial=self.index,
+            n_trials=len(self.targets),
+            target=shown_target,
+            shown=self._shown.copy(),
+            on_target=on_target,
+            hold_progress=progress,
+            message=message,
+            position_tol=self._config.position_tol,
+            size_tol=self._config.size_tol,
         )
 
 
@@ -701,8 +776,9 @@ def run_phase(
         the runner, whose ``status`` is ``"finished"`` or ``"stopped"`` (with
         ``stop_reason``: the source ran out, or the window was closed).
     """
-    runner = PhaseRunner(session, phase, source, controller_factory=controller_factory,
-                         hide_condition=hide_condition)
+    runner = PhaseRunner(
+        session, phase, source, controller_factory=controller_factory, hide_condition=hide_condition
+    )
     if not headless:
         if window is None:
             raise ValueError("a windowed run needs a window (adr.task.window.TaskWindow)")
@@ -754,26 +830,42 @@ def run_protocol(
     say = report or (lambda text: None)
     if phase is not None and phase not in PHASES:
         raise ValueError(f"unknown phase {phase!r}; expected one of {', '.join(PHASES)}")
-    info = {"phase": phase or "all", "headless": headless, "hide_condition": hide_condition,
-            **dict(run or {})}
+    info = {
+        "phase": phase or "all",
+        "headless": headless,
+        "hide_condition": hide_condition,
+        **dict(run or {}),
+    }
     with Session(folder, options, map_path=map_path, run=info) as session:
         if session.resumed:
-            done = ", ".join(f"{p} {session.done(p)}/{len(session.targets(p))}"
-                             for p in session.phases)
+            done = ", ".join(
+                f"{p} {session.done(p)}/{len(session.targets(p))}" for p in session.phases
+            )
             say(f"resuming {session.folder}: {done}")
         if session.repaired["ticks_dropped"]:
             say("the interrupted trial's ticks were dropped; it will be repeated")
-        todo = [p for p in session.phases if (phase is None or p == phase)
-                and session.phase_status(p) != "done"]
+        todo = [
+            p
+            for p in session.phases
+            if (phase is None or p == phase) and session.phase_status(p) != "done"
+        ]
         if not todo:
             say(f"nothing to do: {phase or 'every phase'} is already complete")
         for p in todo:
             had_map = session.remap is not None
-            say(f"{p}: {len(session.targets(p)) - session.done(p)} targets "
-                f"(condition {CONDITION_OF_PHASE[p]})")
-            runner = run_phase(session, p, source, headless=headless, window=window,
-                               controller_factory=controller_factory,
-                               hide_condition=hide_condition)
+            say(
+                f"{p}: {len(session.targets(p)) - session.done(p)} targets "
+                f"(condition {CONDITION_OF_PHASE[p]})"
+            )
+            runner = run_phase(
+                session,
+                p,
+                source,
+                headless=headless,
+                window=window,
+                controller_factory=controller_factory,
+                hide_condition=hide_condition,
+            )
             if session.remap is not None and not had_map:
                 say(f"map built from the baseline: {session.remap!r}")
             if runner.status == "stopped":
@@ -783,4 +875,3 @@ def run_protocol(
         else:
             session.result = "completed"
         return {p: session.phase_status(p) for p in PHASES}
-

@@ -9,7 +9,7 @@ protocol (``adr task --input scripted --headless``) and in tests; it is not a mo
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -26,8 +26,13 @@ class ScriptedSource:
             limited reach (targets beyond it then time out without a map).
     """
 
-    def __init__(self, *, gain: float = 0.15, max_step: float = 0.05,
-                 reach: Sequence[float] = (1.0, 1.0, 1.0)) -> None:
+    def __init__(
+        self,
+        *,
+        gain: float = 0.15,
+        max_step: float = 0.05,
+        reach: Sequence[float] = (1.0, 1.0, 1.0),
+    ) -> None:
         if not 0 < gain <= 1:
             raise ValueError(f"gain must be in (0, 1], got {gain}")
         self.gain = float(gain)
@@ -52,8 +57,7 @@ class ScriptedSource:
         if self._target is None:
             self._u = np.zeros(3)
         else:
-            step = np.clip(self.gain * (self._target - self._shown), -self.max_step,
-                           self.max_step)
+            step = np.clip(self.gain * (self._target - self._shown), -self.max_step, self.max_step)
             self._u = np.clip(self._u + step, -self.reach, self.reach)
         return self._t, self._u.copy()
 

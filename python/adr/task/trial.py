@@ -54,11 +54,21 @@ class TrialConfig:
     twist_neutral_tol: float = 0.05
 
     def __post_init__(self) -> None:
-        for name in ("position_tol", "size_tol", "hold", "timeout", "neutral_tol",
-                     "twist_neutral_tol"):
+        for name in (
+            "position_tol",
+            "size_tol",
+            "hold",
+            "timeout",
+            "neutral_tol",
+            "twist_neutral_tol",
+        ):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
-                    or v <= 0:
+            if (
+                isinstance(v, bool)
+                or not isinstance(v, (int, float))
+                or not math.isfinite(v)
+                or v <= 0
+            ):
                 raise ValueError(f"{name} must be a positive number, got {v!r}")
         if self.hold >= self.timeout:
             raise ValueError(
@@ -139,8 +149,11 @@ class Trial:
         """Whether a raw sample counts as the stick at rest."""
         r = finite_sample(raw)
         c = self.config
-        return r is not None and math.hypot(r[0], r[1]) <= c.neutral_tol \
+        return (
+            r is not None
+            and math.hypot(r[0], r[1]) <= c.neutral_tol
             and abs(r[2]) <= c.twist_neutral_tol
+        )
 
     def on_target(self, command: np.ndarray) -> bool:
         """Whether a delivered command puts the dot within tolerance of the target."""

@@ -14,7 +14,8 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
+from collections.abc import Callable
 
 import numpy as np
 
@@ -112,8 +113,9 @@ class TaskWindow:
         self._pressed = False
         self._buttons: tuple[bool, ...] = ()
         self.last_view: TaskView | None = None  # what the last frame showed
-        self.window.push_handlers(on_key_press=self._on_key_press,
-                                  on_mouse_press=self._on_mouse_press)
+        self.window.push_handlers(
+            on_key_press=self._on_key_press, on_mouse_press=self._on_mouse_press
+        )
         self._build()
 
     # -- input for break screens ------------------------------------------------------------
@@ -130,8 +132,9 @@ class TaskWindow:
         """A joystick button went down since the last look (a held button does not count)."""
         js = getattr(source, "joystick", None)
         buttons = tuple(bool(b) for b in getattr(js, "buttons", ()) or ())
-        pressed = any(b and not (i < len(self._buttons) and self._buttons[i])
-                      for i, b in enumerate(buttons))
+        pressed = any(
+            b and not (i < len(self._buttons) and self._buttons[i]) for i, b in enumerate(buttons)
+        )
         self._buttons = buttons
         return pressed
 
@@ -144,23 +147,37 @@ class TaskWindow:
         self.batch = graphics.Batch()
         g = [graphics.Group(order=i) for i in range(5)]
         b = self.batch
-        self._frame = shapes.Box(0, 0, 1, 1, thickness=2, color=COLORS["frame"], batch=b,
-                                 group=g[0])
-        self._cross = [shapes.Line(0, 0, 1, 1, thickness=2, color=COLORS["frame"], batch=b,
-                                   group=g[0]) for _ in range(2)]
-        self._target = shapes.Circle(0, 0, 1, segments=96, color=COLORS["target"], batch=b,
-                                     group=g[1])
-        self._hold = shapes.Arc(0, 0, 1, segments=96, thickness=5, color=COLORS["hold"],
-                                batch=b, group=g[2])
-        self._dot_ring = shapes.Arc(0, 0, 1, segments=96, thickness=3, color=COLORS["dot"],
-                                    batch=b, group=g[3])
-        self._dot_centre = shapes.Circle(0, 0, 4, segments=24, color=COLORS["dot"], batch=b,
-                                         group=g[3])
+        self._frame = shapes.Box(
+            0, 0, 1, 1, thickness=2, color=COLORS["frame"], batch=b, group=g[0]
+        )
+        self._cross = [
+            shapes.Line(0, 0, 1, 1, thickness=2, color=COLORS["frame"], batch=b, group=g[0])
+            for _ in range(2)
+        ]
+        self._target = shapes.Circle(
+            0, 0, 1, segments=96, color=COLORS["target"], batch=b, group=g[1]
+        )
+        self._hold = shapes.Arc(
+            0, 0, 1, segments=96, thickness=5, color=COLORS["hold"], batch=b, group=g[2]
+        )
+        self._dot_ring = shapes.Arc(
+            0, 0, 1, segments=96, thickness=3, color=COLORS["dot"], batch=b, group=g[3]
+        )
+        self._dot_centre = shapes.Circle(
+            0, 0, 4, segments=24, color=COLORS["dot"], batch=b, group=g[3]
+        )
         font = {"font_size": 18, "color": (*COLORS["text"], 255), "batch": b, "group": g[4]}
         self._label = text.Label("", anchor_x="left", anchor_y="top", **font)
         self._counter = text.Label("", anchor_x="right", anchor_y="top", **font)
-        self._message = text.Label("", anchor_x="center", anchor_y="center", multiline=True,
-                                   width=600, align="center", **font)
+        self._message = text.Label(
+            "",
+            anchor_x="center",
+            anchor_y="center",
+            multiline=True,
+            width=600,
+            align="center",
+            **font,
+        )
 
     def layout(self) -> Layout:
         """The layout for the window's current size."""
@@ -205,8 +222,11 @@ class TaskWindow:
 
         self._label.text = view.label
         self._label.position = (16.0, h - 12.0, 0.0)
-        self._counter.text = (f"Target {min(view.trial + 1, view.n_trials)} of {view.n_trials}"
-                              if view.n_trials else "")
+        self._counter.text = (
+            f"Target {min(view.trial + 1, view.n_trials)} of {view.n_trials}"
+            if view.n_trials
+            else ""
+        )
         self._counter.position = (w - 16.0, h - 12.0, 0.0)
         self._message.text = view.message or ""
         self._message.width = max(int(w * 0.8), 100)
@@ -281,9 +301,22 @@ class TaskWindow:
 
     def wait_for_press(self, message: str, *, max_frames: int | None = None) -> None:
         """Show ``message`` until a key, click or the window closes."""
-        view = TaskView(phase="", condition="", label="", status="finished", state=None,
-                        trial=0, n_trials=0, target=None, shown=np.zeros(3), on_target=False,
-                        hold_progress=0.0, message=message, position_tol=0.0, size_tol=0.0)
+        view = TaskView(
+            phase="",
+            condition="",
+            label="",
+            status="finished",
+            state=None,
+            trial=0,
+            n_trials=0,
+            target=None,
+            shown=np.zeros(3),
+            on_target=False,
+            hold_progress=0.0,
+            message=message,
+            position_tol=0.0,
+            size_tol=0.0,
+        )
         self._pressed = False
         frames = 0
         while not self._pressed and not self.window.has_exit:
