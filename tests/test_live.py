@@ -296,7 +296,7 @@ def test_add_command_adds_live_with_its_options():
         True,
         5,
     )
-    assert args.run is live._run
+    assert args.run is live.cli._run
     args = live_parser().parse_args(["live"])
     assert args.map is None and args.source is None and not args.smoothing and args.frames is None
 
@@ -389,12 +389,12 @@ def test_live_command_opens_draws_and_closes(x_display, tmp_path):
     assert img.shape[0] <= live.DEFAULT_SIZE[1] and img.shape[1] <= live.DEFAULT_SIZE[0]
     assert img.shape[0] >= 300 and img.shape[1] >= 400
     colours = {tuple(int(v) for v in c) for c in np.unique(img.reshape(-1, 3), axis=0)}
-    assert {live.BACKGROUND, live.HULL_LINE, live.MAPPED} <= colours
+    assert {live.view.BACKGROUND, live.view.HULL_LINE, live.view.MAPPED} <= colours
     # The square's border where the layout puts it; its colour says ok, interlock or fault
     # (a stalled machine can legitimately interlock the replay).
     lay = Layout.fit(img.shape[1], img.shape[0])
     left = pixel(img, (lay.square_x + 0.5, lay.centre[1] + 20))
-    assert left in {live.SQUARE, live.WARN, live.FAULT}, left
+    assert left in {live.view.SQUARE, live.view.WARN, live.view.FAULT}, left
 
 
 def test_screenshot_shows_the_mapped_dot_where_the_map_puts_it(x_display, tmp_path, remap, layout):
@@ -410,7 +410,7 @@ def test_screenshot_shows_the_mapped_dot_where_the_map_puts_it(x_display, tmp_pa
         import adr
         from adr import live
         from adr.input import ReplaySource
-        remap = live._example_map()
+        remap = live.cli._example_map()
         src = ReplaySource((np.load("xyz.npy"), np.load("t.npy")), realtime=False)
         n = live.run_live(remap, src, frames={len(t)}, screenshot={str(shot)!r},
                           width={WIDTH}, height={HEIGHT})
@@ -424,23 +424,23 @@ def test_screenshot_shows_the_mapped_dot_where_the_map_puts_it(x_display, tmp_pa
 
     mapped = layout.to_pixel(remap(U)[:2])
     raw = layout.to_pixel(U[:2])
-    assert near(pixel(img, mapped), live.MAPPED), pixel(img, mapped)
-    assert near(pixel(img, raw), live.RAW), pixel(img, raw)
+    assert near(pixel(img, mapped), live.view.MAPPED), pixel(img, mapped)
+    assert near(pixel(img, raw), live.view.RAW), pixel(img, raw)
     # Nothing of the output's colour where the stick itself is: the map moved it.
-    assert not near(pixel(img, raw), live.MAPPED)
+    assert not near(pixel(img, raw), live.view.MAPPED)
     # The mapped twist bar is filled up to the mapped twist.
     z = remap(U)[2]
     bar_mid = (layout.mapped_bar_x + layout.bar_width / 2, layout.twist_y(z / 2))
-    assert near(pixel(img, bar_mid), live.MAPPED)
+    assert near(pixel(img, bar_mid), live.view.MAPPED)
     above = (bar_mid[0], layout.twist_y(z) + 4)
-    assert not near(pixel(img, above), live.MAPPED)
+    assert not near(pixel(img, above), live.view.MAPPED)
     # The reach outline drawn is that of the raw twist's bin: its longest edge is on screen.
     hull = remap.profile.bin_hulls[bin_of(U[2], remap.bin_edges)]
     edges = np.roll(hull, -1, axis=0) - hull
     i = int(np.argmax(np.hypot(*edges.T)))
     mid = layout.to_pixel(hull[i] + 0.5 * edges[i])
     around = [pixel(img, mid + (dx, dy)) for dx in range(-2, 3) for dy in range(-2, 3)]
-    assert any(near(c, live.HULL_LINE) for c in around), around
+    assert any(near(c, live.view.HULL_LINE) for c in around), around
 
 
 def test_escape_closes_the_window_and_saves_the_last_frame(x_display, tmp_path):
@@ -452,7 +452,7 @@ def test_escape_closes_the_window_and_saves_the_last_frame(x_display, tmp_path):
         import adr
         from adr import live
         from adr.input import MouseKeyboardSource
-        remap = live._example_map()
+        remap = live.cli._example_map()
         lay = live.Layout.fit({WIDTH}, {HEIGHT})
         mouse = MouseKeyboardSource(size=(lay.side, lay.side))
         session = live.LiveSession(adr.Remapper(remap), mouse, lay)
@@ -483,7 +483,7 @@ def test_mouse_over_the_square_is_the_raw_stick(x_display, tmp_path, layout):
         from adr.input import MouseKeyboardSource
         lay = live.Layout.fit({WIDTH}, {HEIGHT})
         mouse = MouseKeyboardSource(size=(lay.side, lay.side))
-        session = live.LiveSession(adr.Remapper(live._example_map(), guard=False), mouse, lay)
+        session = live.LiveSession(adr.Remapper(live.cli._example_map(), guard=False), mouse, lay)
         win = live.LiveWindow(session, mouse=mouse, width={WIDTH}, height={HEIGHT})
         win.window.dispatch_event("on_mouse_motion", {px}, {py}, 0, 0)
         win.run(frames=3)
