@@ -3,6 +3,7 @@
 import collections
 import json
 import time
+import types
 
 import numpy as np
 import pytest
@@ -14,7 +15,6 @@ from adr.task import (
     PHASES,
     TICK_COLUMNS,
     TRIAL_COLUMNS,
-    Passthrough,
     PhaseRunner,
     Session,
     SessionMismatch,
@@ -38,14 +38,14 @@ class StandIn:
 
     def __init__(self, remap):
         self.remap = remap
-        self.state = Passthrough().state
+        self.state = types.SimpleNamespace(fault=False)
 
     def step(self, u, t):
         return np.zeros(3) if u is None else self.remap(np.clip(u, -1, 1))
 
 
 def stand_in(condition, remap):
-    return Passthrough() if condition == "noADR" else StandIn(remap)
+    return StandIn(adr.task.identity_map() if condition == "noADR" else remap)
 
 
 SMALL = dict(training_targets=3, targets=6, hold=0.5, timeout=4.0, break_every=4)

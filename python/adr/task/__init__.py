@@ -4,7 +4,7 @@ Headless use needs no display: ``adr.task.window`` (the only pyglet module) is i
 when a window is opened.
 """
 
-from .conditions import CONDITIONS, Passthrough, make_controller
+from .conditions import CONDITIONS, identity_map, make_controller
 from .logs import CONDITION_OF_PHASE, PHASES, TICK_COLUMNS, TRIAL_COLUMNS, read_ticks, read_trials
 from .protocol import (
     TICK_RATE,
@@ -39,7 +39,6 @@ __all__ = [
     "TICK_COLUMNS",
     "TICK_RATE",
     "TRIAL_COLUMNS",
-    "Passthrough",
     "PhaseRunner",
     "Session",
     "SessionMismatch",
@@ -50,6 +49,7 @@ __all__ = [
     "baseline_samples",
     "condition_order",
     "grid",
+    "identity_map",
     "make_controller",
     "presentation_order",
     "read_ticks",

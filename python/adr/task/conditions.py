@@ -1,26 +1,30 @@
 """The study's conditions: what turns the raw stick sample into the delivered command.
 
-- ``"noADR"``: the raw stick, clipped to [-1, 1]^3; a missing or non-finite sample gives
-  neutral. There is no guard: before the baseline there is no profile to guard with.
-- ``"ADR"``: the person's map, ``adr.Remapper(remap, smoothing=False)``.
-- ``"ADR_s"``: the map with tremor smoothing, ``adr.Remapper(remap, smoothing=True)``.
+Every condition runs through the same runtime, :class:`adr.Remapper` (guard, start-up
+interlock, resets); they differ only in the map:
+
+- ``"noADR"``: the identity map (:func:`identity_map`), so the command is the stick itself.
+- ``"ADR"``: the person's map, ``smoothing=False``.
+- ``"ADR_s"``: the person's map with tremor smoothing, ``smoothing=True``.
+
+The guard's speed check needs the person's speed bound, which comes from the baseline's
+profile. The ¬ADR phases run before there is one, so the identity map carries a bound only
+when it is given one (``make_controller("noADR", remap)`` takes ``remap``'s).
 
 A controller is any object with ``step(u, t) -> (3,) array`` and ``state.fault``; ``reset()`` is
-called before each trial when it exists, so that a trial does not depend on the one before
-(and a resumed session replays exactly like an uninterrupted one).
+called when a trial's clock starts, when it exists (see ``docs/definitions.md``, "Trial start").
 """
 
 from __future__ import annotations
 
-from types import SimpleNamespace
+import dataclasses
+import functools
 from typing import Any, Protocol
 from collections.abc import Callable
 
 import numpy as np
 
-from .trial import finite_sample
-
-__all__ = ["CONDITIONS", "Controller", "ControllerFactory", "Passthrough", "make_controller"]
+__all__ = ["CONDITIONS", "Controller", "ControllerFactory", "identity_map", "make_controller"]
 
 #: Condition names, as they appear in the logs.
 CONDITIONS: tuple[str, ...] = ("noADR", "ADR", "ADR_s")
@@ -36,37 +40,60 @@ class Controller(Protocol):
         ...
 
 
-#: Makes the controller of a condition from the map (None for noADR).
+#: Makes the controller of a condition from the map (None before there is one).
 ControllerFactory = Callable[[str, Any | None], Controller]
 
 
-class Passthrough:
-    """The ¬ADR condition: the raw stick clipped to U; no sample or a bad one gives neutral."""
+@functools.cache
+def _identity_engine() -> Any:
+    import adr
 
-    def __init__(self) -> None:
-        self.state = SimpleNamespace(fault=False)
+    # With max_gain = 1, R_eff = max(R_H, R_U) = R_U for any hull inside U, so φ(u) = u; twist
+    # is kept and the lookup is exact, so no table step either. The samples only have to give
+    # a valid build.
+    g = np.linspace(-1.0, 1.0, 5)
+    xyz = np.array([(x, y, z) for x in g for y in g for z in (-1.0, 0.0, 1.0)])
+    return adr.build_map(
+        xyz,
+        max_gain=1.0,
+        lookup="exact",
+        twist="keep",
+        z_bins=1,
+        resolution=2,
+        omit_unstable=False,
+    )
 
-    def step(self, u: np.ndarray | None, t: float) -> np.ndarray:
-        """Clip ``u`` to [-1, 1]^3; None, a wrong shape or a non-finite value gives (0, 0, 0)."""
-        a = finite_sample(u)
-        return np.zeros(3) if a is None else np.clip(a, -1.0, 1.0)
 
-    def reset(self) -> None:
-        """Nothing to forget."""
+def identity_map(speed_bound: float = 0.0) -> Any:
+    """The ¬ADR map: φ(u) = u on U (to rounding), as an :class:`adr.RemapSet`.
+
+    Args:
+        speed_bound: the guard's speed bound (units/s) it carries; 0 gives no speed check.
+    """
+    base = _identity_engine()
+    import adr
+
+    return adr.RemapSet(base.engine, dataclasses.replace(base.profile, speed_bound=speed_bound))
 
 
 def make_controller(condition: str, remap: Any = None) -> Controller:
     """The controller of a condition (the default :data:`ControllerFactory`).
 
+    Args:
+        condition: one of :data:`CONDITIONS`.
+        remap: the person's map; needed by ADR and ADR_s. Given to ¬ADR, its speed bound is
+            used for the guard, so ¬ADR and a remapped condition differ in the map only.
+
     Raises:
         ValueError: unknown condition, or a remapped condition without a map.
     """
-    if condition == "noADR":
-        return Passthrough()
     if condition not in CONDITIONS:
         raise ValueError(f"unknown condition {condition!r}; expected one of {CONDITIONS}")
-    if remap is None:
-        raise ValueError(f"condition {condition} needs a map")
     from adr.runtime import Remapper
 
+    if condition == "noADR":
+        bound = 0.0 if remap is None else float(remap.profile.speed_bound)
+        return Remapper(identity_map(bound), smoothing=False)
+    if remap is None:
+        raise ValueError(f"condition {condition} needs a map")
     return Remapper(remap, smoothing=condition == "ADR_s")

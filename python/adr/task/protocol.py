@@ -611,7 +611,11 @@ class PhaseRunner:
             )
         self.source = source
         self._observe = getattr(source, "observe", None)
-        self.controller = controller_factory(self.condition, session.remap)
+        # ¬ADR always gets no map: its phases run before the map, and a ¬ADR phase run again
+        # later must run as it did the first time.
+        self.controller = controller_factory(
+            self.condition, None if self.condition == "noADR" else session.remap
+        )
         self.targets = session.targets(phase)
         self.index = session.done(phase)
         part = session.phases.index(phase) + 1
@@ -673,9 +677,6 @@ class PhaseRunner:
             (float(tgt[0]), float(tgt[1]), float(tgt[2])),
         )
         self._ticks = []
-        reset = getattr(self.controller, "reset", None)
-        if callable(reset):
-            reset()
 
     def tick(self, t: float) -> None:
         """Run one tick at clock time ``t`` (seconds, not going back); nothing during a break."""
@@ -693,6 +694,12 @@ class PhaseRunner:
             self.stop("the input source has no more samples")
             return
         raw = finite_sample(u)
+        if trial.state == "waiting_neutral" and trial.is_neutral(raw):
+            # The trial's clock starts on this tick: forget the trial before, with the stick
+            # at neutral, so the interlock releases at once (no snap; see docs/definitions.md).
+            reset = getattr(self.controller, "reset", None)
+            if callable(reset):
+                reset()
         cmd = np.asarray(self.controller.step(raw, t), dtype=np.float64)
         state = trial.update(t, raw, cmd)
         fault = bool(getattr(self.controller.state, "fault", False))
