@@ -14,10 +14,10 @@ from adr.atomic import atomic_open
 def _build(args: argparse.Namespace) -> int:
     import adr
     from adr.example import example_path
-    from adr.recording import read_recording
+    from adr.recorded import read_samples
 
-    source = Path(args.log) if args.log else example_path()
-    xyz, t = read_recording(source)
+    recorded = read_samples(args.log if args.log else example_path())
+    xyz, t = recorded.xyz, recorded.t
     options = {
         "resolution": args.resolution,
         "z_bins": args.z_bins,
@@ -36,7 +36,10 @@ def _build(args: argparse.Namespace) -> int:
     with atomic_open(out / "profile.json", "w", encoding="utf-8") as f:
         json.dump(remap.profile.to_dict(), f, indent=1)
         f.write("\n")
-    print(f"recording       {source}{'' if args.log else ' (the example shipped with adr)'}")
+    if args.log:
+        print(f"read            {recorded.describe()}")
+    else:
+        print(f"read            {recorded.source} (the example recording shipped with adr)")
     print(remap.profile.summary())
     print(
         f"map             {remap.table.shape[0]} twist bins x {args.resolution}x{args.resolution} cells, "
@@ -49,11 +52,15 @@ def _build(args: argparse.Namespace) -> int:
 def _add_build(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "build",
-        help="build a personal map from a recording (CSV t,x,y,z)",
-        description="Build a map from a recording; without LOG, from the example recording.",
+        help="build a personal map from a recording, a task's ticks.csv or a study folder",
+        description="Build a map from a recording (CSV t,x,y,z, e.g. from `adr record`), a "
+        "task's ticks.csv or its study folder (the baseline phase, as the task builds its map); "
+        "without LOG, from the example recording.",
     )
     p.add_argument(
-        "log", nargs="?", help="recording CSV with header t,x,y,z (default: the shipped example)"
+        "log",
+        nargs="?",
+        help="recording CSV (t,x,y,z), ticks.csv or study folder (default: the shipped example)",
     )
     p.add_argument("-o", "--out", default="adr-map", help="output folder (default: adr-map)")
     p.add_argument("--resolution", type=int, default=160, help="table cells per axis")

@@ -15,18 +15,33 @@ built, so that every caller gets the same checks with row indices.
 
 Writing goes through a temporary file in the same folder that is then renamed over the
 destination, so a crash while writing leaves either the old file or the whole new one.
+
+What the CSV does not hold (the device, its axes, the sample rate, the calibrated centre, the
+date) goes into a JSON *sidecar* beside it, ``rec.json`` for ``rec.csv`` (:func:`write_sidecar`),
+so the CSV stays exactly the format above.
 """
 
 from __future__ import annotations
 
+import json
 import os
-from typing import Union
+from pathlib import Path
+from typing import Any, Union
 
 import numpy as np
 
 from adr.atomic import atomic_open
 
-__all__ = ["HEADER_2D", "HEADER_3D", "read_recording", "write_recording"]
+__all__ = [
+    "HEADER_2D",
+    "HEADER_3D",
+    "SIDECAR_FORMAT",
+    "read_recording",
+    "read_sidecar",
+    "sidecar_path",
+    "write_recording",
+    "write_sidecar",
+]
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -34,6 +49,8 @@ PathLike = Union[str, "os.PathLike[str]"]
 HEADER_3D = "t,x,y,z"
 #: Header of a recording from a 2-axis interface.
 HEADER_2D = "t,x,y"
+#: The ``format`` tag of a recording's sidecar.
+SIDECAR_FORMAT = "adr-recording"
 
 
 def _parse_field(field: str) -> float | None:
@@ -168,3 +185,41 @@ def write_recording(path: PathLike, xyz: np.ndarray, t: np.ndarray) -> None:
     with atomic_open(path, "w", encoding="utf-8", newline="") as f:
         f.write(header + "\n")
         f.write(body)
+
+
+def sidecar_path(path: PathLike) -> str:
+    """The sidecar of a recording: the same name with ``.json`` for its extension."""
+    return os.fspath(Path(os.fspath(path)).with_suffix(".json"))
+
+
+def write_sidecar(path: PathLike, meta: dict[str, Any]) -> None:
+    """Writes a recording's metadata (plain JSON values) whole or not at all.
+
+    Args:
+        path: the sidecar file (see :func:`sidecar_path`).
+        meta: device, axes, rate, centre, date and whatever else describes the recording;
+            ``format`` is added.
+    """
+    body = {"format": SIDECAR_FORMAT, **meta}
+    text = json.dumps(body, indent=1, allow_nan=False) + "\n"
+    with atomic_open(path, "w", encoding="utf-8") as f:
+        f.write(text)
+
+
+def read_sidecar(path: PathLike) -> dict[str, Any]:
+    """Reads a sidecar written by :func:`write_sidecar`.
+
+    Raises:
+        ValueError: not JSON (with the line), or not a recording's sidecar.
+        OSError: the file cannot be read.
+    """
+    name = os.fspath(path)
+    with open(name, encoding="utf-8") as f:
+        text = f.read()
+    try:
+        meta = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{name}: line {e.lineno}: not valid JSON ({e.msg})") from None
+    if not isinstance(meta, dict) or meta.get("format") != SIDECAR_FORMAT:
+        raise ValueError(f"{name}: not a recording's sidecar (no format {SIDECAR_FORMAT!r})")
+    return meta
