@@ -4,11 +4,12 @@
 //! GIL released. Every error reaching Python is a `ValueError` (bad data or options) or a
 //! `TypeError` (not an array of floats); nothing panics across the boundary.
 
+use std::borrow::Cow;
 use std::sync::Arc;
 
-use numpy::ndarray::{Array1, Array2, Array4};
+use numpy::ndarray::{Array1, Array2, Array4, Dimension};
 use numpy::{
-    IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
+    IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArray, PyReadonlyArray1, PyReadonlyArray2,
     PyReadonlyArrayDyn, PyUntypedArrayMethods,
 };
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -211,6 +212,15 @@ fn profile_to_dict<'py>(py: Python<'py>, p: &Profile) -> PyResult<Bound<'py, PyD
     d.set_item("speed_bound", p.speed_bound)?;
     d.set_item("gate", p.gate.name())?;
     Ok(d)
+}
+
+/// The array's values in row-major (C) order: borrowed when the memory already is, copied
+/// otherwise. `as_slice` alone would also hand out a Fortran-ordered buffer, in column order.
+fn c_order<'a, D: Dimension>(a: &'a PyReadonlyArray<'_, f64, D>) -> Cow<'a, [f64]> {
+    match a.as_slice() {
+        Ok(s) if a.is_c_contiguous() => Cow::Borrowed(s),
+        _ => Cow::Owned(a.as_array().iter().copied().collect()),
+    }
 }
 
 /// Copies (n, 2|3) samples and optional times out of NumPy and validates them.
@@ -416,14 +426,8 @@ impl MapEngine {
                 .into_pyarray(py)
                 .into_any());
         }
-        let owned;
-        let input: &[f64] = match arr.as_slice() {
-            Ok(s) => s,
-            Err(_) => {
-                owned = arr.as_array().iter().copied().collect::<Vec<f64>>();
-                &owned
-            }
-        };
+        let input = c_order(&arr);
+        let input: &[f64] = &input;
         let mut out = vec![0.0; input.len()];
         if shape[0] >= DETACH_ROWS {
             py.detach(|| model.apply_rows(input, cols, &mut out));

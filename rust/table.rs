@@ -140,11 +140,13 @@ impl Tables {
             self.at(bin, i, j + 1),
             self.at(bin, i + 1, j + 1),
         );
+        // A convex combination of values in [-1, 1], but its rounding can land one ulp past 1.
         let mix = |k: usize| {
-            (1.0 - fx) * (1.0 - fy) * a[k]
+            ((1.0 - fx) * (1.0 - fy) * a[k]
                 + fx * (1.0 - fy) * b[k]
                 + (1.0 - fx) * fy * c[k]
-                + fx * fy * d[k]
+                + fx * fy * d[k])
+                .clamp(-1.0, 1.0)
         };
         [mix(0), mix(1)]
     }
@@ -178,12 +180,45 @@ mod tests {
 
     #[test]
     fn bilinear_reproduces_a_linear_function_between_centres() {
-        let t = linear_table(8);
+        // Values inside [-1, 1], as every map's are.
+        let t = Tables::fill(8, 2, |u, out| {
+            for (b, o) in out.iter_mut().enumerate() {
+                *o = [0.5 * u[0] + 0.25 * b as f64, 0.5 * u[1]];
+            }
+        });
         let v = t.bilinear(1, [0.3, -0.4]);
-        assert!((v[0] - 1.3).abs() < 1e-12 && (v[1] + 0.8).abs() < 1e-12);
+        assert!((v[0] - 0.4).abs() < 1e-12 && (v[1] + 0.2).abs() < 1e-12);
         // Beyond the outer centres it holds the edge value.
         let edge = t.bilinear(0, [1.0, 0.0]);
-        assert!((edge[0] - cell_centre(7, 8)).abs() < 1e-12);
+        assert!((edge[0] - 0.5 * cell_centre(7, 8)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn bilinear_never_rounds_past_the_unit_interval() {
+        // The four cells and fractions of a reported case (a 161-cell map near y = -1): a
+        // convex mix of -1, -1, -0.9999999999999999 and -1 that rounded to -1.0000000000000002.
+        let t = Tables {
+            resolution: 2,
+            bins: 1,
+            values: vec![
+                0.5125,
+                -1.0,
+                0.5189873417721519,
+                -0.9999999999999999,
+                0.525,
+                -1.0,
+                0.5316455696202532,
+                -1.0,
+            ],
+        };
+        let v = t.bilinear(
+            0,
+            [
+                0.984_389_280_214_585_9 - 0.5,
+                0.004_603_769_023_665_882 - 0.5,
+            ],
+        );
+        assert!(v[1] >= -1.0, "{v:?}");
     }
 
     #[test]
