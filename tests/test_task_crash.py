@@ -176,7 +176,7 @@ def test_killed_process_then_resume(tmp_path, reference, reads):
 
 
 def test_crash_before_the_map_is_built_then_resume(tmp_path, reference, monkeypatch):
-    from adr.task.protocol import Session
+    from adr.task.session import Session
 
     def killed(self):
         raise OSError("stopped during the map build")
