@@ -1,7 +1,8 @@
 //! adr: bias-aware joystick remapping.
 //!
-//! The pipeline, one module a stage: `inflection` (unstable-sample omission), `build` (validation,
-//! bias profile, reach model per twist bin), `hull` and `radial` (the reach geometry), `mapping`
+//! The pipeline, one module a stage: `inflection` (unstable-sample omission), `build` (which runs
+//! validation, omission, the bias profile, the reach model per twist bin and assembly, one
+//! submodule each), `hull` and `radial` (the reach geometry), `mapping`
 //! and `table` (the map φ and its lookups); at run time `runtime` chains `guard`, the map and
 //! `smoothing` (ADR_s) each tick. Only `bindings` knows about Python.
 

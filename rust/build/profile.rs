@@ -1,0 +1,181 @@
+//! The bias profile ξ: moments, coverage, polar reach, twist reach, per-bin reach polygons with
+//! their vertex support, and the guard's speed bound.
+
+use super::omission::Omission;
+use super::options::Options;
+use super::reach::{bin_reach, split_by_bin, BinReach, MIN_HULL_AREA};
+use super::samples::Samples;
+use crate::hull::{polygon_area, polygon_centroid, P2};
+use crate::mapping::Bins;
+use crate::radial::{Gate, Reach};
+use crate::stats::{mean_std, quantile, VertexGrid};
+
+/// Kept samples within this distance of a hull vertex count as its support.
+pub const VERTEX_SUPPORT_RADIUS: f64 = 0.05;
+/// Quantile of the kept speed that bounds plausible motion for the guard.
+pub const SPEED_QUANTILE: f64 = 0.999;
+/// Number of angles in the polar reach profile.
+pub const REACH_ANGLES: usize = 360;
+
+/// The bias profile ξ: the person's reach and how the data supports it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Profile {
+    pub n_samples: usize,
+    pub n_kept: usize,
+    pub n_omitted_unstable: usize,
+    pub n_omitted_deadzone: usize,
+    pub mean: [f64; 3],
+    pub std: [f64; 3],
+    pub centroid: P2,
+    pub coverage: f64,
+    /// R_H / R_U at REACH_ANGLES evenly spaced angles on the pooled hull.
+    pub reach: Vec<f64>,
+    /// (Z-, Z+) as measured, before any floor.
+    pub z_reach: (f64, f64),
+    pub hull: Vec<P2>,
+    pub hull_weights: Vec<usize>,
+    pub bin_edges: Vec<f64>,
+    pub bin_hulls: Vec<Vec<P2>>,
+    pub bin_weights: Vec<Vec<usize>>,
+    pub fallback_bins: Vec<usize>,
+    pub speed_bound: f64,
+    pub gate: Gate,
+}
+
+/// Support of each vertex: how many kept samples lie within VERTEX_SUPPORT_RADIUS of it, for the
+/// pooled hull (all kept samples) and for each bin's hull (that bin's samples). One pass over
+/// the samples against a grid of the few vertices.
+pub fn vertex_support(
+    s: &Samples,
+    kept: &[usize],
+    bins: &Bins,
+    pooled: &[P2],
+    bin_hulls: &[Vec<P2>],
+) -> (Vec<usize>, Vec<Vec<usize>>) {
+    let mut hulls: Vec<&[P2]> = vec![pooled];
+    hulls.extend(bin_hulls.iter().map(|h| h.as_slice()));
+    let grid = VertexGrid::new(&hulls, VERTEX_SUPPORT_RADIUS);
+    let mut support: Vec<Vec<usize>> = hulls.iter().map(|h| vec![0; h.len()]).collect();
+    for &i in kept {
+        let mut own = None;
+        grid.near(s.xy[i], VERTEX_SUPPORT_RADIUS, |h, v| {
+            let own = *own.get_or_insert_with(|| 1 + bins.index(s.z[i]));
+            if h == 0 || h == own {
+                support[h][v] += 1;
+            }
+        });
+    }
+    let pooled_support = support.remove(0);
+    (pooled_support, support)
+}
+
+/// The guard's speed bound: SPEED_QUANTILE of |Δu|/Δt between consecutive kept samples.
+pub fn speed_bound(s: &Samples, kept: &[usize]) -> f64 {
+    let mut speeds: Vec<f64> = kept
+        .windows(2)
+        .map(|w| {
+            let (i, j) = (w[0], w[1]);
+            let d = [
+                s.xy[j][0] - s.xy[i][0],
+                s.xy[j][1] - s.xy[i][1],
+                s.z[j] - s.z[i],
+            ];
+            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() / (s.t[j] - s.t[i])
+        })
+        .collect();
+    quantile(&mut speeds, SPEED_QUANTILE)
+}
+
+impl Profile {
+    pub fn new(s: &Samples, om: &Omission, o: &Options) -> Result<Self, String> {
+        let n = s.len();
+        let kept: Vec<usize> = (0..n).filter(|&i| om.kept(i)).collect();
+        let n_unstable = om.unstable.iter().filter(|&&u| u).count();
+        let n_deadzone = om.in_deadzone.iter().filter(|&&d| d).count();
+        let too_few = |why: String| {
+            format!(
+                "too few usable samples to build a map: {why}; {} of {n} samples kept, \
+                 {n_unstable} omitted as unstable (inflection frequency above f_omit = {} Hz), \
+                 {n_deadzone} omitted inside the deadzone ({})",
+                kept.len(),
+                o.f_omit,
+                o.deadzone
+            )
+        };
+        if kept.len() < 3 {
+            return Err(too_few("at least 3 are needed".to_string()));
+        }
+
+        // Twist reach and bins come from every stable sample, deadzone or not: twisting with
+        // the stick centred is real twist reach.
+        let stable_z = (0..n).filter(|&i| om.stable(i)).map(|i| s.z[i]);
+        let z_lo = stable_z.clone().fold(f64::INFINITY, f64::min);
+        let z_hi = stable_z.fold(f64::NEG_INFINITY, f64::max);
+        let z_bins = if s.two_axis { 1 } else { o.z_bins };
+        let bins = Bins {
+            count: z_bins,
+            z_lo,
+            z_hi,
+            blend: o.blend,
+        };
+
+        let per_bin = split_by_bin(s, &kept, &bins);
+        let BinReach {
+            pooled: hull,
+            bins: bin_hulls,
+            fallback_bins,
+        } = bin_reach(&per_bin, o.min_bin_samples);
+        let area = polygon_area(&hull);
+        if area < MIN_HULL_AREA {
+            return Err(too_few(format!(
+                "the kept samples span an area of {area:.3e}, under {MIN_HULL_AREA:.0e}"
+            )));
+        }
+
+        let (pooled_weights, mut bin_weights) = vertex_support(s, &kept, &bins, &hull, &bin_hulls);
+        for &b in &fallback_bins {
+            // A fallback bin's hull is the pooled one, with the pooled support.
+            bin_weights[b] = pooled_weights.clone();
+        }
+
+        let stat = |axis: usize| {
+            mean_std(
+                kept.iter()
+                    .map(move |&i| if axis < 2 { s.xy[i][axis] } else { s.z[i] }),
+            )
+        };
+        let (mx, sx) = stat(0);
+        let (my, sy) = stat(1);
+        let (mz, sz) = stat(2);
+
+        let pooled_reach = Reach::from_hull(&hull);
+        let reach = (0..REACH_ANGLES)
+            .map(|k| {
+                let a = 2.0 * std::f64::consts::PI * k as f64 / REACH_ANGLES as f64;
+                let d = [a.cos(), a.sin()];
+                pooled_reach.distance(d) / o.gate.radius(d)
+            })
+            .collect();
+
+        Ok(Profile {
+            n_samples: n,
+            n_kept: kept.len(),
+            n_omitted_unstable: n_unstable,
+            n_omitted_deadzone: n_deadzone,
+            mean: [mx, my, mz],
+            std: [sx, sy, sz],
+            centroid: polygon_centroid(&hull),
+            coverage: area / o.gate.area(),
+            reach,
+            z_reach: (-z_lo, z_hi),
+            hull,
+            hull_weights: pooled_weights,
+            bin_edges: bins.edges(),
+            bin_hulls,
+            bin_weights,
+            fallback_bins,
+            speed_bound: speed_bound(s, &kept),
+            gate: o.gate,
+        })
+    }
+}
