@@ -4,6 +4,11 @@
 //! the person can move) holds the last good output and lets it decay to neutral; once the fault
 //! has lasted `max_hold` the output is exactly neutral and stays so until the stick has been
 //! seen back at neutral (the start-up interlock that power-wheelchair controllers use too).
+//!
+//! The one move faster than the person's speed bound that is trusted is a return toward
+//! neutral: a released stick springing back, overshooting by at most the neutral radius. A jump
+//! across neutral or to the side is a fault however much |u| shrinks, and once a jump has been
+//! refused the stick is not followed to where it jumped.
 
 /// Why a sample was not trusted.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -51,6 +56,8 @@ pub struct Guard {
     last_time: Option<f64>,
     /// Last trusted sample (time, clipped raw) and the output given for it.
     last_good: Option<(f64, [f64; 3])>,
+    /// The latest sample refused as too fast since then (time, clipped raw).
+    refused: Option<(f64, [f64; 3])>,
     last_output: [f64; 3],
     /// Typical tick period, to keep the fault clock going when time itself is broken.
     period: f64,
@@ -64,6 +71,9 @@ pub struct Guard {
 pub enum Verdict {
     /// Trust the sample (clipped to [-1, 1]).
     Good([f64; 3]),
+    /// Trust the sample: a return toward neutral faster than the speed bound (a released
+    /// stick). Whatever smooths the output should let go of the old deflection as fast.
+    Released([f64; 3]),
     /// Trusted, but the interlock holds the output at neutral until the stick is centred.
     Interlocked([f64; 3]),
     /// Not trusted: output this instead. `neutral` is true once the hold has run out.
@@ -80,6 +90,7 @@ impl Guard {
             p,
             last_time: None,
             last_good: None,
+            refused: None,
             last_output: [0.0; 3],
             period: DEFAULT_PERIOD,
             fault_elapsed: None,
@@ -104,7 +115,8 @@ impl Guard {
         self.p
     }
 
-    fn classify(&self, u: Option<[f64; 3]>, t: f64) -> Result<[f64; 3], Fault> {
+    /// The clipped sample and whether it is a fast return toward neutral, or the fault.
+    fn classify(&self, u: Option<[f64; 3]>, t: f64) -> Result<([f64; 3], bool), Fault> {
         if !t.is_finite() {
             return Err(Fault::TimeNotFinite);
         }
@@ -117,21 +129,30 @@ impl Guard {
         if !u.iter().all(|v| v.is_finite()) {
             return Err(Fault::NotFinite);
         }
-        let c = [
-            u[0].clamp(-1.0, 1.0),
-            u[1].clamp(-1.0, 1.0),
-            u[2].clamp(-1.0, 1.0),
-        ];
+        let c = u.map(|v| v.clamp(-1.0, 1.0));
+        let mut released = false;
         if let Some((t0, g)) = self.last_good {
-            let norm = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-            let jump = norm([c[0] - g[0], c[1] - g[1], c[2] - g[2]]);
-            // Only a jump away from neutral is suspect: a released stick springs back faster
-            // than the person moves, and less deflection is never the dangerous direction.
-            if jump > self.p.speed_limit * (t - t0) && norm(c) > norm(g) {
+            // What the person can move voluntarily since the last trusted sample.
+            let reach = self.p.speed_limit * (t - t0);
+            let jump = distance(&c, &g);
+            let r = self.p.neutral_radius;
+            if jump > reach
+                && !(heads_to_neutral(&g[..2], &c[..2], r, reach)
+                    && heads_to_neutral(&g[2..], &c[2..], r, reach))
+            {
                 return Err(Fault::TooFast);
             }
+            released = jump > reach;
+            // After a refused jump, a sample that the refused one explains better (the stick
+            // stayed where it jumped) is not trusted either: following it would be following
+            // the jump, only later.
+            if let Some((tj, j)) = self.refused {
+                if distance(&c, &j) / (t - tj) < jump / (t - t0) {
+                    return Err(Fault::TooFast);
+                }
+            }
         }
-        Ok(c)
+        Ok((c, released))
     }
 
     fn at_neutral(&self, c: [f64; 3]) -> bool {
@@ -139,20 +160,21 @@ impl Guard {
             && c[2].abs() <= self.p.neutral_radius
     }
 
-    /// Judges one tick. A Good verdict must be followed by `accept` with the output given.
+    /// Judges one tick. A Good or Released verdict must be followed by `accept` with the output
+    /// given.
     pub fn check(&mut self, u: Option<[f64; 3]>, t: f64) -> Verdict {
         if !self.p.enabled {
-            // Trust everything; the map itself sends non-finite input to neutral.
-            let c = u.unwrap_or([f64::NAN; 3]);
-            return Verdict::Good([
-                c[0].clamp(-1.0, 1.0),
-                c[1].clamp(-1.0, 1.0),
-                c[2].clamp(-1.0, 1.0),
-            ]);
+            // Trust everything finite. A missing or non-finite sample comes out as NaN (not
+            // clipped: clipping would turn an infinity into full deflection) and the runtime
+            // gives exact neutral for it.
+            return Verdict::Good(match u {
+                Some(c) if c.iter().all(|v| v.is_finite()) => c.map(|v| v.clamp(-1.0, 1.0)),
+                _ => [f64::NAN; 3],
+            });
         }
         let time_ok = t.is_finite() && self.last_time.is_none_or(|last| t > last);
         match self.classify(u, t) {
-            Ok(c) => {
+            Ok((c, released)) => {
                 // A silence as long as max_hold is a dropout nobody reported: treat it like one
                 // that reached neutral, so a stalled loop cannot resume into a deflected stick.
                 if self
@@ -164,6 +186,7 @@ impl Guard {
                 self.note_period(t);
                 self.last_time = Some(t);
                 self.fault_elapsed = None;
+                self.refused = None;
                 if self.interlocked && self.at_neutral(c) {
                     self.interlocked = false;
                 }
@@ -172,6 +195,8 @@ impl Guard {
                     self.last_good = Some((t, c));
                     self.last_output = [0.0; 3];
                     Verdict::Interlocked(c)
+                } else if released {
+                    Verdict::Released(c)
                 } else {
                     Verdict::Good(c)
                 }
@@ -191,6 +216,9 @@ impl Guard {
                 };
                 if time_ok {
                     self.last_time = Some(t);
+                }
+                if let (Fault::TooFast, Some(c)) = (fault, u) {
+                    self.refused = Some((t, c.map(|v| v.clamp(-1.0, 1.0))));
                 }
                 self.fault_elapsed = Some(elapsed);
                 // The slack lets a tick exactly at max_hold count despite rounding in t.
@@ -231,6 +259,29 @@ impl Guard {
             }
         }
     }
+}
+
+fn distance(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+}
+
+/// Whether one part of the stick (x–y, or the twist) moving from `g` to `c` heads back to
+/// neutral: no farther from neutral than it was, along its old direction at most `r` past
+/// neutral, and at most `r` to the side of that direction; each with `slack`, what the person
+/// can move voluntarily in the time.
+fn heads_to_neutral(g: &[f64], c: &[f64], r: f64, slack: f64) -> bool {
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let (gn, cn) = (dot(g, g).sqrt(), dot(c, c).sqrt());
+    if cn > gn + slack {
+        return false;
+    }
+    if gn == 0.0 {
+        return true; // then |c| <= slack: within voluntary reach anyway
+    }
+    let along = dot(c, g) / gn;
+    let side = (cn * cn - along * along).max(0.0).sqrt();
+    along >= -(r + slack) && side <= r + slack
 }
 
 #[cfg(test)]
@@ -339,7 +390,14 @@ mod tests {
             ),
             "{v:?}"
         );
-        // The same displacement over 0.2 s (4.5 units/s) is fine.
+        // The stick staying where it jumped is not followed later either.
+        assert!(matches!(
+            g.check(Some([0.9, 0.0, 0.0]), 0.2),
+            Verdict::Fault { .. }
+        ));
+        // The same displacement over 0.2 s (4.5 units/s) with no jump before it is fine.
+        let mut g = Guard::new(params());
+        centred(&mut g);
         assert!(matches!(
             g.check(Some([0.9, 0.0, 0.0]), 0.2),
             Verdict::Good(_)
@@ -348,7 +406,7 @@ mod tests {
         // Springing back to neutral at once is not a fault either.
         assert!(matches!(
             g.check(Some([0.0, 0.0, 0.0]), 0.2 + 1.0 / 60.0),
-            Verdict::Good(_)
+            Verdict::Released(_)
         ));
     }
 
@@ -405,7 +463,7 @@ mod tests {
             t += 1.0 / 60.0;
             match g.check(Some([0.0; 3]), t) {
                 Verdict::Fault { .. } => faults += 1,
-                Verdict::Good(c) => g.accept(t, c, [0.0; 3]),
+                Verdict::Good(c) | Verdict::Released(c) => g.accept(t, c, [0.0; 3]),
                 Verdict::Interlocked(_) => {}
             }
         }
@@ -428,10 +486,49 @@ mod tests {
             g.check(Some([0.4, 0.0, 0.0]), 2.0),
             Verdict::Interlocked(_)
         ));
+        // Let go: it springs back faster than the bound, which is trusted.
         assert!(matches!(
             g.check(Some([0.0, 0.0, 0.0]), 2.02),
-            Verdict::Good(_)
+            Verdict::Released(_)
         ));
+        assert!(!g.interlocked());
+    }
+
+    #[test]
+    fn only_a_return_toward_neutral_may_be_faster_than_the_bound() {
+        let start = [0.3, 0.0, 0.1];
+        let judge = |to: [f64; 3]| {
+            let mut g = Guard::new(params());
+            centred(&mut g);
+            for i in 1..=10 {
+                let (t, u) = (0.02 * i as f64, start.map(|v| v * i as f64 / 10.0));
+                g.check(Some(u), t);
+                g.accept(t, u, u);
+            }
+            g.check(Some(to), 0.21)
+        };
+        let released = |v: Verdict| matches!(v, Verdict::Released(_));
+        let too_fast = |v: Verdict| {
+            matches!(
+                v,
+                Verdict::Fault {
+                    fault: Fault::TooFast,
+                    ..
+                }
+            )
+        };
+        // Back to neutral, part way, past it by less than the radius (0.05), the twist held.
+        assert!(released(judge([0.0, 0.0, 0.0])), "{:?}", judge([0.0; 3]));
+        assert!(released(judge([0.12, 0.0, 0.05])));
+        assert!(released(judge([-0.04, 0.0, 0.1])));
+        assert!(released(judge([0.0, 0.0, 0.1])));
+        // Across neutral, to the side, out beyond the reach of 0.1 in 10 ms.
+        assert!(too_fast(judge([-0.3, 0.0, 0.1])));
+        assert!(too_fast(judge([-0.2, 0.0, 0.0])));
+        assert!(too_fast(judge([0.0, 0.3, 0.1])));
+        assert!(too_fast(judge([0.1, 0.2, 0.0])));
+        assert!(too_fast(judge([0.0, 0.0, -0.3])));
+        assert!(too_fast(judge([0.45, 0.0, 0.1])));
     }
 
     #[test]

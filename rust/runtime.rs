@@ -258,7 +258,8 @@ impl Runtime {
             fade: self.fade.progress,
             ..Self::idle_state(self.fade.target)
         };
-        match self.guard.check(u, t) {
+        let verdict = self.guard.check(u, t);
+        match verdict {
             Verdict::Fault {
                 fault,
                 output,
@@ -277,11 +278,22 @@ impl Runtime {
                 st.frequency = self.counter.push(t, [c[0], c[1]]);
                 st.output = [0.0; 3];
             }
-            Verdict::Good(c) => {
-                let mapped = self.mapped(c);
-                if c[0].is_finite() && c[1].is_finite() {
-                    st.frequency = self.counter.push(t, [c[0], c[1]]);
+            Verdict::Good(c) | Verdict::Released(c) => {
+                if !c.iter().all(|v| v.is_finite()) {
+                    // Only with the guard off: a missing or non-finite sample is exact neutral,
+                    // and the histories go on as if the tick had not happened.
+                    st.mapped = [0.0; 3];
+                    st.smoothed = [0.0; 3];
+                    st.frequency = self.counter.frequency();
+                    self.state = st;
+                    return st.output;
                 }
+                if matches!(verdict, Verdict::Released(_)) {
+                    // A released stick: the smoothing lets go of the old deflection at once.
+                    self.average.clear();
+                }
+                let mapped = self.mapped(c);
+                st.frequency = self.counter.push(t, [c[0], c[1]]);
                 st.mapped = mapped;
                 st.smoothed = mapped;
                 st.output = mapped;
@@ -459,7 +471,10 @@ mod tests {
         let mut t = 0.0;
         for i in 1..60 {
             t = i as f64 / 60.0;
-            rt.step(Some([0.4 * (i as f64 / 60.0), 0.0, 0.2]), t);
+            rt.step(
+                Some([0.4 * (i as f64 / 60.0), 0.0, 0.2 * (i as f64 / 60.0)]),
+                t,
+            );
         }
         let held = rt.state().output;
         assert!(held[0] > 0.5);

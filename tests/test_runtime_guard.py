@@ -314,3 +314,171 @@ def test_step_returns_promptly_with_infinite_time_and_guard_off():
         assert np.all(np.abs(out) <= 1.0)
     """
     assert returns_within(10.0, code), "step(u, inf) with guard=False did not return within 10 s"
+
+
+# ---------------------------------------------------- the one fast move allowed: back to neutral
+
+LIMIT = person_map().profile.speed_bound * 1.5  # the default speed_margin
+RADIUS = 0.05  # the neutral radius with no deadzone
+
+
+def test_a_sign_flip_in_one_tick_is_a_fault_and_the_output_does_not_follow():
+    # Measured on the old guard: (+0.3, 0, 0) -> (-0.3, 0, 0) in 10 ms (60 units/s against a
+    # bound of about 8) was accepted because |u| did not grow; the command went from +0.9 to -1.
+    r, t_good, last = holding(pose=(0.3, 0.0, 0.0))
+    assert last[0] > 0.8
+    out = r.step([-0.3, 0.0, 0.0], t_good + 0.01)
+    assert r.state.fault and r.state.fault_reason == "too_fast"
+    np.testing.assert_allclose(out, held(last, 0.01, 0.1), rtol=1e-12, atol=0.0)
+
+
+def test_a_90_degree_jump_in_one_tick_is_a_fault():
+    # Measured on the old guard: a jump of 0.42 to the side in 10 ms was accepted.
+    r, t_good, last = holding(pose=(0.3, 0.0, 0.0))
+    out = r.step([0.0, 0.3, 0.0], t_good + 0.01)
+    assert np.hypot(0.3, 0.3) > 0.42 > 5 * LIMIT * 0.01
+    assert r.state.fault and r.state.fault_reason == "too_fast"
+    np.testing.assert_allclose(out, held(last, 0.01, 0.1), rtol=1e-12, atol=0.0)
+
+
+def test_a_stick_that_stays_flipped_is_never_followed():
+    # The flipped reading persists (an axis inverted when the stick was plugged back in): the
+    # output holds and decays, reaches neutral at max_hold and then waits for the stick to be
+    # centred; it never shows the flipped direction, even once enough time has passed for a
+    # person to have moved there.
+    r, t_good, last = holding(pose=(0.3, 0.0, 0.0))
+    t = t_good
+    for _ in range(60):
+        t += DT
+        out = r.step([-0.3, 0.0, 0.0], t)
+        assert np.all(out >= 0.0) and out[0] <= last[0]
+    assert np.all(out == 0.0) and r.state.interlocked
+
+
+def test_a_single_spike_across_neutral_then_the_old_position_recovers_at_once():
+    m = person_map()
+    r, t_good, _ = holding(pose=(0.3, 0.0, 0.0))
+    r.step([-0.3, 0.0, 0.0], t_good + DT)
+    assert r.state.fault
+    out = r.step([0.301, 0.0, 0.0], t_good + 2 * DT)
+    assert not r.state.fault
+    np.testing.assert_array_equal(out, m([0.301, 0.0, 0.0]))
+
+
+@pytest.mark.parametrize("overshoot", [0.0, 0.02, 0.045])
+def test_a_released_stick_springing_back_with_a_small_overshoot_is_followed(overshoot):
+    # Released from (0.5, 0.2, 0.15): the spring returns it in three ticks, past neutral by
+    # `overshoot` (at most the neutral radius), then it settles.
+    m = person_map()
+    pose = np.array([0.5, 0.2, 0.15])
+    r, t_good, _ = holding(pose=tuple(pose))
+    d = pose / np.linalg.norm(pose)
+    path = [0.6 * pose, 0.15 * pose, -overshoot * d, 0.3 * -overshoot * d, np.zeros(3)]
+    for k, u in enumerate(path, start=1):
+        out = r.step(u, t_good + k * DT)
+        assert not r.state.fault, (k, r.state.fault_reason)
+        np.testing.assert_array_equal(out, m(u))
+    assert np.all(out == 0.0)
+    assert np.linalg.norm(path[0] - pose) > LIMIT * DT  # the return is faster than the bound
+
+
+def test_a_spring_back_that_overshoots_beyond_the_neutral_radius_is_a_fault():
+    r, t_good, last = holding(pose=(0.4, 0.0, 0.0))
+    r.step([0.1, 0.0, 0.0], t_good + DT)
+    assert not r.state.fault
+    r.step([-0.15, 0.0, 0.0], t_good + 2 * DT)
+    assert r.state.fault and r.state.fault_reason == "too_fast"
+
+
+def test_a_fast_return_that_swerves_to_the_side_is_a_fault():
+    r, t_good, _ = holding(pose=(0.4, 0.0, 0.0))
+    r.step([0.1, 0.2, 0.0], t_good + DT)
+    assert r.state.fault and r.state.fault_reason == "too_fast"
+
+
+def test_xy_springs_back_while_the_twist_is_still_held():
+    m = person_map()
+    r, t_good, _ = holding(pose=(0.5, 0.0, 0.2))
+    out = r.step([0.0, 0.0, 0.2], t_good + DT)
+    assert not r.state.fault
+    np.testing.assert_array_equal(out, m([0.0, 0.0, 0.2]))
+
+
+@pytest.mark.parametrize("smoothing", [True, "moving_average", "one_euro", "lowpass"])
+def test_after_a_release_the_output_is_neutral_as_soon_as_the_stick_is(smoothing):
+    # A tremor while deflected turns smoothing fully on; then the stick is let go. A smoother
+    # that still remembered the deflection would keep driving after the person let go.
+    r = adr.Remapper(person_map(), smoothing=smoothing, f_lower=4.0, f_upper=8.0)
+    t = released(r, rate=RATE)
+    _, times, _ = glide(r, (0.0, 0.0, 0.0), POSE, t, rate=RATE)
+    t = times[-1]
+    for k in range(1, 101):
+        wobble = 0.01 * (1 if k % 2 else -1)
+        r.step(np.array(POSE) + [wobble, -wobble, 0.0], t + k * DT)
+        assert not r.state.fault
+    t += 100 * DT
+    assert smoothing != "moving_average" and smoothing is not True or r.state.alpha == 1.0
+    out = r.step([0.0, 0.0, 0.0], t + DT)
+    assert not r.state.fault
+    np.testing.assert_array_equal(out, [0.0, 0.0, 0.0])
+
+
+def toward_neutral(g, c, e):
+    """The rule in the issue's words, for one part (x–y or twist) of a move from g to c that is
+    faster than the bound allows: not farther from neutral than g, not past neutral by more than
+    the neutral radius, not farther to the side than it; each with the e the person can move."""
+    gn, cn = np.linalg.norm(g), np.linalg.norm(c)
+    if cn > gn + e + 1e-12:
+        return False
+    if gn == 0.0:
+        return True
+    along = float(np.dot(c, g)) / gn
+    side = np.sqrt(max(cn**2 - along**2, 0.0))
+    return along >= -(RADIUS + e) - 1e-12 and side <= RADIUS + e + 1e-12
+
+
+walk = st.lists(
+    st.tuples(
+        st.one_of(
+            st.tuples(*[st.floats(-0.02, 0.02)] * 3).map(lambda d: ("step", d)),
+            st.tuples(*[st.floats(-1.0, 1.0)] * 3).map(lambda d: ("jump", d)),
+            st.floats(0.0, 1.2).map(lambda s: ("scale", s)),
+        ),
+        st.sampled_from([0.001, 0.004, 0.01, 1 / 60, 0.05]),
+    ),
+    max_size=150,
+)
+
+
+@settings(max_examples=200, deadline=None)
+@given(walk)
+def test_no_tick_moves_the_command_faster_than_the_bound_except_toward_neutral(moves):
+    m = person_map()
+    r = adr.Remapper(m)
+    u, t = np.zeros(3), 0.0
+    r.step(u, t)
+    good_u, good_t, last_out = u.copy(), t, np.zeros(3)
+    for (kind, v), dt in moves:
+        if kind == "step":
+            u = np.clip(u + v, -1.0, 1.0)
+        elif kind == "jump":
+            u = np.array(v)
+        else:
+            u = u * v  # toward neutral (s < 1), across it never, slightly out (s > 1)
+            u = np.clip(u, -1.0, 1.0)
+        t += dt
+        out = r.step(u, t)
+        s = r.state
+        if s.fault:
+            # Held and decaying: never toward the faulty sample, never growing.
+            assert np.all(np.abs(out) <= np.abs(last_out)) and np.all(out * last_out >= 0.0)
+        else:
+            e = LIMIT * (t - good_t)
+            if np.linalg.norm(u - good_u) > e * (1 + 1e-9):
+                assert toward_neutral(good_u[:2], u[:2], e) and toward_neutral(
+                    good_u[2:], u[2:], e
+                ), (good_u, u, t - good_t)
+            if not s.interlocked:
+                np.testing.assert_array_equal(out, m(u))
+            good_u, good_t = u.copy(), t
+        last_out = out
