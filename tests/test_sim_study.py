@@ -6,7 +6,9 @@ import pytest
 
 from adr.analysis.load import load_study
 from adr.sim.cli import main
+from adr.sim.presets import PRESETS
 from adr.sim.study import DEMO_PRESETS, demo, plan, simulate
+from adr.task.targets import CONDITION_ORDERS
 
 TINY = {"targets": 3, "training_targets": 1, "timeout": 4.0}
 
@@ -16,6 +18,16 @@ def test_plan_names_seeds_and_folders(tmp_path):
     assert [p.participant for p in planned] == ["full", "tremor", "full-2"]
     assert [p.seed for p in planned] == [10, 11, 12]
     assert planned[2].folder == tmp_path / "full-2"
+
+
+@pytest.mark.parametrize("presets", [list(DEMO_PRESETS), list(PRESETS)])
+def test_planned_orders_alternate_so_half_start_with_each(tmp_path, presets):
+    orders = [p.order for p in plan(presets, tmp_path)]
+    assert orders == [CONDITION_ORDERS[i % 2] for i in range(len(presets))]
+    assert (
+        abs(orders.count(CONDITION_ORDERS[0]) - orders.count(CONDITION_ORDERS[1]))
+        == len(presets) % 2
+    )
 
 
 def test_plan_refuses_unknown_presets_naming_the_known_ones(tmp_path):
@@ -41,6 +53,9 @@ def test_parallel_participants_each_run_the_whole_protocol(tmp_path):
         assert r.phases == {"training": "done", "baseline": "done", "ADR": "done", "ADR_s": "done"}
         study = load_study(r.planned.folder)
         assert study.remap is not None and study.n_trials == 9
+        assert study.order == list(r.planned.order)
+        assert study.session["order_rule"].startswith("alternating by position")
+    assert [tuple(load_study(r.planned.folder).order) for r in results] == list(CONDITION_ORDERS)
     assert lines and "100%" in lines[-1] and "2/2 participants" in lines[-1]
 
 

@@ -15,8 +15,16 @@ from adr.task import PHASES, TaskOptions, read_ticks, read_trials, run_protocol
 from adr.task.logs import LogWriter
 from adr.task.scripted import ScriptedSource
 
+# The order is fixed: the crashed folder and its uninterrupted twin are siblings, and a new
+# session's order is otherwise counterbalanced against its sibling folders.
 OPTIONS = dict(
-    participant="P03", training_targets=3, targets=5, hold=0.5, timeout=3.0, break_every=2
+    participant="P03",
+    training_targets=3,
+    targets=5,
+    hold=0.5,
+    timeout=3.0,
+    break_every=2,
+    order=("ADR", "ADR_s"),
 )
 
 pytestmark = pytest.mark.skipif(

@@ -19,7 +19,6 @@ from adr.task import (
     Session,
     SessionMismatch,
     TaskOptions,
-    condition_order,
     read_ticks,
     read_trials,
     run_phase,
@@ -27,6 +26,7 @@ from adr.task import (
     target,
 )
 from adr.task.scripted import ScriptedSource
+from adr.task.targets import CONDITION_ORDERS
 
 needs_remapper = pytest.mark.skipif(
     not hasattr(adr, "Remapper"), reason="adr.Remapper (the runtime) is not in this build"
@@ -90,7 +90,7 @@ def test_full_protocol_headless_writes_every_file(tmp_path):
     assert set(tk["condition"][tk["phase"] == "ADR_s"]) == {"ADR_s"}
 
     session = json.loads((tmp_path / "session.json").read_text())
-    assert session["order"] == list(condition_order("P01")[0])
+    assert tuple(session["order"]) in CONDITION_ORDERS and session["order_rule"]
     assert session["phases"] == {p: "done" for p in PHASES}
     assert session["ended"] is not None and session["software"] == adr.__version__
     remap = adr.RemapSet.load(tmp_path / "map.npz")
@@ -105,9 +105,10 @@ def test_trials_follow_each_phases_seeded_order(tmp_path):
     with Session(tmp_path, opts) as s:
         for p in PHASES:
             assert tr["target_id"][tr["phase"] == p].tolist() == s.targets(p)
-        assert s.phases == ("training", "baseline", *condition_order("P01")[0])
+        order = s.order
+        assert s.phases == ("training", "baseline", *order)
     phases_in_file = list(dict.fromkeys(tr["phase"].tolist()))
-    assert phases_in_file == ["training", "baseline", *condition_order("P01")[0]]
+    assert phases_in_file == ["training", "baseline", *order]
 
 
 def test_other_seed_gives_other_orders(tmp_path):
@@ -192,12 +193,11 @@ def test_observe_gets_virtual_time_and_the_target_only_while_shown(tmp_path):
 
 def test_resume_with_other_options_is_refused(tmp_path):
     run_protocol(tmp_path, small(), ScriptedSource(), phase="training")
+    order = json.loads((tmp_path / "session.json").read_text())["order"]
     with pytest.raises(SessionMismatch, match=r"--hold: started with 0.5, now 1.0"):
         run_protocol(tmp_path, small(hold=1.0), ScriptedSource())
     with pytest.raises(SessionMismatch, match=r"--order"):
-        run_protocol(
-            tmp_path, small(order=tuple(reversed(condition_order("P01")[0]))), ScriptedSource()
-        )
+        run_protocol(tmp_path, small(order=tuple(reversed(order))), ScriptedSource())
     with pytest.raises(SessionMismatch, match=r"holds participant 'P01', not 'P02'"):
         run_protocol(tmp_path, small("P02"), ScriptedSource())
 

@@ -52,24 +52,3 @@ def test_derive_seed_is_stable_across_processes():
     assert tg.derive_seed("seed", "P01") == tg.derive_seed("seed", "P01")
     assert tg.derive_seed("seed", "P01") != tg.derive_seed("seed", "P02")
     assert 0 <= tg.derive_seed("x") < 2**63
-
-
-def test_numbered_participants_alternate_condition_orders():
-    orders = [tg.condition_order(f"P{n:02d}")[0] for n in range(1, 9)]
-    assert orders[0] == ("ADR", "ADR_s")
-    assert orders[1] == ("ADR_s", "ADR")
-    assert orders.count(("ADR", "ADR_s")) == orders.count(("ADR_s", "ADR")) == 4
-    assert all(a != b for a, b in zip(orders, orders[1:]))
-    assert tg.condition_order("P07")[1] == "number"
-
-
-def test_unnumbered_participant_order_comes_from_a_stable_hash():
-    order, source = tg.condition_order("alice")
-    assert source == "hash" and order in tg.CONDITION_ORDERS
-    assert tg.condition_order("alice") == (order, source)
-
-
-def test_explicit_order_wins_and_is_checked():
-    assert tg.condition_order("P01", ["ADR_s", "ADR"]) == (("ADR_s", "ADR"), "option")
-    with pytest.raises(ValueError, match="ADR,ADR_s or ADR_s,ADR"):
-        tg.condition_order("P01", ["ADR", "ADR"])

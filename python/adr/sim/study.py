@@ -21,6 +21,7 @@ from typing import Any
 from collections.abc import Callable, Mapping, Sequence
 
 from adr.sim.presets import PRESETS, make_participant
+from adr.task.targets import CONDITION_ORDERS
 
 __all__ = [
     "DEMO_PRESETS",
@@ -39,12 +40,15 @@ DEMO_PRESETS: tuple[str, ...] = ("full", "limited", "twist_biased", "tremor", "n
 
 @dataclass(frozen=True)
 class Planned:
-    """One simulated participant to run: who, from which preset, with which seed, where."""
+    """One simulated participant to run: who, from which preset, with which seed, where, and
+    the order of the remapped phases (with the rule that chose it)."""
 
     participant: str
     preset: str
     seed: int
     folder: Path
+    order: tuple[str, str] = ("ADR", "ADR_s")
+    order_rule: str = ""
 
 
 @dataclass(frozen=True)
@@ -59,7 +63,9 @@ class SimResult:
 
 def plan(presets: Sequence[str], out: str | os.PathLike[str], *, seed: int = 0) -> list[Planned]:
     """Participants for ``presets``: the preset's name as ID (``name-2``, ``name-3`` … for
-    repeats), seed ``seed + i`` for the i-th, folder ``out/ID``.
+    repeats), seed ``seed + i`` for the i-th, folder ``out/ID``, and the remapped order
+    alternating with the position (the 1st, 3rd, … ADR first; the 2nd, 4th, … ADR_s first), so
+    half start with each whatever the presets.
 
     Raises:
         ValueError: an unknown preset (the message lists them), or no presets.
@@ -78,14 +84,19 @@ def plan(presets: Sequence[str], out: str | os.PathLike[str], *, seed: int = 0) 
     for i, preset in enumerate(presets):
         seen[preset] = seen.get(preset, 0) + 1
         pid = preset if seen[preset] == 1 else f"{preset}-{seen[preset]}"
-        planned.append(Planned(pid, preset, seed + i, out_dir / pid))
+        order = CONDITION_ORDERS[i % 2]
+        rule = (
+            f"alternating by position in the simulated study: participant {i + 1} of "
+            f"{len(presets)} ({'odd' if i % 2 == 0 else 'even'} positions start with {order[0]})"
+        )
+        planned.append(Planned(pid, preset, seed + i, out_dir / pid, order, rule))
     return planned
 
 
 def _task_options(p: Planned, options: Mapping[str, Any]) -> Any:
     from adr.task import TaskOptions
 
-    return TaskOptions(participant=p.participant, seed=p.seed, **dict(options))
+    return TaskOptions(participant=p.participant, seed=p.seed, order=p.order, **dict(options))
 
 
 def simulate_one(p: Planned, options: Mapping[str, Any] | None = None) -> SimResult:
@@ -97,7 +108,12 @@ def simulate_one(p: Planned, options: Mapping[str, Any] | None = None) -> SimRes
     run = {"input": "simulated", "preset": p.preset, "participant_seed": p.seed}
     try:
         phases = run_protocol(
-            p.folder, _task_options(p, options or {}), source, headless=True, run=run
+            p.folder,
+            _task_options(p, options or {}),
+            source,
+            headless=True,
+            run=run,
+            order_rule=p.order_rule,
         )
     except Exception as e:  # one participant's failure is reported, the others go on
         return SimResult(p, {}, time.perf_counter() - start, f"{type(e).__name__}: {e}")
@@ -167,7 +183,7 @@ def simulate(
         seed: the first participant's seed (the i-th gets ``seed + i``): it seeds both the
             person model and the task's target orders.
         options: :class:`adr.task.TaskOptions` fields for every participant (e.g.
-            ``{"timeout": 10.0}``); ``participant`` and ``seed`` are set here.
+            ``{"timeout": 10.0}``); ``participant``, ``seed`` and ``order`` are set here.
         progress: True draws a progress bar on stderr; a function gets each bar line instead.
 
     Returns:
@@ -181,7 +197,7 @@ def simulate(
         raise ValueError(f"jobs must be a whole number >= 1, got {jobs!r}")
     planned = plan(presets, out, seed=seed)
     opts = dict(options or {})
-    for key in ("participant", "seed"):
+    for key in ("participant", "seed", "order"):
         if key in opts:
             raise ValueError(f"options must not set {key!r}: it is set per participant")
     for p in planned:

@@ -61,8 +61,8 @@ def _configure(p: argparse.ArgumentParser) -> None:
         "--order",
         type=_order,
         metavar="A,B",
-        help="order of the remapped phases: ADR,ADR_s or ADR_s,ADR (default: from "
-        "the participant ID, alternating for IDs numbered in sequence)",
+        help="order of the remapped phases: ADR,ADR_s or ADR_s,ADR (default: counterbalanced "
+        "across the sessions in the parent folder of --out; session.json records the rule)",
     )
     p.add_argument("--seed", type=int, help="seed of the target orders (default: from the ID)")
     p.add_argument(

@@ -7,7 +7,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 from collections.abc import Mapping
 
-from .targets import N_TARGETS, condition_order, derive_seed
+from .targets import N_TARGETS, check_order, derive_seed
 from .trial import TrialConfig
 
 __all__ = ["TaskOptions"]
@@ -25,8 +25,9 @@ class TaskOptions:
     Attributes:
         participant: ID, letters, digits and ``_ . -`` (it goes into every log row).
         seed: seed of all presentation orders; None derives it from the participant ID.
-        order: ("ADR", "ADR_s") or the reverse; None derives it from the participant ID
-            (see :func:`adr.task.targets.condition_order`).
+        order: ("ADR", "ADR_s") or the reverse; None balances it across the sessions in the
+            folder's parent folder when the session is created (see
+            :func:`adr.task.targets.condition_order`); a resume keeps the recorded order.
         position_tol, size_tol, hold, timeout, neutral_tol, twist_neutral_tol: the trial
             rules (see :class:`adr.task.trial.TrialConfig`).
         break_every: a break screen after every this many targets of a phase.
@@ -73,7 +74,7 @@ class TaskOptions:
         ):
             raise ValueError(f"seed must be a non-negative whole number, got {self.seed!r}")
         if self.order is not None:
-            condition_order(self.participant, self.order)  # checks it
+            check_order(self.order)
 
     def trial_config(self) -> TrialConfig:
         """The trial rules these options set."""
@@ -87,9 +88,9 @@ class TaskOptions:
         )
 
     def resolved(self) -> dict[str, Any]:
-        """The options as plain JSON data, with the seed and the order filled in."""
+        """The options as plain JSON data, with the seed filled in (the order as given)."""
         d = asdict(self)
         d["seed"] = self.seed if self.seed is not None else derive_seed("seed", self.participant)
-        d["order"] = list(condition_order(self.participant, self.order)[0])
+        d["order"] = None if self.order is None else list(self.order)
         d["map_options"] = dict(self.map_options)
         return d

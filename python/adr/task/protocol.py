@@ -320,13 +320,14 @@ def run_protocol(
     hide_condition: bool = False,
     run: Mapping[str, Any] | None = None,
     report: Callable[[str], None] | None = None,
+    order_rule: str | None = None,
 ) -> dict[str, str]:
     """Run (or resume) a participant's protocol, or one phase of it, in ``folder``.
 
     Phases already done are skipped; the map is built as soon as the baseline is done.
 
     Args:
-        folder, options, map_path: see :class:`Session`.
+        folder, options, map_path, order_rule: see :class:`Session`.
         source: where the stick samples come from (an :class:`adr.input.InputSource`).
         phase: run only this phase; None runs every phase that is not done, in order.
         headless, window, controller_factory, hide_condition: see :func:`run_phase`.
@@ -349,7 +350,7 @@ def run_protocol(
         "hide_condition": hide_condition,
         **dict(run or {}),
     }
-    with Session(folder, options, map_path=map_path, run=info) as session:
+    with Session(folder, options, map_path=map_path, run=info, order_rule=order_rule) as session:
         if session.resumed:
             done = ", ".join(
                 f"{p} {session.done(p)}/{len(session.targets(p))}" for p in session.phases

@@ -18,7 +18,13 @@ import numpy as np
 from . import logs
 from .logs import PHASES, LogWriter, TrialKey
 from .options import TaskOptions
-from .targets import condition_order, derive_seed, presentation_order, training_draw
+from .targets import (
+    CONDITION_ORDERS,
+    condition_order,
+    derive_seed,
+    presentation_order,
+    training_draw,
+)
 from .trial import Trial
 
 __all__ = [
@@ -94,6 +100,8 @@ class Session:
         map_path: a map file to use for the ADR phases instead of one built from this
             folder's baseline (copied into the folder).
         run: facts about this sitting recorded in session.json's ``runs`` (input, display).
+        order_rule: how a given ``options.order`` was chosen, recorded with it (default
+            "given (--order)"); a caller that counterbalances itself says its rule here.
 
     Raises:
         SessionMismatch: the folder belongs to another participant, was started with other
@@ -111,8 +119,10 @@ class Session:
         *,
         map_path: str | os.PathLike[str] | None = None,
         run: Mapping[str, Any] | None = None,
+        order_rule: str | None = None,
     ) -> None:
         self.folder = os.fspath(folder)
+        self._order_rule = order_rule
         os.makedirs(self.folder, exist_ok=True)
         self.options = options
         self._lock = _FolderLock(self.folder)
@@ -178,7 +188,9 @@ class Session:
             self._build_map()  # the baseline finished but the program stopped before the build
 
     def _new_record(self, resolved: dict[str, Any]) -> dict[str, Any]:
-        order, source = condition_order(self.options.participant, self.options.order)
+        order, rule = condition_order(self.folder, self.options.order)
+        if self.options.order is not None and self._order_rule:
+            rule = self._order_rule
         return {
             "format": _FORMAT,
             "version": _VERSION,
@@ -187,7 +199,7 @@ class Session:
             "options": resolved,
             "seeds": _phase_seeds(resolved["seed"]),
             "order": list(order),
-            "order_source": source,
+            "order_rule": rule,
             "map_checksum": None,
             "map_source": None,
             "started": _now(),
@@ -220,7 +232,12 @@ class Session:
                 f"{self.folder} holds participant {record['participant']!r}, not "
                 f"{self.options.participant!r}; give the right --participant or another --out"
             )
-        diff = _describe_difference(record["options"], resolved)
+        if tuple(record["order"]) not in CONDITION_ORDERS:
+            raise ValueError(f"{where}: order {record['order']!r} is not a known order")
+        compared = dict(resolved)
+        if resolved["order"] is None or resolved["order"] == record["order"]:
+            compared["order"] = record["options"].get("order")  # no --order keeps the recorded
+        diff = _describe_difference(record["options"], compared)
         if diff:
             raise SessionMismatch(
                 f"{self.folder} was started with other options, so it cannot be resumed with "
@@ -228,12 +245,9 @@ class Session:
                 + "\n  ".join(diff)
                 + "\nrun the same command as before, or use a new --out folder"
             )
-        if (
-            record["seeds"] != _phase_seeds(resolved["seed"])
-            or record["order"] != resolved["order"]
-        ):
+        if record["seeds"] != _phase_seeds(resolved["seed"]):
             raise ValueError(
-                f"{where}: seeds or order do not match its own options; the file was edited by hand"
+                f"{where}: seeds do not match its own options; the file was edited by hand"
             )
         return record
 

@@ -8,7 +8,9 @@ LEVELS[iz])``; z is the dot's size, set by twist.
 from __future__ import annotations
 
 import hashlib
-import re
+import json
+import os
+from pathlib import Path
 from collections.abc import Sequence
 
 import numpy as np
@@ -17,6 +19,7 @@ __all__ = [
     "CONDITION_ORDERS",
     "LEVELS",
     "N_TARGETS",
+    "check_order",
     "condition_order",
     "derive_seed",
     "grid",
@@ -76,32 +79,64 @@ def training_draw(seed: int, n: int = 25) -> list[int]:
     return [int(i) for i in picked]
 
 
+def check_order(order: Sequence[str]) -> tuple[str, str]:
+    """An explicit order of the remapped phases, checked.
+
+    Raises:
+        ValueError: ``order`` is not ("ADR", "ADR_s") or ("ADR_s", "ADR").
+    """
+    given = tuple(order)
+    if given not in CONDITION_ORDERS:
+        raise ValueError(f"order must be ADR,ADR_s or ADR_s,ADR, got {','.join(map(str, given))}")
+    return given  # type: ignore[return-value]
+
+
+def _recorded_order(folder: Path) -> tuple[str, ...] | None:
+    try:
+        record = json.loads((folder / "session.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None  # not a session (or a damaged one): it does not count
+    order = record.get("order") if isinstance(record, dict) else None
+    return tuple(order) if isinstance(order, list) and tuple(order) in CONDITION_ORDERS else None
+
+
 def condition_order(
-    participant: str, order: Sequence[str] | None = None
+    folder: str | os.PathLike[str], order: Sequence[str] | None = None
 ) -> tuple[tuple[str, str], str]:
-    """The order of the ADR and ADR_s phases for a participant, and where it came from.
+    """The order of the ADR and ADR_s phases for a new session in ``folder``, and the rule.
+
+    The participants of a study share a parent folder (``studies/P01``, ``studies/P02``, …).
+    Without an explicit ``order``, a new session takes the order that fewer of the sessions
+    already in the parent folder started with (ADR first on a tie), so sessions created one
+    after another alternate and the two orders never differ by more than one.
 
     Args:
-        participant: the participant ID.
-        order: an explicit order, ("ADR", "ADR_s") or ("ADR_s", "ADR"); None derives it.
+        folder: the new session's folder (need not exist yet).
+        order: an explicit order, ("ADR", "ADR_s") or ("ADR_s", "ADR"); None balances.
 
     Returns:
-        ``(order, source)`` with source ``"option"`` (given), ``"number"`` (from the number
-        the ID ends with: odd numbers get ADR first, even numbers ADR_s first, so participants
-        numbered in sequence alternate exactly) or ``"hash"`` (an ID without a trailing number:
-        the parity of a stable hash of the ID).
+        ``(order, rule)``; ``rule`` says in words how the order was chosen.
 
     Raises:
         ValueError: ``order`` is not one of the two orders.
     """
     if order is not None:
-        given = tuple(order)
-        if given not in CONDITION_ORDERS:
-            raise ValueError(
-                f"order must be ADR,ADR_s or ADR_s,ADR, got {','.join(map(str, given))}"
-            )
-        return given, "option"  # type: ignore[return-value]
-    m = re.search(r"(\d+)$", participant)
-    if m:
-        return CONDITION_ORDERS[(int(m.group(1)) + 1) % 2], "number"
-    return CONDITION_ORDERS[derive_seed("order", participant) % 2], "hash"
+        return check_order(order), "given (--order)"
+    here = Path(folder).resolve()
+    parent = here.parent
+    counts = dict.fromkeys(CONDITION_ORDERS, 0)
+    try:
+        siblings = [d for d in parent.iterdir() if d.is_dir() and d.resolve() != here]
+    except OSError:
+        siblings = []
+    for d in siblings:
+        got = _recorded_order(d)
+        if got is not None:
+            counts[got] += 1  # type: ignore[index]
+    first, second = CONDITION_ORDERS
+    chosen = second if counts[second] < counts[first] else first
+    return chosen, (
+        f"counterbalanced across the sessions in {parent.name or parent}: "
+        f"{counts[first]} started with ADR and {counts[second]} with ADR_s before this one, "
+        "which takes the order fewer had (ADR first on a tie)"
+    )
