@@ -25,6 +25,7 @@ def run_study(folder, preset, seed, *, targets=TARGETS, training=5):
         targets=targets,
         training_targets=training,
         timeout=8.0,
+        order=("ADR", "ADR_s"),  # not counterbalanced against the sibling test folders
     )
     status = task.run_protocol(folder, options, make_participant(preset, seed=seed), headless=True)
     assert set(status.values()) == {"done"}
