@@ -15,6 +15,7 @@ pub mod radial;
 pub mod runtime;
 pub mod smoothing;
 pub mod stats;
+pub mod support;
 pub mod table;
 
 mod bindings;

@@ -1,6 +1,4 @@
-//! Small statistics the bias profile needs: moments, a quantile, and sample support near points.
-
-use crate::hull::P2;
+//! Small statistics the bias profile needs: moments and a quantile.
 
 /// Mean and population standard deviation of `values` (0, 0 when empty).
 pub fn mean_std(values: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
@@ -33,84 +31,6 @@ pub fn quantile(values: &mut [f64], q: f64) -> f64 {
     lo + (hi - lo) * frac
 }
 
-/// Hull vertices bucketed on a square grid over [-1, 1]², to count the samples near each vertex
-/// in one pass over the samples (there are few vertices and many samples, most far from any).
-pub struct VertexGrid {
-    cell: f64,
-    side: usize,
-    /// Bucket b lists `entries[starts[b]..starts[b + 1]]`: (hull, vertex index, position).
-    starts: Vec<usize>,
-    entries: Vec<(usize, usize, P2)>,
-    /// Whether any vertex lies in the 3×3 buckets around bucket b: most samples are far from
-    /// every vertex and stop at this one look-up.
-    near_any: Vec<bool>,
-}
-
-impl VertexGrid {
-    /// Buckets every vertex of every hull; `cell` must be at least the search radius.
-    pub fn new(hulls: &[&[P2]], cell: f64) -> Self {
-        let side = (2.0 / cell).ceil() as usize;
-        let bucket = |p: &P2| {
-            let c = |v: f64| (((v + 1.0) / cell) as usize).min(side - 1); // v >= -1
-            c(p[0]) * side + c(p[1])
-        };
-        let mut members: Vec<Vec<(usize, usize, P2)>> = vec![Vec::new(); side * side];
-        for (h, hull) in hulls.iter().enumerate() {
-            for (v, p) in hull.iter().enumerate() {
-                members[bucket(p)].push((h, v, *p));
-            }
-        }
-        let mut near_any = vec![false; side * side];
-        for (b, m) in members.iter().enumerate() {
-            if m.is_empty() {
-                continue;
-            }
-            let (gx, gy) = (b / side, b % side);
-            for x in gx.saturating_sub(1)..=(gx + 1).min(side - 1) {
-                for y in gy.saturating_sub(1)..=(gy + 1).min(side - 1) {
-                    near_any[x * side + y] = true;
-                }
-            }
-        }
-        let mut starts = Vec::with_capacity(side * side + 1);
-        let mut entries = Vec::new();
-        starts.push(0);
-        for m in members {
-            entries.extend(m);
-            starts.push(entries.len());
-        }
-        VertexGrid {
-            cell,
-            side,
-            starts,
-            entries,
-            near_any,
-        }
-    }
-
-    /// Calls `f(hull, vertex)` for every vertex within `radius` (≤ the cell) of `p`.
-    #[inline]
-    pub fn near(&self, p: P2, radius: f64, mut f: impl FnMut(usize, usize)) {
-        let c = |v: f64| (((v + 1.0) / self.cell) as isize).min(self.side as isize - 1); // v >= -1
-        let (cx, cy) = (c(p[0]), c(p[1]));
-        if !self.near_any[cx as usize * self.side + cy as usize] {
-            return;
-        }
-        let r2 = radius * radius;
-        for gx in (cx - 1).max(0)..=(cx + 1).min(self.side as isize - 1) {
-            for gy in (cy - 1).max(0)..=(cy + 1).min(self.side as isize - 1) {
-                let b = gx as usize * self.side + gy as usize;
-                for &(h, v, q) in &self.entries[self.starts[b]..self.starts[b + 1]] {
-                    let (dx, dy) = (p[0] - q[0], p[1] - q[1]);
-                    if dx * dx + dy * dy <= r2 {
-                        f(h, v);
-                    }
-                }
-            }
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -130,34 +50,5 @@ mod tests {
         assert_eq!(quantile(&mut [], 0.5), 0.0);
         let mut w: Vec<f64> = (0..1001).map(|i| i as f64).rev().collect();
         assert!((quantile(&mut w, 0.999) - 999.0).abs() < 1e-9);
-    }
-
-    #[test]
-    fn vertex_grid_finds_exactly_the_vertices_within_the_radius() {
-        let spiral = |n: usize, scale: f64| -> Vec<P2> {
-            (0..n)
-                .map(|i| {
-                    let a = i as f64 * 2.399_963_229_728_653;
-                    let r = (i as f64 / n as f64).sqrt() * scale;
-                    [r * a.cos(), r * a.sin()]
-                })
-                .collect()
-        };
-        let (h0, h1) = (spiral(300, 1.0), spiral(200, 0.7));
-        let grid = VertexGrid::new(&[&h0, &h1], 0.05);
-        for p in spiral(700, 0.99) {
-            let mut found = Vec::new();
-            grid.near(p, 0.05, |h, v| found.push((h, v)));
-            found.sort();
-            let mut brute = Vec::new();
-            for (h, hull) in [&h0, &h1].iter().enumerate() {
-                for (v, q) in hull.iter().enumerate() {
-                    if (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) <= 0.05 * 0.05 {
-                        brute.push((h, v));
-                    }
-                }
-            }
-            assert_eq!(found, brute, "at {p:?}");
-        }
     }
 }

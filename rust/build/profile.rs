@@ -8,7 +8,8 @@ use super::samples::Samples;
 use crate::hull::{polygon_area, polygon_centroid, P2};
 use crate::mapping::Bins;
 use crate::radial::{Gate, Reach};
-use crate::stats::{mean_std, quantile, VertexGrid};
+use crate::stats::{mean_std, quantile};
+use crate::support::SupportCounter;
 
 /// Kept samples within this distance of a hull vertex count as its support.
 pub const VERTEX_SUPPORT_RADIUS: f64 = 0.05;
@@ -44,7 +45,7 @@ pub struct Profile {
 
 /// Support of each vertex: how many kept samples lie within VERTEX_SUPPORT_RADIUS of it, for the
 /// pooled hull (all kept samples) and for each bin's hull (that bin's samples). One pass over
-/// the samples against a grid of the few vertices.
+/// the samples; linear however many vertices the hulls have.
 pub fn vertex_support(
     s: &Samples,
     kept: &[usize],
@@ -52,21 +53,19 @@ pub fn vertex_support(
     pooled: &[P2],
     bin_hulls: &[Vec<P2>],
 ) -> (Vec<usize>, Vec<Vec<usize>>) {
-    let mut hulls: Vec<&[P2]> = vec![pooled];
-    hulls.extend(bin_hulls.iter().map(|h| h.as_slice()));
-    let grid = VertexGrid::new(&hulls, VERTEX_SUPPORT_RADIUS);
-    let mut support: Vec<Vec<usize>> = hulls.iter().map(|h| vec![0; h.len()]).collect();
+    let mut pooled_counter = SupportCounter::new(pooled, VERTEX_SUPPORT_RADIUS);
+    let mut bin_counters: Vec<SupportCounter> = bin_hulls
+        .iter()
+        .map(|h| SupportCounter::new(h, VERTEX_SUPPORT_RADIUS))
+        .collect();
     for &i in kept {
-        let mut own = None;
-        grid.near(s.xy[i], VERTEX_SUPPORT_RADIUS, |h, v| {
-            let own = *own.get_or_insert_with(|| 1 + bins.index(s.z[i]));
-            if h == 0 || h == own {
-                support[h][v] += 1;
-            }
-        });
+        pooled_counter.add(s.xy[i]);
+        bin_counters[bins.index(s.z[i])].add(s.xy[i]);
     }
-    let pooled_support = support.remove(0);
-    (pooled_support, support)
+    (
+        pooled_counter.counts(),
+        bin_counters.iter().map(|c| c.counts()).collect(),
+    )
 }
 
 /// The guard's speed bound: SPEED_QUANTILE of |Δu|/Δt between consecutive kept samples.
