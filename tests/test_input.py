@@ -696,3 +696,72 @@ def test_accepted_variants(tmp_path):
     path.write_text("t,x,y,z\n0,0,0,2")  # no final newline; range is the engine's business
     xyz, t = read_recording(path)
     np.testing.assert_array_equal(xyz, [[0.0, 0.0, 2.0]])
+
+
+# --------------------------------------------------------------------------------------------
+# Buttons and waiting for events (the drive loop's pace)
+
+
+def test_joystick_buttons_are_read_as_pressed_flags():
+    dev = FakeDevice()
+    js = stick(dev)
+    js.read()
+    assert js.buttons == (False,)
+    dev.button.value = True  # what pyglet does on a key event
+    js.read()
+    assert js.buttons == (True,)
+    js.close()
+    assert js.buttons == ()
+
+
+class FdDevice(PumpedDevice):
+    """A pumped device whose events arrive on a real pipe, like an evdev node."""
+
+    def __init__(self, **kw):
+        super().__init__(**kw)
+        self.r, self.w = os.pipe()
+
+    def fileno(self):
+        return self.r
+
+
+def test_joystick_wait_blocks_until_the_device_has_events():
+    import time
+
+    dev = FdDevice()
+    js = stick(dev)
+    start = time.monotonic()
+    assert js.wait(0.05) is False
+    assert time.monotonic() - start >= 0.045
+    os.write(dev.w, b"x")
+    start = time.monotonic()
+    assert js.wait(5.0) is True
+    assert time.monotonic() - start < 1.0
+    os.close(dev.r)
+    os.close(dev.w)
+
+
+def test_joystick_without_a_descriptor_polls_at_most_a_millisecond():
+    import time
+
+    js = stick(FakeDevice())
+    start = time.monotonic()
+    assert js.wait(5.0) is True
+    assert time.monotonic() - start < 0.5
+
+
+def test_replay_wait_sleeps_until_the_next_sample_is_due():
+    import time
+
+    t = np.arange(5) * 0.2
+    src = ai.ReplaySource((np.zeros((5, 3)), t), realtime=True)
+    assert src.wait(1.0) is True  # before the first read: at once
+    src.read()
+    start = time.monotonic()
+    assert src.wait(0.01) is False  # the next sample is 0.2 s away
+    assert src.wait(5.0) is True
+    waited = time.monotonic() - start
+    assert 0.15 <= waited < 1.0
+    now, _ = src.read()
+    assert now >= 0.2 - 1e-9
+    assert ai.ReplaySource((np.zeros((5, 3)), t), realtime=False).wait(5.0) is True

@@ -493,3 +493,70 @@ def test_mouse_over_the_square_is_the_raw_stick(x_display, tmp_path, layout):
     )
     raw = json.loads(proc.stdout)
     assert raw[:2] == pytest.approx([0.4, -0.3], abs=2.0 / layout.side * 2)
+
+
+# --------------------------------------------------------------------------------------------
+# An output attached: the live loop sends what it shows
+
+
+def test_session_sends_every_tick_to_the_output(remap, layout):
+    from adr.output import PrintSink
+
+    class Recorder(PrintSink):
+        def __init__(self):
+            self.got = []
+            super().__init__(stream=open(os.devnull, "w"))
+
+        def _emit(self, command, t, buttons):
+            self.got.append(command)
+
+    xyz, t = approach(U)
+    sink = Recorder()
+    r = adr.Remapper(remap)
+    session = LiveSession(r, ReplaySource((xyz, t), realtime=False), layout, output=sink)
+    for _ in range(len(t)):
+        session.tick()
+    assert len(sink.got) == len(t)
+    np.testing.assert_array_equal(sink.got[-1], remap(U))  # what the mapped dot shows
+
+
+def test_live_with_an_osc_output_sends_each_frame_then_neutral(x_display, tmp_path):
+    import socket
+
+    from adr.output import decode_joy
+
+    rx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    rx.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+    rx.bind(("127.0.0.1", 0))
+    port = rx.getsockname()[1]
+    run_window(
+        x_display,
+        f"""
+        import sys
+        from adr.cli import main
+        sys.exit(main(["live", "--source", "replay", "--frames", "40",
+                       "--output", "osc://127.0.0.1:{port}"]))
+    """,
+        tmp_path,
+    )
+    rx.settimeout(1.0)
+    got = []
+    try:
+        while True:
+            got.append(decode_joy(rx.recv(256)))
+    except TimeoutError:
+        pass
+    rx.close()
+    assert len(got) == 40 + 3  # one per frame, then the closing neutral
+    assert [m[3] for m in got] == list(range(43))
+    assert all(m[:3] == (0.0, 0.0, 0.0) for m in got[40:])
+
+
+def test_live_refuses_a_bad_output_spec():
+    p = subprocess.run(
+        [sys.executable, "-m", "adr", "live", "--output", "osc://nowhere"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert p.returncode == 2 and "needs a host and a port" in p.stderr

@@ -77,6 +77,7 @@ def _add_build(sub: argparse._SubParsersAction) -> None:
 
 def parser() -> argparse.ArgumentParser:
     from adr import live
+    from adr.drive import cli as drive_cli
     from adr.analysis import cli as analysis_cli
     from adr.sim import cli as sim_cli
     from adr.task import cli as task_cli
@@ -87,6 +88,7 @@ def parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest="command", required=True)
     _add_build(sub)
     live.add_command(sub)
+    drive_cli.add_command(sub)
     task_cli.add_command(sub)
     analysis_cli.add_command(sub)
     sim_cli.add_commands(sub)

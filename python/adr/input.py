@@ -16,6 +16,7 @@ display, and the other two sources do not need pyglet at all.
 from __future__ import annotations
 
 import os
+import select as select_module
 import sys
 import time
 from typing import Any, Protocol, runtime_checkable
@@ -291,6 +292,29 @@ class JoystickSource(_ContextSource):
         js = self.joystick
         v = np.array([float(getattr(js, a)) if a else 0.0 for a in self.axes])
         return self._sign * v
+
+    @property
+    def buttons(self) -> tuple[bool, ...]:
+        """The buttons as of the last ``read()``, pressed = True, in pyglet's (event code) order."""
+        if not self._available():
+            return ()
+        return tuple(bool(b) for b in getattr(self.joystick, "buttons", ()))
+
+    def wait(self, timeout: float) -> bool:
+        """Block until the device has events pending or ``timeout`` seconds pass.
+
+        Returns True when events are pending. Where the device offers no file descriptor to wait
+        on (not Linux, or ``pump=False``) it sleeps at most a millisecond and returns True, so a
+        caller that waits for events polls at up to 1 kHz instead.
+        """
+        device = self.joystick.device
+        fileno = getattr(device, "fileno", None)
+        fd = fileno() if callable(fileno) and self._available() and self._pump_events else None
+        if fd is None:
+            time.sleep(min(max(timeout, 0.0), 1e-3))
+            return True
+        ready, _, _ = select_module.select([fd], [], [], max(timeout, 0.0))
+        return bool(ready)
 
     def read(self) -> tuple[float, np.ndarray | None]:
         """Return ``(t, u)`` with u in [-1, 1], or ``(t, None)`` if the device is gone."""
@@ -632,6 +656,23 @@ class ReplaySource(_ContextSource):
             return now, None
         i = int(np.searchsorted(self._t, now, side="right")) - 1
         return now, self._xyz[max(i, 0)].copy()
+
+    def wait(self, timeout: float) -> bool:
+        """Sleep until the next recorded sample is due or ``timeout`` seconds pass.
+
+        Returns True when a new sample is due (at once in fast mode and before the first read,
+        since the first read starts the playback).
+        """
+        if not self.realtime or self._start is None or self._closed:
+            return True
+        elapsed = self._elapsed()
+        nxt = int(np.searchsorted(self._t, float(self._t[0]) + elapsed, side="right"))
+        due = self.duration if nxt >= len(self._t) else float(self._t[nxt] - self._t[0])
+        if due - elapsed > timeout:
+            time.sleep(max(timeout, 0.0))
+            return False
+        time.sleep(max(due - elapsed, 0.0))
+        return True
 
     def close(self) -> None:
         """Stop playback; later reads return no samples."""

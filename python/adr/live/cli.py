@@ -34,6 +34,10 @@ def _run(args: argparse.Namespace) -> int:
     source_kind = args.source or ("replay" if args.recording else "joystick")
     if args.recording and source_kind != "replay":
         raise ValueError(f"--recording is for --source replay, not --source {source_kind}")
+    if args.output is not None:
+        from adr.output import parse_output
+
+        parse_output(args.output)  # a bad spec is a usage error, before any window opens
     if args.frames is not None and args.frames < 1:
         raise ValueError(f"--frames must be at least 1, got {args.frames}")
 
@@ -71,7 +75,22 @@ def _run(args: argparse.Namespace) -> int:
     else:
         source, source_note = "mouse", "source   mouse; twist: wheel or Q/E"
 
-    notes = (
+    output = None
+    if args.output is not None:
+        from adr.output import UInputUnavailable, open_output
+
+        try:
+            output = open_output(args.output, deadman=args.deadman)
+        except UInputUnavailable as e:
+            if not isinstance(source, str):
+                source.close()
+            print(f"adr live: error: {e}", file=sys.stderr)
+            return 1
+        notes_output: tuple[StatusLine, ...] = (StatusLine(f"output   {args.output}", "dim"),)
+    else:
+        notes_output = ()
+
+    notes = notes_output + (
         StatusLine(source_note, "dim"),
         StatusLine(map_note, "dim"),
         StatusLine(map_detail, "dim"),
@@ -84,6 +103,7 @@ def _run(args: argparse.Namespace) -> int:
             screenshot=args.screenshot,
             smoothing=args.smoothing,
             notes=notes,
+            output=output,
         )
     except RuntimeError as e:
         print(f"adr live: {e}; is there a display (DISPLAY)?", file=sys.stderr)
@@ -110,6 +130,14 @@ def _configure(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--device", default="0", help="joystick index or part of its name (default: 0)")
     p.add_argument("--smoothing", action="store_true", help="run ADR_s (smooth shaky input)")
+    p.add_argument(
+        "--output",
+        metavar="uinput|osc://HOST:PORT",
+        help="also send each tick's command there, as `adr drive` does",
+    )
+    p.add_argument(
+        "--deadman", type=int, metavar="BUTTON", help="with --output: neutral unless held"
+    )
     p.add_argument("--frames", type=int, help="close after this many frames")
     p.add_argument("--screenshot", help="save the last frame as a PNG")
     p.set_defaults(run=_run)

@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from adr.input import InputSource
+from adr.output.base import OutputSink
 from adr.remap import RemapSet
 from adr.runtime import Remapper, RemapperState
 
@@ -357,6 +358,8 @@ class LiveSession:
         layout: where things go; replace it (``session.layout = ...``) when the window resizes.
         notes: status lines shown above the runtime's (e.g. the source and the map).
         smoothing: whether the remapper runs ADR_s (for the panel only).
+        output: a sink that receives each tick's command with the runtime's state and the
+            source's buttons (the ``adr drive`` loop, paced by the window's frames).
     """
 
     def __init__(
@@ -367,6 +370,7 @@ class LiveSession:
         *,
         notes: Sequence[StatusLine] = (),
         smoothing: bool | None = None,
+        output: OutputSink | None = None,
     ) -> None:
         self.remapper = remapper
         self.source = source
@@ -374,6 +378,7 @@ class LiveSession:
         self.notes = tuple(notes)
         self.smoothing = smoothing
         self.frames = 0
+        self.output = output
         self._columns = next(iter(remapper.contexts.values())).columns
 
     def tick(self) -> ViewModel:
@@ -381,7 +386,10 @@ class LiveSession:
         t, u = self.source.read()
         if u is not None and self._columns == 2:
             u = np.asarray(u)[:2]
-        self.remapper.step(u, t)
+        out = self.remapper.step(u, t)
+        if self.output is not None:
+            buttons = tuple(getattr(self.source, "buttons", ()))
+            self.output.send(out, t, self.remapper.state, buttons=buttons)
         self.frames += 1
         return self.view()
 

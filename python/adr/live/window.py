@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from adr.input import InputSource
+from adr.output.base import OutputSink
 from adr.remap import RemapSet
 from adr.runtime import Remapper
 
@@ -410,6 +411,7 @@ def run_live(
     notes: Sequence[StatusLine] = (),
     width: int | None = None,
     height: int | None = None,
+    output: OutputSink | None = None,
 ) -> int:
     """Opens the live window for a map and runs it.
 
@@ -422,6 +424,8 @@ def run_live(
         screenshot: save the last frame as a PNG.
         notes: extra status lines shown at the top of the panel.
         width, height: the window's size (None: the default, shrunk to fit the screen).
+        output: a sink that receives every tick's command, as ``adr drive`` sends it; it is
+            closed (exact neutral) when the window closes.
 
     Returns:
         the number of frames drawn.
@@ -450,8 +454,11 @@ def run_live(
             Layout.fit(*DEFAULT_SIZE),
             notes=notes,
             smoothing=smoothing if not isinstance(remap, Remapper) else None,
+            output=output,
         )
         win = LiveWindow(session, width=width, height=height, mouse=mouse)
         return win.run(frames=frames, screenshot=screenshot)
     finally:
+        if output is not None:
+            output.close()
         src.close()

@@ -37,8 +37,16 @@ NEUTRAL = (0.0, 0.0, 0.0)
 class OutputSink(Protocol):
     """What a control loop needs from an output device."""
 
-    def send(self, command: ArrayLike, t: float, state: RemapperState | None = None) -> None:
-        """Deliver one tick's command (x, y, z) at time ``t`` (s); ``state`` is that tick's."""
+    def send(
+        self,
+        command: ArrayLike,
+        t: float,
+        state: RemapperState | None = None,
+        *,
+        buttons: Sequence[bool] = (),
+    ) -> None:
+        """Deliver one tick's command (x, y, z) at time ``t`` (s); ``state`` is that tick's
+        runtime state, ``buttons`` the source's buttons (pressed = True)."""
         ...
 
     def close(self) -> None:

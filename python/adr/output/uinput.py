@@ -18,6 +18,7 @@ Buttons: the device has ``buttons`` buttons, BTN_TRIGGER (0x120) upwards then BT
 from __future__ import annotations
 
 import os
+import time
 from typing import Any, Protocol
 
 from adr.output.base import Sink
@@ -82,6 +83,8 @@ class UInputSink(Sink):
         vendor, product, version, bustype: the device's IDs (default: pid.codes' vendor
             0x1209 and its test product 0x0001).
         path: the uinput device node.
+        linger: seconds the device stays after the final neutral on close, so that programs
+            polling it (a game at 60 Hz) read the neutral before the device disappears.
         writer: write to this instead of creating a device (tests).
 
     Raises:
@@ -100,6 +103,7 @@ class UInputSink(Sink):
         version: int = 1,
         bustype: int = BUS_USB,
         path: str = "/dev/uinput",
+        linger: float = 0.1,
         writer: Writer | None = None,
     ) -> None:
         self.codes = button_codes(buttons)
@@ -116,6 +120,7 @@ class UInputSink(Sink):
                 path=path,
             )
         self._writer = writer
+        self.linger = float(linger) if self.device is not None else 0.0
         self._axes = [0, 0, 0]
         self._buttons = [False] * len(self.codes)
         super().__init__(deadman=deadman)
@@ -123,7 +128,7 @@ class UInputSink(Sink):
     @property
     def devnode(self) -> str | None:
         """The /dev/input/event* node of the virtual joystick (None with a test writer)."""
-        return getattr(self.device, "devnode", None)
+        return getattr(getattr(self.device, "device", None), "path", None)
 
     def _emit(self, command: tuple[float, float, float], t: float, buttons: tuple[bool, ...]):
         w = self._writer
@@ -144,6 +149,8 @@ class UInputSink(Sink):
             w.syn()
 
     def _release(self) -> None:
+        if self.linger > 0:
+            time.sleep(self.linger)
         self._writer.close()
 
     def __repr__(self) -> str:
