@@ -8,6 +8,29 @@ import subprocess
 import pytest
 
 
+UINPUT = "/dev/uinput"
+
+
+def pytest_configure(config):
+    config.addinivalue_line(
+        "markers",
+        "uinput: needs a writable /dev/uinput (a kernel with the uinput module); "
+        ".ci/run runs these in a virtme-ng guest",
+    )
+
+
+def pytest_collection_modifyitems(config, items):
+    if os.access(UINPUT, os.W_OK):
+        return
+    skip = pytest.mark.skip(
+        reason=f"{UINPUT} is missing or not writable here (this kernel has no uinput); "
+        ".ci/run runs these tests in a virtme-ng guest with .ci/uinput-guest"
+    )
+    for item in items:
+        if "uinput" in item.keywords:
+            item.add_marker(skip)
+
+
 @pytest.fixture(scope="session")
 def _xvfb():
     """One virtual X server (Xvfb) for the whole run; its display name, e.g. ":3"."""
