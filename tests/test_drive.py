@@ -387,3 +387,22 @@ def test_sigterm_to_adr_drive_sends_neutral_last(map_file):
     assert len(got) > 20 and any(abs(m[0]) > 0.05 for m in got)
     assert got[-1][:3] == (0.0, 0.0, 0.0)
     assert [m[3] for m in got] == list(range(len(got)))
+
+
+def test_mouse_source_opens_its_window_and_ticks_while_quiet(map_file, x_display):
+    p = adr_cmd(
+        "drive",
+        "--map",
+        str(map_file),
+        "--source",
+        "mouse",
+        "--dry-run",
+        "--seconds",
+        "1",
+        "--quiet",
+        env={**os.environ, "DISPLAY": x_display},
+    )
+    assert p.returncode == 0, p.stderr
+    lines = p.stdout.splitlines()
+    assert len(lines) >= 10  # the 50 ms keepalive: a tick at least 20 times a second
+    assert all(line.split()[1:4] == ["+0.000000"] * 3 for line in lines)  # mouse at rest
