@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import multiprocessing as mp
 import os
-import platform
 import select
 import socket
 import struct
@@ -31,20 +30,10 @@ import adr
 from adr.drive import Driver
 from adr.example import synthetic_recording
 from adr.output import OscSink, decode_joy
+from bench_runtime import cpu_model  # benches/ is on the path when run as a script
 
 EVENT = struct.Struct("=dddd")  # t, x, y, z
 SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)  # Linux
-
-
-def cpu_model() -> str:
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as f:
-            for line in f:
-                if line.lower().startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine() or "unknown CPU"
 
 
 def device(fd: int, rate: float, seconds: float, ready, go) -> None:

@@ -35,16 +35,21 @@ def sink():
     s.close()
 
 
-def device_of(sink, timeout=10.0):
-    """The InputDevice of the sink's node, once udev or devtmpfs has made it readable."""
+def retry(make, timeout=10.0):
+    """make(), retried until the new device is there (udev or devtmpfs may take a moment)."""
     end = time.monotonic() + timeout
     while True:
         try:
-            return evdev.InputDevice(sink.devnode)
-        except OSError:
+            return make()
+        except Exception:
             if time.monotonic() > end:
                 raise
             time.sleep(0.05)
+
+
+def device_of(sink):
+    """The InputDevice of the sink's event node."""
+    return retry(lambda: evdev.InputDevice(sink.devnode))
 
 
 def settle(dev, seconds=0.05):
@@ -183,14 +188,7 @@ def test_sigterm_sends_neutral_before_the_device_goes():
 def joystick_source():
     from adr.input import JoystickSource
 
-    end = time.monotonic() + 10.0
-    while True:
-        try:
-            return JoystickSource(NAME)
-        except Exception:
-            if time.monotonic() > end:
-                raise
-            time.sleep(0.1)
+    return retry(lambda: JoystickSource(NAME))
 
 
 def read_settled(js, seconds=0.05):
