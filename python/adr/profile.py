@@ -12,6 +12,10 @@ from numpy.typing import ArrayLike, NDArray
 from adr import _core
 from adr.samples import as_samples
 
+#: Largest speed bound a profile may hold (units of U per second): far beyond any hand; a
+#: larger value means the timestamps are not in seconds, and it would turn the guard off.
+MAX_SPEED_BOUND = 1e6
+
 
 def _frozen(a: ArrayLike, dtype: type = np.float64) -> NDArray[Any]:
     arr = np.array(a, dtype=dtype)
@@ -66,7 +70,7 @@ class BiasProfile:
         if missing:
             raise ValueError(f"profile is missing {', '.join(missing)}")
         try:
-            return cls(
+            profile = cls(
                 mean=_frozen(d["mean"]),
                 std=_frozen(d["std"]),
                 centroid=_frozen(d["centroid"]),
@@ -86,8 +90,54 @@ class BiasProfile:
                 speed_bound=float(d["speed_bound"]),
                 gate=str(d["gate"]),
             )
-        except (TypeError, ValueError) as e:
+        except (TypeError, ValueError, OverflowError) as e:
             raise ValueError(f"profile has a malformed field: {e}") from None
+        profile._check()
+        return profile
+
+    def _check(self) -> None:
+        """Refuses values no build gives: the guard and the figures rely on them."""
+        from adr.mapfile import check_polygon
+
+        def bad(name: str, why: str) -> ValueError:
+            return ValueError(f"profile {name} {why}, got {getattr(self, name)!r}")
+
+        for name, shape in (("mean", (3,)), ("std", (3,)), ("centroid", (2,)), ("z_reach", (2,))):
+            a = getattr(self, name)
+            if a.shape != shape or not np.isfinite(a).all():
+                raise bad(name, f"must be {shape[0]} finite numbers")
+        if (self.std < 0).any():
+            raise bad("std", "must not be negative")
+        if (np.abs(self.z_reach) > 1).any():
+            raise bad("z_reach", "must be in [-1, 1]")
+        if not 0.0 <= self.coverage <= 1.0 + 1e-9:
+            raise bad("coverage", "must be in [0, 1]")
+        if self.reach.ndim != 1 or not (np.isfinite(self.reach) & (self.reach >= 0)).all():
+            raise bad("reach", "must be finite non-negative ratios")
+        if not (math.isfinite(self.speed_bound) and 0 < self.speed_bound <= MAX_SPEED_BOUND):
+            raise bad(
+                "speed_bound", f"must be a positive number of units/s up to {MAX_SPEED_BOUND:g}"
+            )
+        for name in ("n_samples", "n_kept", "n_omitted_unstable", "n_omitted_deadzone"):
+            if not 0 <= getattr(self, name) <= self.n_samples:
+                raise bad(name, "must be a count in 0..n_samples")
+        if self.gate not in ("square", "circle"):
+            raise bad("gate", "must be 'square' or 'circle'")
+        hulls = (self.hull, *self.bin_hulls)
+        weights = (self.hull_weights, *self.bin_weights)
+        if len(self.bin_weights) != len(self.bin_hulls) or len(self.bin_edges) != len(hulls):
+            raise bad("bin_edges", "must have one more entry than there are bin hulls")
+        if not (np.isfinite(self.bin_edges).all() and (np.diff(self.bin_edges) >= 0).all()):
+            raise bad("bin_edges", "must be finite and non-decreasing")
+        for b, (h, w) in enumerate(zip(hulls, weights)):
+            what = "profile hull" if b == 0 else f"profile bin hull {b - 1}"
+            check_polygon(h, what, convex=False)
+            if w.shape != (len(h),) or (w < 0).any():
+                raise ValueError(f"{what} needs one non-negative weight per vertex")
+        if len(set(self.fallback_bins)) != len(self.fallback_bins) or not all(
+            0 <= b < len(self.bin_hulls) for b in self.fallback_bins
+        ):
+            raise bad("fallback_bins", "must be distinct bin numbers")
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON types only (lists, floats, ints, strings)."""

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from adr.files import open_regular
 from adr.recording import read_recording, read_sidecar, sidecar_path
 
 __all__ = ["Recorded", "is_ticks_file", "read_samples"]
@@ -63,8 +64,8 @@ class Recorded:
 
 def is_ticks_file(path: str | os.PathLike[str]) -> bool:
     """Whether a CSV file starts with the task's tick-log header (not a recording's)."""
-    with open(path, encoding="utf-8-sig", errors="replace") as f:
-        first = f.readline()
+    with open_regular(path) as f:  # a FIFO or a device is refused, not waited on
+        first = f.readline(4096).decode("utf-8-sig", errors="replace")
     return first.startswith("participant,")
 
 

@@ -31,6 +31,7 @@ from typing import Any, Union
 import numpy as np
 
 from adr.atomic import atomic_open
+from adr.files import read_text
 
 __all__ = [
     "HEADER_2D",
@@ -90,8 +91,7 @@ def read_recording(path: PathLike) -> tuple[np.ndarray, np.ndarray]:
     """
     name = os.fspath(path)
     # utf-8-sig: spreadsheet programs often save CSV with a byte-order mark.
-    with open(name, encoding="utf-8-sig", newline=None) as f:
-        text = f.read()
+    text = read_text(name, encoding="utf-8-sig")
     if not text.strip():
         raise ValueError(
             f"{name}: the file is empty (expected a header line {HEADER_3D!r} or {HEADER_2D!r})"
@@ -214,8 +214,7 @@ def read_sidecar(path: PathLike) -> dict[str, Any]:
         OSError: the file cannot be read.
     """
     name = os.fspath(path)
-    with open(name, encoding="utf-8") as f:
-        text = f.read()
+    text = read_text(name)
     try:
         meta = json.loads(text)
     except json.JSONDecodeError as e:

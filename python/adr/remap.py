@@ -88,7 +88,14 @@ class RemapSet:
 
     @classmethod
     def from_parts(cls, parts: dict[str, Any]) -> RemapSet:
-        """Rebuilds a map from `parts()` output; the tables are recomputed, not trusted."""
+        """Rebuilds a map from `parts()` output; the tables are recomputed, not trusted.
+
+        Raises:
+            ValueError: a part is malformed (see :func:`adr.mapfile.validate_parts`).
+        """
+        from adr.mapfile import validate_parts
+
+        validate_parts(parts)
         hulls = [np.ascontiguousarray(h, dtype=np.float64) for h in parts["bin_hulls"]]
         engine = _core.MapEngine.from_parts(
             hulls, tuple(parts["z_reach"]), bool(parts["two_axis"]), dict(parts["options"])
@@ -113,18 +120,30 @@ class RemapSet:
 
     __hash__ = None  # type: ignore[assignment]
 
-    def save(self, path: str | PathLike[str]) -> None:
-        """Writes the map to an .npz file (no pickle; versioned; checksummed; atomic)."""
+    def save(self, path: str | PathLike[str], *, key: bytes | str | None = None) -> None:
+        """Writes the map to an .npz file (no pickle; versioned; checksummed; atomic).
+
+        Args:
+            path: the file.
+            key: sign the file with this key (HMAC-SHA256); None takes the key from the
+                environment (``ADR_MAP_KEY_FILE`` or ``ADR_MAP_KEY``) if one is set there.
+        """
         from adr.mapfile import save_map
 
-        save_map(self, path)
+        save_map(self, path, key=key)
 
     @classmethod
-    def load(cls, path: str | PathLike[str]) -> RemapSet:
-        """Reads a map written by `save`. A truncated, altered or foreign file is a ValueError."""
+    def load(cls, path: str | PathLike[str], *, key: bytes | str | None = None) -> RemapSet:
+        """Reads a map written by `save`. A truncated, altered or foreign file is a ValueError.
+
+        Args:
+            path: a regular file (a FIFO or a device is refused before it is opened).
+            key: the signing key; None takes it from the environment as `save` does. With a
+                key in effect only a map signed with it loads; a signed map needs its key.
+        """
         from adr.mapfile import load_map
 
-        return load_map(path)
+        return load_map(path, key=key)
 
     def __repr__(self) -> str:
         o = self._engine.options

@@ -28,6 +28,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from adr.atomic import atomic_open
+from adr.files import read_text
 
 from .conditions import CONDITIONS
 from .targets import N_TARGETS, grid
@@ -143,8 +144,7 @@ def write_json(path: PathLike, obj: Any) -> None:
 def read_json(path: PathLike) -> Any:
     """Read a JSON file; damage is a ``ValueError`` naming the file, line and column."""
     name = os.fspath(path)
-    with open(name, encoding="utf-8") as f:
-        text = f.read()
+    text = read_text(name)
     try:
         return json.loads(text)
     except json.JSONDecodeError as e:
@@ -270,8 +270,7 @@ class LogWriter:
 
 def _lines(name: str, columns: Sequence[str]) -> list[str]:
     """The data lines of a log after checking its header and that it was not cut off."""
-    with open(name, encoding="utf-8", newline=None) as f:
-        text = f.read()
+    text = read_text(name)
     if not text:
         raise ValueError(
             f"{name}: the file is empty (expected the header line {','.join(columns)!r})"

@@ -369,25 +369,25 @@ class Session:
         self._set_map(remap, "baseline")
 
     def _load_map(self) -> None:
-        import adr
-        from adr.mapfile import map_checksum
+        from adr.mapfile import read_map
 
-        remap = adr.RemapSet.load(self.path(MAP_FILE))
-        if self.record["map_checksum"] != map_checksum(remap):
+        # The file's own checksum: the tables rebuilt on another machine may differ from the
+        # stored ones by a rounding step, which does not make it another map.
+        remap, checksum = read_map(self.path(MAP_FILE))
+        if self.record["map_checksum"] != checksum:
             raise SessionMismatch(
                 f"{self.path(MAP_FILE)} is not the map this session recorded (checksum "
-                f"{map_checksum(remap)[:12]}..., expected "
+                f"{checksum[:12]}..., expected "
                 f"{str(self.record['map_checksum'])[:12]}...); it was replaced"
             )
         self._remap = remap
 
     def _adopt_map(self, map_path: str | os.PathLike[str]) -> None:
-        import adr
-        from adr.mapfile import map_checksum
+        from adr.mapfile import read_map
 
-        remap = adr.RemapSet.load(map_path)
+        remap, checksum = read_map(map_path)
         stored = self.record["map_checksum"]
-        if stored is not None and stored != map_checksum(remap):
+        if stored is not None and stored != checksum:
             raise SessionMismatch(
                 f"{os.fspath(map_path)} is not the map this session already uses "
                 f"({self.record['map_source']}); leave out --map to keep using it"
