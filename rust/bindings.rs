@@ -14,7 +14,7 @@ use numpy::{
 };
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyBool, PyDict, PyInt, PyList};
 
 use crate::build::{self, Options, Profile, Samples};
 use crate::guard::Fault;
@@ -63,14 +63,37 @@ fn get<'py, T: FromPyObjectOwned<'py>>(
 ) -> PyResult<T> {
     match d.get_item(key)? {
         None => Ok(default),
-        Some(v) => v.extract::<T>().map_err(|_| {
-            let shown = v
-                .repr()
-                .map(|r| r.to_string())
-                .unwrap_or_else(|_| "?".into());
-            PyValueError::new_err(format!("{key} has the wrong type: {shown}"))
-        }),
+        Some(v) => {
+            let shown = || {
+                v.repr()
+                    .map(|r| r.to_string())
+                    .unwrap_or_else(|_| "?".into())
+            };
+            // Python's True is the integer 1 and converts to a number silently; an option that
+            // is a number is never meant as a flag.
+            if key != "omit_unstable" && is_bool(&v) {
+                return Err(value_error(format!(
+                    "{key} must be a number, not a boolean ({})",
+                    shown()
+                )));
+            }
+            v.extract::<T>().map_err(|_| {
+                if v.is_instance_of::<PyInt>() {
+                    value_error(format!("{key} is out of range: {}", shown()))
+                } else {
+                    value_error(format!("{key} has the wrong type: {}", shown()))
+                }
+            })
+        }
     }
+}
+
+/// A Python or NumPy boolean.
+fn is_bool(v: &Bound<'_, PyAny>) -> bool {
+    v.is_instance_of::<PyBool>()
+        || v.get_type()
+            .name()
+            .is_ok_and(|n| n == "bool" || n == "bool_")
 }
 
 /// Options from a dict of any subset of `OPTION_NAMES` (the rest take their defaults).

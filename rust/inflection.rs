@@ -19,6 +19,42 @@ pub struct InflectionParams {
     pub min_step: f64,
 }
 
+/// Largest resampling rate and window accepted: far beyond any joystick's bandwidth, so a value
+/// past them is a typo (and the window's memory stays small).
+pub const MAX_F_RATE: f64 = 10_000.0;
+pub const MAX_WINDOW: usize = 100_000;
+
+impl InflectionParams {
+    /// Refuses values that make no sensible definition, naming the option and the range.
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.f_rate.is_finite() && self.f_rate > 0.0 && self.f_rate <= MAX_F_RATE) {
+            return Err(format!(
+                "f_rate must be in (0, {MAX_F_RATE}] Hz, got {}",
+                self.f_rate
+            ));
+        }
+        if !(1..=MAX_WINDOW).contains(&self.window) {
+            return Err(format!(
+                "window must be between 1 and {MAX_WINDOW} resampled steps, got {}",
+                self.window
+            ));
+        }
+        if !(self.turn_deg.is_finite() && self.turn_deg > 0.0 && self.turn_deg <= 180.0) {
+            return Err(format!(
+                "turn_deg must be in (0, 180], got {}",
+                self.turn_deg
+            ));
+        }
+        if !(self.min_step.is_finite() && self.min_step >= 0.0) {
+            return Err(format!(
+                "min_step must be a non-negative number, got {}",
+                self.min_step
+            ));
+        }
+        Ok(())
+    }
+}
+
 impl Default for InflectionParams {
     fn default() -> Self {
         InflectionParams {
@@ -44,9 +80,9 @@ pub struct InflectionCounter {
     last_raw: Option<(f64, [f64; 2])>,
     last_resampled: [f64; 2],
     last_step: Option<[f64; 2]>,
-    /// Inflection flags of the last `window` resampled steps, and how many are set.
-    flags: VecDeque<bool>,
-    count: usize,
+    /// Indices (resampled instant numbers) of the inflections among the last `window` steps:
+    /// memory grows with inflections found, never with the window or the time skipped.
+    inflections: VecDeque<u64>,
 }
 
 impl InflectionCounter {
@@ -61,8 +97,7 @@ impl InflectionCounter {
             last_raw: None,
             last_resampled: [0.0, 0.0],
             last_step: None,
-            flags: VecDeque::with_capacity(p.window + 1),
-            count: 0,
+            inflections: VecDeque::new(),
         }
     }
 
@@ -77,7 +112,7 @@ impl InflectionCounter {
 
     /// The inflection frequency (Hz) at the latest resampled instant.
     pub fn frequency(&self) -> f64 {
-        self.count as f64 * self.p.f_rate / self.p.window as f64
+        self.inflections.len() as f64 * self.p.f_rate / self.p.window as f64
     }
 
     /// Feeds one raw sample and returns the frequency at the latest resampled instant at or
@@ -106,41 +141,46 @@ impl InflectionCounter {
         let last_index = position as u64; // position >= 0: truncation is floor, and cheap
         let (t0, rate) = (self.t0, self.p.f_rate);
         let instant = |j: u64| t0 + j as f64 / rate;
-        // Across a long gap every step but the first lies on one straight segment: after two
-        // steps the rest repeat the second and turn by nothing, so once a window's worth of
-        // them has passed no inflection is left in the window. Skip to that point instead of
-        // stepping through (a clock jump of days would otherwise stall the loop).
+        // Within one raw interval every step after the first lies on one straight segment:
+        // the second and later steps repeat each other and turn by nothing, so none of them is
+        // an inflection. Skip from the second to the last at once (a clock jump of days, or a
+        // high f_rate, would otherwise step through millions of instants per sample).
         let mut steps_here = 0u64;
         while self.emitted <= last_index {
-            if steps_here == 2 && last_index - self.emitted > self.p.window as u64 {
-                self.flags.clear();
-                self.count = 0;
+            if steps_here == 2 && self.emitted < last_index {
                 self.emitted = last_index;
                 self.last_resampled = interpolate(t_prev, p_prev, t, xy, instant(last_index - 1));
             }
             let q = interpolate(t_prev, p_prev, t, xy, instant(self.emitted));
-            self.step_to(q);
+            self.step_to(q, self.emitted);
             self.emitted += 1;
             steps_here += 1;
+        }
+        // Inflections that have left the window of the latest instant.
+        let latest = self.emitted - 1;
+        while self
+            .inflections
+            .front()
+            .is_some_and(|&j| j + self.p.window as u64 <= latest)
+        {
+            self.inflections.pop_front();
         }
         self.last_raw = Some((t, xy));
         self.frequency()
     }
 
-    fn step_to(&mut self, q: [f64; 2]) {
+    /// The step to resampled instant `j` at position `q`.
+    fn step_to(&mut self, q: [f64; 2], j: u64) {
         let v = [q[0] - self.last_resampled[0], q[1] - self.last_resampled[1]];
         self.last_resampled = q;
-        let mut inflection = false;
         if v[0] * v[0] + v[1] * v[1] >= self.min_step_sq {
-            if let Some(a) = self.last_step {
-                inflection = turn_cosine(a, v) <= self.turn_cos;
+            if self
+                .last_step
+                .is_some_and(|a| turn_cosine(a, v) <= self.turn_cos)
+            {
+                self.inflections.push_back(j);
             }
             self.last_step = Some(v);
-        }
-        self.flags.push_back(inflection);
-        self.count += inflection as usize;
-        if self.flags.len() > self.p.window {
-            self.count -= self.flags.pop_front().unwrap_or(false) as usize;
         }
     }
 }
@@ -187,8 +227,8 @@ mod tests {
         let n = 200;
         let t: Vec<f64> = (0..n).map(|i| i as f64 / 40.0).collect();
         let xy: Vec<[f64; 2]> = (0..n)
-            .map(|i| {
-                let (r, u) = ((i + 1) / 2, i / 2);
+            .map(|i: usize| {
+                let (r, u) = (i.div_ceil(2), i / 2);
                 [0.01 * r as f64, 0.01 * u as f64]
             })
             .collect();
@@ -253,7 +293,7 @@ mod tests {
         // Zig-zag, then a 100 s straight glide, then zig-zag again: compare with a recording
         // that has the glide spelled out sample by sample at the resampling rate.
         let p = InflectionParams::default();
-        let zig = |i: usize| [0.01 * ((i + 1) / 2) as f64, 0.01 * (i / 2) as f64];
+        let zig = |i: usize| [0.01 * i.div_ceil(2) as f64, 0.01 * (i / 2) as f64];
         let mut t: Vec<f64> = (0..30).map(|i| i as f64 / 40.0).collect();
         let mut xy: Vec<[f64; 2]> = (0..30).map(zig).collect();
         let (t_end, end) = (t[29] + 100.0, [0.5, -0.3]);

@@ -45,16 +45,7 @@ impl RuntimeParams {
         if let Some(s) = self.smoothing {
             s.validate()?;
         }
-        positive("f_rate", self.inflection.f_rate)?;
-        if self.inflection.window == 0 {
-            return Err("window must be at least 1 step".into());
-        }
-        if !(self.inflection.turn_deg > 0.0 && self.inflection.turn_deg <= 180.0) {
-            return Err(format!(
-                "turn_deg must be in (0, 180], got {}",
-                self.inflection.turn_deg
-            ));
-        }
+        self.inflection.validate()?;
         positive("max_hold", self.max_hold)?;
         positive("decay", self.decay)?;
         positive("speed_margin", self.speed_margin)

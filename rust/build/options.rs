@@ -56,6 +56,8 @@ pub const MAX_RESOLUTION: usize = 4096;
 pub const MAX_Z_BINS: usize = 256;
 /// Largest table in cells (z_bins × resolution²): 256 MiB of values.
 pub const MAX_TABLE_CELLS: usize = 1 << 24;
+/// Largest min_bin_samples accepted (more than any recording holds).
+pub const MAX_MIN_BIN_SAMPLES: usize = 1_000_000_000;
 
 /// `Err(msg())` unless `ok`: the shape of every validation check.
 pub(crate) fn check(ok: bool, msg: impl FnOnce() -> String) -> Result<(), String> {
@@ -111,30 +113,13 @@ impl Options {
             self.blend.is_finite() && (0.0..=1.0).contains(&self.blend),
             || format!("blend must be in [0, 1], got {}", self.blend),
         )?;
-        positive("f_rate", self.inflection.f_rate)?;
-        check(self.inflection.window >= 1, || {
-            "window must be at least 1 step".to_string()
+        self.inflection.validate()?;
+        check(self.min_bin_samples <= MAX_MIN_BIN_SAMPLES, || {
+            format!(
+                "min_bin_samples must be between 0 and {MAX_MIN_BIN_SAMPLES}, got {}",
+                self.min_bin_samples
+            )
         })?;
-        check(
-            self.inflection.turn_deg.is_finite()
-                && self.inflection.turn_deg > 0.0
-                && self.inflection.turn_deg <= 180.0,
-            || {
-                format!(
-                    "turn_deg must be in (0, 180], got {}",
-                    self.inflection.turn_deg
-                )
-            },
-        )?;
-        check(
-            self.inflection.min_step.is_finite() && self.inflection.min_step >= 0.0,
-            || {
-                format!(
-                    "min_step must be a non-negative number, got {}",
-                    self.inflection.min_step
-                )
-            },
-        )?;
         check(self.f_omit.is_finite() && self.f_omit >= 0.0, || {
             format!(
                 "f_omit must be a non-negative number of Hz, got {}",
