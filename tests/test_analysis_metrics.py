@@ -11,16 +11,20 @@ from scipy import stats
 
 from adr.analysis.load import Study
 from adr.analysis.metrics import (
-    TimeTest,
+    LOG_OFFSET,
+    TEST_LOGRANK,
+    TEST_MCNEMAR,
+    TEST_TIME_T,
+    TEST_TIME_WILCOXON,
+    StatTest,
+    adjust,
     analyse_study,
     colour,
     compare_targets,
-    path_change,
+    effort,
+    group_effects,
     per_target,
     tally,
-    time_stats,
-    time_test,
-    times_to_first_reach,
 )
 
 PHASE = {"noADR": "baseline", "ADR": "ADR", "ADR_s": "ADR_s"}
@@ -42,6 +46,8 @@ def trials(rows):
         ),
         "path_length": np.array(cols[4], dtype=float),
         "raw_path_length": np.array(cols[5], dtype=float),
+        "reach_path_length": 0.8 * np.array(cols[4], dtype=float),
+        "raw_reach_path_length": 0.8 * np.array(cols[5], dtype=float),
     }
 
 
@@ -122,76 +128,96 @@ def test_path_change_is_remapped_minus_noadr_for_blue_targets_only():
     }
     assert cmp[1].path_change == pytest.approx(1.5 - 2.0)
     assert cmp[1].raw_path_change == pytest.approx(1.0 - 2.5)
-    assert cmp[1].path_change_relative == pytest.approx(1.5 / 2.0 - 1)
-    assert cmp[1].raw_path_change_relative == pytest.approx(1.0 / 2.5 - 1)
+    # The reach phase: in these hand-made rows 0.8 of each path.
+    assert cmp[1].raw_reach_relative == pytest.approx(1.0 / 2.5 - 1)
+    assert cmp[1].raw_reach_change == pytest.approx(0.8 * (1.0 - 2.5))
     for tid in (0, 2, 3):
-        assert math.isnan(cmp[tid].path_change) and math.isnan(cmp[tid].raw_path_change)
+        assert math.isnan(cmp[tid].path_change) and math.isnan(cmp[tid].raw_reach_relative)
 
 
-def test_path_change_summary_matches_numpy():
-    rng = np.random.default_rng(1)
-    before = rng.uniform(1, 3, 40)
-    after = rng.uniform(1, 3, 40)
-    raw_after = rng.uniform(0.5, 2, 40)
-    ids = np.arange(40) * 3  # spread over the twist levels
-    rows = [("noADR", int(i), True, 1.0, b, b) for i, b in zip(ids, before)]
-    rows += [("ADR", int(i), True, 1.0, a, r) for i, a, r in zip(ids, after, raw_after)]
-    t = trials(rows)
-    cmp = compare_targets(per_target(t, "noADR"), per_target(t, "ADR"), "ADR")
-    p = path_change(cmp, "P", "ADR")
-    assert p.n == 40
-    assert p.delivered_mean == pytest.approx(np.mean(after - before))
-    assert p.delivered_sd == pytest.approx(np.std(after - before, ddof=1))
-    assert p.raw_mean == pytest.approx(np.mean(raw_after - before))
-    assert p.raw_relative == pytest.approx(np.mean(raw_after / before - 1))
+def _paired(n=40, seed=1, shift=-0.1, reached=None):
+    """n targets (spread over the twist levels) in noADR and ADR; ADR faster by ``shift``."""
+    rng = np.random.default_rng(seed)
+    ids = np.arange(n) * 3
+    t0 = rng.uniform(0.5, 3.0, n)
+    t1 = np.clip(t0 + shift + rng.normal(0, 0.05, n), 0.05, None)
+    p0 = rng.uniform(1, 3, n)
+    p1 = p0 * rng.uniform(0.6, 1.1, n)
+    ok1 = np.ones(n, bool) if reached is None else reached
+    rows = [("noADR", int(i), True, float(a), b, b) for i, a, b in zip(ids, t0, p0)]
+    rows += [
+        ("ADR", int(i), bool(k), float(a) if k else None, b, b)
+        for i, a, b, k in zip(ids, t1, p1, ok1)
+    ]
+    return trials(rows), ids, t0, t1, p0, p1
+
+
+def test_effort_is_the_raw_reach_path_change_median_with_its_ci():
+    t, ids, _, _, p0, p1 = _paired()
+    e = effort(compare_targets(per_target(t, "noADR"), per_target(t, "ADR"), "ADR"))
+    rel = p1 / p0 - 1
+    assert e.n == 40
+    assert e.raw.median == pytest.approx(np.median(rel))
+    assert e.raw.low <= e.raw.median <= e.raw.high
+    assert e.raw_difference.median == pytest.approx(np.median(0.8 * (p1 - p0)))
     iz = ids // 25
     for k in range(5):
-        n, d, r = p.by_twist[k]
+        n, raw, _ = e.by_twist[k]
         assert n == int((iz == k).sum())
         if n:
-            assert d == pytest.approx(np.mean((after - before)[iz == k]))
+            assert raw == pytest.approx(np.median(rel[iz == k]))
+        else:
+            assert math.isnan(raw)
 
 
-def test_time_to_first_reach_uses_trials_that_got_there():
-    assert sorted(times_to_first_reach(HAND, "ADR").tolist()) == [0.6, 0.7, 0.8, 0.9]
-    ts = time_stats(times_to_first_reach(HAND, "noADR"), "P", "noADR")
-    assert ts.n == 3
-    assert ts.mean == pytest.approx(1.5) and ts.sd == pytest.approx(0.5)
+def test_paired_time_pairs_by_target_and_matches_scipy():
+    t, _, t0, t1, _, _ = _paired()
+    pa = analyse_study(Study(path=Path("x"), participant="P", trials=t))
+    pt = pa.times["ADR"]
+    assert pt.n == 40 and pt.difference.median == pytest.approx(np.median(t1 - t0))
+    w = pa.test("ADR", TEST_TIME_WILCOXON)
+    assert w.p == pytest.approx(stats.wilcoxon(t1 - t0).pvalue)
+    tt = pa.test("ADR", TEST_TIME_T)
+    ref = stats.ttest_rel(np.log(t1 + LOG_OFFSET), np.log(t0 + LOG_OFFSET))
+    assert tt.statistic == pytest.approx(ref.statistic) and tt.p == pytest.approx(ref.pvalue)
 
 
-def test_welch_test_matches_scipy_and_the_formula():
-    rng = np.random.default_rng(2)
-    a = rng.normal(2.0, 0.8, 60)
-    b = rng.normal(1.6, 0.4, 45)
-    res = time_test(a, b, "P", "ADR")
-    ref = stats.ttest_ind(b, a, equal_var=False)
-    assert res.t == pytest.approx(ref.statistic) and res.p == pytest.approx(ref.pvalue)
-    va, vb = a.var(ddof=1) / a.size, b.var(ddof=1) / b.size
-    assert res.t == pytest.approx((b.mean() - a.mean()) / math.sqrt(va + vb))
-    df = (va + vb) ** 2 / (va**2 / (a.size - 1) + vb**2 / (b.size - 1))
-    assert res.df == pytest.approx(df)
-    assert res.p == pytest.approx(2 * stats.t.sf(abs(res.t), df))
-    assert (res.n_reference, res.n_condition) == (60, 45)
-    assert "Welch" in res.test and "two-sided" in res.test
+def test_unreached_targets_are_censored_not_dropped():
+    reached = np.arange(40) % 4 != 0  # ADR misses 10 of 40 targets
+    t, *_ = _paired(reached=reached)
+    pa = analyse_study(Study(path=Path("x"), participant="P", trials=t))
+    assert pa.times["ADR"].n == 30
+    c = pa.censored["ADR"]
+    assert c.n == 40 and c.reached_reference == 40 and c.reached_condition == 30
+    assert c.limit == 20.0
+    # The ADR curve never gets below the 10 censored targets' share.
+    assert c.curve_condition[1][-1] == pytest.approx(10 / 40)
+    assert pa.test("ADR", TEST_LOGRANK) is not None
 
 
-def test_welch_test_on_known_values():
-    # Worked by hand: means 3 and 6, variances 1 and 1, n = 3 each: t = 3 / sqrt(2/3).
-    res = time_test(np.array([2.0, 3.0, 4.0]), np.array([5.0, 6.0, 7.0]), "P", "ADR")
-    assert res.t == pytest.approx(3 / math.sqrt(2 / 3))
-    assert res.df == pytest.approx(4.0)
+def test_mcnemar_is_one_test_per_tally():
+    pa = analyse_study(Study(path=Path("x"), participant="P", trials=HAND))
+    m = pa.test("ADR", TEST_MCNEMAR)
+    assert m.n == 2 and m.p == pytest.approx(1.0)  # one green, one red
 
 
-def test_welch_test_is_undefined_without_enough_data():
-    assert time_test(np.array([1.0]), np.array([1.0, 2.0]), "P", "ADR") is None
-    assert time_test(np.array([1.0, 1.0]), np.array([2.0, 2.0]), "P", "ADR") is None
+def test_holm_over_the_whole_family():
+    tests = [StatTest("P", "ADR", "x", f"t{i}", 0.0, p, 5) for i, p in enumerate([0.01, 0.04])]
+    assert [t.p_holm for t in adjust(tests)] == pytest.approx([0.02, 0.04])
 
 
-@pytest.mark.parametrize(
-    "p, stars", [(0.0005, "***"), (0.005, "**"), (0.03, "*"), (0.2, "n.s."), (math.nan, "")]
-)
-def test_significance_marks(p, stars):
-    assert TimeTest("P", "ADR", 1.0, p, 10.0, 5, 5).stars == stars
+def test_group_test_across_participants():
+    analyses = []
+    for k in range(6):
+        t, *_ = _paired(seed=k, shift=-0.1 - 0.02 * k)
+        analyses.append(analyse_study(Study(path=Path(str(k)), participant=f"P{k}", trials=t)))
+    effects, tests, problems = group_effects(analyses)
+    time = next(t for t in tests if t.condition == "ADR" and t.measure == "time")
+    meds = [pa.times["ADR"].difference.median for pa in analyses]
+    assert time.n == 6 and time.p == pytest.approx(stats.wilcoxon(meds).pvalue)
+    assert time.p == pytest.approx(2 / 2**6)  # all six faster: exact, hand-worked
+    one = group_effects(analyses[:1])[2]
+    assert any("at least 2 participants" in p.message for p in one)
 
 
 def test_analyse_study_says_what_it_could_not_compute():
@@ -200,9 +226,30 @@ def test_analyse_study_says_what_it_could_not_compute():
     assert set(pa.tallies) == {"ADR"}
     t = pa.tallies["ADR"]
     assert (t.green, t.blue, t.red, t.gray) == (1, 1, 1, 1)
-    assert pa.paths["ADR"].n == 1
-    assert pa.tests["ADR"].n_reference == 3 and pa.tests["ADR"].n_condition == 4
+    assert pa.efforts["ADR"].n == 1
     only_adr = {k: v[HAND["condition"] == "ADR"] for k, v in HAND.items()}
     pa2 = analyse_study(Study(path=Path("x"), participant="P", trials=only_adr))
     assert pa2.tallies == {}
-    assert any("no ¬ADR" in p.message for p in pa2.problems)
+    assert any("could not compute: no ¬ADR" in p.message for p in pa2.problems)
+
+
+def test_no_common_targets_is_stated():
+    t = trials([("noADR", 1, True, 1.0, 1.0, 1.0), ("ADR", 2, True, 1.0, 1.0, 1.0)])
+    pa = analyse_study(Study(path=Path("x"), participant="P", trials=t))
+    assert pa.tallies == {} and pa.tests == []
+    assert any("no target was presented in both" in p.message for p in pa.problems)
+
+
+def test_censored_only_condition_is_stated_never_nan():
+    t = trials(
+        [("noADR", i, True, 1.0 + i / 10, 1.0, 1.0) for i in range(5)]
+        + [("ADR", i, False, None, 2.0, 2.0) for i in range(5)]
+    )
+    pa = analyse_study(Study(path=Path("x"), participant="P", trials=t))
+    assert "ADR" not in pa.times and "ADR" not in pa.efforts
+    text = " ".join(p.message for p in pa.problems)
+    assert "could not compute: no target was reached in the remapped condition" in text
+    assert "effort: could not compute" in text
+    assert pa.censored["ADR"].reached_condition == 0
+    for test in pa.tests:
+        assert math.isfinite(test.p) and math.isfinite(test.statistic)

@@ -91,18 +91,24 @@ def test_per_target_csv_has_a_row_per_condition_and_target(report):
 
 def test_summary_states_the_test_and_its_numbers(report):
     s = json.loads(report.summary_json.read_text())
-    assert "Welch" in s["time_test"] and "two-sided" in s["time_test"]
-    test = s["participants"]["A"]["tests"]["ADR"]
     pa = next(a for a in report.analyses if a.participant == "A")
-    assert test["t"] == pytest.approx(pa.tests["ADR"].t)
-    assert test["n_reference"] == pa.times["noADR"].n
+    tests = s["participants"]["A"]["tests"]["ADR"]
+    assert [t["test"] for t in tests] == [t.test for t in pa.tests if t.condition == "ADR"]
+    assert len(tests) == 5  # McNemar, effort, two paired time tests, log-rank
+    n = sum(len(p["tests"]["ADR"]) + len(p["tests"]["ADR_s"]) for p in s["participants"].values())
+    assert (
+        s["tests_in_report"] == n + len(s["group"])
+        and str(n + len(s["group"])) in (s["multiple_comparisons"])
+    )
+    for t in tests:
+        assert t["p"] <= t["p_holm"] <= 1.0
     assert s["participants"]["B"]["order"] == ["ADR_s", "ADR"]
     assert s["could_not_compute"] == []
 
 
 def test_html_is_self_contained_with_every_figure_embedded(report):
     text = report.html.read_text()
-    assert 'id="tally-table"' in text and "Welch" in text
+    assert 'id="tally-table"' in text and "Holm" in text and 'id="summary"' in text
     images = embedded_images(text)
     assert len(images) == len(report.figures) == text.count("<img ")
     for data in images:
@@ -122,6 +128,7 @@ def test_each_participant_gets_its_figures(report):
             f"{who}_reach_hulls",
             f"{who}_displacement",
         } <= keys
+        assert f"{who}_first_reach" in keys
     assert {"tallies", "time_to_first_reach"} <= keys
 
 
@@ -129,7 +136,8 @@ def test_tally_text_has_the_table_layout(report):
     text = tally_table_text(report.analyses)
     head = text.splitlines()[0].split()
     assert head[:6] == ["Participant", "Condition", "Green", "Blue", "Red", "Gray"]
-    assert len(text.splitlines()) == 2 + 4
+    assert len(text.splitlines()) == 2 + 4 + 2  # header, rows, blank line, legend
+    assert "Green: reached only with the remapping" in text
 
 
 def test_parallel_jobs_give_the_same_tables(study_root, report, tmp_path):

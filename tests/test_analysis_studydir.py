@@ -119,6 +119,8 @@ def write_study(
                         ttc,
                         path,
                         raw,
+                        round(0.8 * path, 6),  # reach phase: most of the path
+                        round(0.8 * raw, 6),
                     )
                 )
             )
@@ -255,7 +257,7 @@ def test_bad_rows_are_skipped_and_named_with_line_and_column(tmp_path):
     msg = problems_text(study)
     assert "2 row(s) could not be read" in msg
     assert "line 31: column completed: must be 0 or 1, got 'yes'" in msg
-    assert "line 41: 14 fields, expected 13" in msg
+    assert "line 41: 16 fields, expected 15" in msg
     assert study.n_trials == 373
 
 
@@ -344,3 +346,14 @@ def test_any_file_cut_to_any_length_never_raises(tmp_path, name):
         (d / name).write_bytes(data[:cut])
         study = load_study(d)
         study.baseline_samples()
+
+
+def test_trials_without_reach_path_columns_are_read_and_say_what_is_lost(tmp_path):
+    d = write_study(tmp_path / "old")
+    lines = (d / "trials.csv").read_text().splitlines()
+    old = [",".join(line.split(",")[:-2]) for line in lines]  # as an older adr wrote them
+    (d / "trials.csv").write_text("\n".join(old) + "\n")
+    study = load_study(d)
+    assert study.n_trials == len(lines) - 1 - 25  # training rows are not analysed
+    assert np.isnan(study.trials["raw_reach_path_length"]).all()
+    assert "no reach-phase path columns" in problems_text(study)

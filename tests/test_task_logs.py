@@ -38,6 +38,8 @@ def commit(w, key, n=3, completed=True):
         time_to_complete=2.0 if completed else None,
         path_length=0.5,
         raw_path_length=0.25,
+        reach_path_length=0.3,
+        raw_reach_path_length=0.2,
     )
 
 
@@ -48,7 +50,8 @@ def test_columns_are_the_contracts():
     )
     assert ",".join(TRIAL_COLUMNS) == (
         "participant,phase,condition,trial,target_id,target_x,target_y,target_z,completed,"
-        "time_to_first_reach,time_to_complete,path_length,raw_path_length"
+        "time_to_first_reach,time_to_complete,path_length,raw_path_length,reach_path_length,"
+        "raw_reach_path_length"
     )
 
 

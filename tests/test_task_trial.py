@@ -132,3 +132,31 @@ def test_time_going_back_is_refused():
 def test_config_refuses_bad_rules(kw):
     with pytest.raises(ValueError):
         TrialConfig(**kw)
+
+
+def test_path_splits_into_reach_and_hold_at_the_first_reach():
+    # Hand-worked: neutral start, two steps of 0.2 reach the target at x = 0.4 (tolerance
+    # 0.08), then a wobble of 0.05 out and back during the hold.
+    from adr.task.trial import Trial, TrialConfig
+
+    tr = Trial(np.array([0.4, 0.0, 0.0]), TrialConfig(hold=1.0, timeout=5.0))
+    xs = [0.0, 0.2, 0.4, 0.45, 0.4]
+    for k, x in enumerate(xs):
+        u = np.array([x, 0.0, 0.0])
+        tr.update(k / 60, u, u)
+    assert tr.first_reach == pytest.approx(2 / 60)
+    assert tr.reach_path_length == pytest.approx(0.4)
+    assert tr.raw_reach_path_length == pytest.approx(0.4)
+    assert tr.path_length == pytest.approx(0.5)
+    assert tr.raw_path_length - tr.raw_reach_path_length == pytest.approx(0.1)
+
+
+def test_a_trial_that_never_reaches_is_all_reach_phase():
+    from adr.task.trial import Trial, TrialConfig
+
+    tr = Trial(np.array([0.8, 0.0, 0.0]), TrialConfig(hold=0.5, timeout=1.0))
+    for k in range(61):
+        u = np.array([0.3 * (k % 2), 0.0, 0.0])
+        tr.update(k / 60, u, u)
+    assert tr.state == "timeout" and tr.first_reach is None
+    assert tr.reach_path_length == tr.path_length > 0

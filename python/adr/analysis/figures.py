@@ -3,8 +3,9 @@
 - :func:`target_effects_figure`: per twist level a 5×5 grid of targets coloured by the effect of
   remapping (green / blue / red / gray), and the path length change of the blue ones, delivered
   and raw (the paper's Fig. 3 idea).
-- :func:`time_figure`: time to first reach per participant and condition with significance
-  marks (the paper's Fig. 4 idea).
+- :func:`time_figure`: the paired difference in time to first reach per participant and
+  condition with its CI (the paper's Fig. 4, paired).
+- :func:`survival_figure`: Kaplan–Meier curves of first reach per condition.
 - :func:`tally_figure`: the colour tallies as stacked bars.
 - :func:`reach_profile_figure`: the polar reach profile against the gate.
 - :func:`reach_hulls_figure`: per twist bin, the baseline samples, the reach hull, the map's
@@ -44,6 +45,7 @@ __all__ = [
     "png",
     "reach_hulls_figure",
     "reach_profile_figure",
+    "survival_figure",
     "tally_figure",
     "target_effects_figure",
     "time_figure",
@@ -51,9 +53,11 @@ __all__ = [
 
 COLOUR_HEX = {"green": "#2ca02c", "blue": "#1f77b4", "red": "#d62728", "gray": "#a0a0a0"}
 CONDITION_LABELS = {"noADR": "¬ADR", "ADR": "ADR", "ADR_s": "ADR$_s$"}
-_CONDITION_HEX = {"noADR": "#7f7f7f", "ADR": "#1f77b4", "ADR_s": "#ff7f0e"}
-# Decrease blue, increase orange, as in the paper; black marks targets not reached both ways.
-_CHANGE_CMAP = LinearSegmentedColormap.from_list("change", ["#2166ac", "#f7f7f7", "#e66101"])
+# Colours keep one meaning across the report: green / blue / red / gray are the tally's only;
+# the conditions are black, brown and pink; a change is purple (less) to orange (more).
+_CONDITION_HEX = {"noADR": "#000000", "ADR": "#8c564b", "ADR_s": "#e377c2"}
+# Black marks targets not reached both ways.
+_CHANGE_CMAP = LinearSegmentedColormap.from_list("change", ["#542788", "#f7f7f7", "#e66101"])
 
 
 def png(fig: Figure, dpi: int = 90) -> bytes:
@@ -80,32 +84,32 @@ def _rgb(hex_colour: str) -> tuple[float, float, float]:
 
 
 def target_effects_figure(pa: ParticipantAnalysis) -> Figure | None:
-    """Rows per remapped condition: colours, delivered path change, raw path change; in each
+    """Rows per remapped condition: colours, raw and delivered reach-path change; in each
     row the five twist levels side by side, x right and y up within each. None when no
     condition could be compared."""
     conds = [c for c in REMAPPED if c in pa.comparisons]
     if not conds:
         return None
-    rows = [(c, kind) for c in conds for kind in ("colour", "path", "raw")]
+    rows = [(c, kind) for c in conds for kind in ("colour", "raw", "path")]
     changes = [
         v
         for c in conds
         for cmp in pa.comparisons[c]
-        for v in (cmp.path_change, cmp.raw_path_change)
+        for v in (cmp.reach_relative, cmp.raw_reach_relative)
         if math.isfinite(v)
     ]
     # A robust scale: one trial that wandered for its whole time limit would wash out the rest.
     vmax = float(np.percentile(np.abs(changes), 95)) if changes else 0.0
     vmax = max(vmax, 1e-6)
     norm = TwoSlopeNorm(vcenter=0.0, vmin=-vmax, vmax=vmax)
-    label = {"colour": "reaching", "path": "Δ delivered\npath", "raw": "Δ raw path"}
+    label = {"colour": "reaching", "raw": "raw reach\npath", "path": "delivered\nreach path"}
     width = 5 * _BLOCK - 1
-    fig = Figure(figsize=(8.0, 1.45 * len(rows) + 0.9))
+    fig = Figure(figsize=(9.0, 1.45 * len(rows) + 1.4))
     fig.subplots_adjust(
         left=0.12,
         right=0.86,
         top=1 - 0.55 / fig.get_figheight(),
-        bottom=0.5 / fig.get_figheight(),
+        bottom=1.0 / fig.get_figheight(),
         hspace=0.25,
     )
     axes = fig.subplots(len(rows), 1, squeeze=False)[:, 0]
@@ -118,7 +122,7 @@ def target_effects_figure(pa: ParticipantAnalysis) -> Figure | None:
             if kind == "colour":
                 img[i, j] = _rgb(COLOUR_HEX[cmp.colour])
             else:
-                v = cmp.path_change if kind == "path" else cmp.raw_path_change
+                v = cmp.reach_relative if kind == "path" else cmp.raw_reach_relative
                 img[i, j] = (
                     _CHANGE_CMAP(norm(min(max(v, -vmax), vmax)))[:3]
                     if math.isfinite(v)
@@ -141,14 +145,14 @@ def target_effects_figure(pa: ParticipantAnalysis) -> Figure | None:
             )
         for iz in range(1, 5):
             ax.axvspan(iz * _BLOCK - 1.5, iz * _BLOCK - 0.5, color="white")
-        ax.set_yticks([0, 2, 4], [f"{LEVELS[k]:g}" for k in (0, 2, 4)], fontsize=6)
-        ax.set_ylabel(f"{CONDITION_LABELS[cond]}\n{label[kind]}", fontsize=8)
+        ax.set_yticks([0, 2, 4], [f"{LEVELS[k]:g}" for k in (0, 2, 4)], fontsize=9)
+        ax.set_ylabel(f"{CONDITION_LABELS[cond]}\n{label[kind]}", fontsize=9)
         for side in ("top", "right", "bottom", "left"):
             ax.spines[side].set_visible(False)
         if r == len(rows) - 1:
             ticks = [iz * _BLOCK + ix for iz in range(5) for ix in (0, 2, 4)]
-            ax.set_xticks(ticks, [f"{LEVELS[t % _BLOCK]:g}" for t in ticks], fontsize=6)
-            ax.set_xlabel("x within each twist level; y up", fontsize=7)
+            ax.set_xticks(ticks, [f"{LEVELS[t % _BLOCK]:g}" for t in ticks], fontsize=9)
+            ax.set_xlabel("x within each twist level; y up", fontsize=9)
         else:
             ax.set_xticks([])
         if r == 0:
@@ -159,7 +163,7 @@ def target_effects_figure(pa: ParticipantAnalysis) -> Figure | None:
                     f"twist {LEVELS[iz]:g}",
                     ha="center",
                     va="bottom",
-                    fontsize=8,
+                    fontsize=9,
                 )
     handles = [Rectangle((0, 0), 1, 1, color=COLOUR_HEX[c]) for c in COLOURS]
     handles += [
@@ -177,73 +181,84 @@ def target_effects_figure(pa: ParticipantAnalysis) -> Figure | None:
             "not compared",
         ],
         loc="lower center",
-        ncol=6,
-        fontsize=7,
+        ncol=3,
+        fontsize=9,
         frameon=False,
         bbox_to_anchor=(0.5, 0.0),
     )
     cax = fig.add_axes((0.89, 0.2, 0.018, 0.6))
     bar = fig.colorbar(ScalarMappable(norm=norm, cmap=_CHANGE_CMAP), cax=cax, extend="both")
     bar.set_label(
-        "path length change, remapped − ¬ADR (control units; ends: 95th percentile of |change|)",
-        fontsize=6,
+        "reach path change, remapped / ¬ADR − 1\n(purple less, orange more; ends: 95th pct)",
+        fontsize=9,
     )
-    bar.ax.tick_params(labelsize=6)
+    bar.ax.tick_params(labelsize=9)
     fig.suptitle(f"{pa.participant}: effect of remapping per target", fontsize=10)
     return fig
 
 
 def time_figure(analyses: Sequence[ParticipantAnalysis]) -> Figure | None:
-    """Mean ± sd time to first reach per participant and condition; marks of Welch's test."""
+    """Per participant and remapped condition: the median paired difference in time to first
+    reach (remapped − ¬ADR) with its bootstrap 95 % CI; below 0 is faster with the map."""
     rows = [pa for pa in analyses if pa.times]
     if not rows:
         return None
-    conds = (REFERENCE,) + REMAPPED
-    fig = Figure(figsize=(max(4.5, 1.4 * len(rows) + 2.5), 3.4), layout="constrained")
+    fig = Figure(figsize=(max(5.0, 1.2 * len(rows) + 3.0), 3.6), layout="constrained")
     ax = fig.subplots()
-    width = 0.26
-    top = 0.0
-    labelled: set[str] = set()
-    for i, pa in enumerate(rows):
-        for j, cond in enumerate(conds):
-            ts = pa.times.get(cond)
-            if ts is None:
+    ax.axhline(0.0, color="#888888", linewidth=0.8)
+    for j, cond in enumerate(REMAPPED):
+        xs, ys, lo, hi = [], [], [], []
+        for i, pa in enumerate(rows):
+            pt = pa.times.get(cond)
+            if pt is None:
                 continue
-            sd = ts.sd if math.isfinite(ts.sd) else 0.0
-            ax.bar(
-                i + (j - 1) * width,
-                ts.mean,
-                width,
-                yerr=sd,
-                color=_CONDITION_HEX[cond],
-                capsize=2,
-                label=None if cond in labelled else CONDITION_LABELS[cond],
-            )
-            labelled.add(cond)
-            top = max(top, ts.mean + sd)
-    # Brackets from ¬ADR to each remapped bar, above everything drawn so far.
-    for i, pa in enumerate(rows):
-        for j, cond in enumerate(REMAPPED, start=1):
-            test = pa.tests.get(cond)
-            if test is None:
-                continue
-            y = top * (1.05 + 0.12 * (j - 1))
-            x0, x1 = i - width, i + (j - 1) * width
-            ax.plot([x0, x0, x1, x1], [y * 0.98, y, y, y * 0.98], color="black", linewidth=0.8)
-            ax.text((x0 + x1) / 2, y, test.stars, ha="center", va="bottom", fontsize=8)
-    ax.set_ylim(0, top * 1.35 if top > 0 else 1.0)
-    ax.set_xticks(range(len(rows)), [pa.participant for pa in rows], fontsize=8)
-    ax.set_ylabel("time to first reach (s)")
-    ax.legend(
-        fontsize=8,
-        frameon=False,
-        loc="upper left",
-        bbox_to_anchor=(1.0, 1.0),
-        title="Welch's t-test\nvs ¬ADR:\n* p<.05\n** p<.01\n*** p<.001",
-        title_fontsize=7,
-        alignment="left",
+            xs.append(i + (j - 0.5) * 0.3)
+            ys.append(pt.difference.median)
+            lo.append(pt.difference.median - pt.difference.low)
+            hi.append(pt.difference.high - pt.difference.median)
+        ax.errorbar(
+            xs,
+            ys,
+            yerr=[lo, hi],
+            fmt="o" if cond == "ADR" else "s",
+            color=_CONDITION_HEX[cond],
+            capsize=3,
+            label=f"{CONDITION_LABELS[cond]} − ¬ADR",
+        )
+    ax.set_xticks(range(len(rows)), [pa.participant for pa in rows], fontsize=9)
+    ax.set_xlabel("participant", fontsize=9)
+    ax.set_ylabel("Δ time to first reach (s)\nmedian over targets, 95 % CI", fontsize=9)
+    ax.tick_params(labelsize=9)
+    ax.legend(fontsize=9, frameon=False, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    ax.set_title(
+        "Time to first reach, paired by target (below 0: faster with the map)", fontsize=10
     )
-    ax.set_title("Time to first reach (mean ± sd)", fontsize=9)
+    return fig
+
+
+def survival_figure(pa: ParticipantAnalysis) -> Figure | None:
+    """Kaplan–Meier curves of time to first reach per condition, shown as the fraction of
+    targets reached by each time (1 − S(t)); unreached targets are censored at the limit."""
+    conds = [c for c in REMAPPED if c in pa.censored]
+    if not conds:
+        return None
+    fig = Figure(figsize=(5.2, 3.4), layout="constrained")
+    ax = fig.subplots()
+    first = pa.censored[conds[0]]
+    curves = [(REFERENCE, first.curve_reference, first.limit)]
+    curves += [(c, pa.censored[c].curve_condition, pa.censored[c].limit) for c in conds]
+    for cond, (t, s), limit in curves:
+        x = np.concatenate([[0.0], t, [limit]])
+        y = 1.0 - np.concatenate([[1.0], s, [s[-1] if s.size else 1.0]])
+        ax.step(x, y, where="post", color=_CONDITION_HEX[cond], label=CONDITION_LABELS[cond])
+    ax.set_xlabel("time from the trial's start (s)", fontsize=9)
+    ax.set_ylabel("fraction of targets reached", fontsize=9)
+    ax.set_ylim(0, 1.02)
+    ax.tick_params(labelsize=9)
+    ax.legend(fontsize=9, frameon=False, loc="lower right")
+    ax.set_title(
+        f"{pa.participant}: first reach (Kaplan–Meier, censored at the limit)", fontsize=10
+    )
     return fig
 
 
@@ -262,9 +277,9 @@ def tally_figure(analyses: Sequence[ParticipantAnalysis]) -> Figure | None:
         v = np.array([getattr(t, colour_name) for _, _, t in bars], dtype=float)
         ax.barh(y, v, left=left, color=COLOUR_HEX[colour_name], label=colour_name)
         left += v
-    ax.set_yticks(y, [f"{p} {CONDITION_LABELS[c]}" for p, c, _ in bars], fontsize=8)
+    ax.set_yticks(y, [f"{p} {CONDITION_LABELS[c]}" for p, c, _ in bars], fontsize=9)
     ax.set_xlabel("targets")
-    ax.legend(fontsize=8, frameon=False, ncol=4, loc="lower center", bbox_to_anchor=(0.5, 1.0))
+    ax.legend(fontsize=9, frameon=False, ncol=4, loc="lower center", bbox_to_anchor=(0.5, 1.0))
     return fig
 
 
@@ -288,11 +303,11 @@ def reach_profile_figure(profile: Any, title: str = "") -> Figure:
     ax.plot(closed, np.append(reach, reach[0]), color="#1f77b4", linewidth=1.5, label="reach")
     ax.set_rmax(float(gate.max()) * 1.02)
     ax.set_rticks([0.5, 1.0])
-    ax.tick_params(labelsize=7)
-    ax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(-0.15, -0.15), frameon=False)
+    ax.tick_params(labelsize=9)
+    ax.legend(fontsize=9, loc="lower left", bbox_to_anchor=(-0.15, -0.15), frameon=False)
     zm, zp = (float(v) for v in profile.z_reach)
     ax.set_title(
-        f"{title}\ncoverage {profile.coverage:.0%}, twist Z- {zm:.2f}, Z+ {zp:.2f}", fontsize=8
+        f"{title}\ncoverage {profile.coverage:.0%}, twist Z- {zm:.2f}, Z+ {zp:.2f}", fontsize=9
     )
     return fig
 
@@ -334,8 +349,8 @@ def _square_axes(ax: Any, title: str, first: bool = True) -> None:
     ax.set_xticks([-1, 0, 1])
     ax.set_yticks([-1, 0, 1])
     ax.set_aspect("equal")
-    ax.set_title(title, fontsize=8)
-    ax.tick_params(labelsize=6, labelleft=first)
+    ax.set_title(title, fontsize=9)
+    ax.tick_params(labelsize=9, labelleft=first)
 
 
 def reach_hulls_figure(
@@ -379,7 +394,7 @@ def reach_hulls_figure(
             linestyles=["solid", "solid", "solid", "dashed"],
             zorder=2,
         )
-        ax.clabel(cs, fmt=lambda v: f"{min(v, 1.0):.0%}", fontsize=5)
+        ax.clabel(cs, fmt=lambda v: f"{min(v, 1.0):.0%}", fontsize=9)
         hull = np.asarray(profile.bin_hulls[b] if b < len(profile.bin_hulls) else profile.hull)
         ax.add_patch(
             Polygon(hull, closed=True, fill=False, edgecolor="#d62728", linewidth=1.2, zorder=4)
@@ -451,7 +466,7 @@ def displacement_figure(remap: Any, title: str = "", n: int = 13) -> Figure:
         zm, zp = (float(v) for v in profile.z_reach)
         ax.axvline(-zm, color="#d62728", linewidth=0.8)
         ax.axvline(zp, color="#d62728", linewidth=0.8)
-        ax.set_xlabel("raw twist", fontsize=7)
+        ax.set_xlabel("raw twist", fontsize=9)
         _square_axes(ax, "twist: raw → command (red: reach)")
     fig.suptitle(
         f"{title}: where the map moves each stick position (arrow: stick → command)", fontsize=9

@@ -41,6 +41,10 @@ __all__ = [
 #: Phases the analysis uses (training is practice).
 ANALYSED_PHASES: tuple[str, ...] = ("baseline", "ADR", "ADR_s")
 
+# The reach-phase path columns came later: a trials.csv without them is still read.
+_REACH_COLUMNS = ("reach_path_length", "raw_reach_path_length")
+_NEEDED_TRIAL_COLUMNS = tuple(c for c in TRIAL_COLUMNS if c not in _REACH_COLUMNS)
+
 # At most this many row problems are listed per file; the rest are counted.
 _MAX_ROW_PROBLEMS = 5
 
@@ -74,7 +78,8 @@ class Study:
         trials: columns of the usable trials.csv rows (analysed phases only): ``phase``,
             ``condition`` (str arrays), ``trial``, ``target_id`` (int), ``completed`` (bool),
             ``time_to_first_reach``, ``time_to_complete`` (float, NaN when not reached),
-            ``path_length``, ``raw_path_length`` (float).
+            ``path_length``, ``raw_path_length``, ``reach_path_length``,
+            ``raw_reach_path_length`` (float; the last two NaN in files without them).
         remap: the map (``adr.RemapSet``) from map.npz, or None.
         profile: the bias profile (``adr.BiasProfile``), from the map or profile.json, or None.
         problems: everything that was missing or damaged.
@@ -308,9 +313,16 @@ def _read_trials(study: Study) -> None:
         if not any(pr.what == name for pr in study.problems):
             study.note(name, "empty (not even a header)")
         return
-    col = _header(study, name, lines[0], TRIAL_COLUMNS)
+    col = _header(study, name, lines[0], _NEEDED_TRIAL_COLUMNS)
     if col is None:
         return
+    has_reach = all(c in col for c in _REACH_COLUMNS)
+    if not has_reach:
+        study.note(
+            name,
+            "has no reach-phase path columns (written by an older adr); the effort measures "
+            "(raw and delivered reach path) are not computed",
+        )
     rows: dict[str, list[Any]] = {
         k: []
         for k in (
@@ -324,6 +336,8 @@ def _read_trials(study: Study) -> None:
             "time_to_complete",
             "path_length",
             "raw_path_length",
+            "reach_path_length",
+            "raw_reach_path_length",
         )
     }
     bad: list[str] = []
@@ -355,6 +369,11 @@ def _read_trials(study: Study) -> None:
                 _number(f[col["time_to_complete"]], "time_to_complete", optional=True),
                 _number(f[col["path_length"]], "path_length"),
                 _number(f[col["raw_path_length"]], "raw_path_length"),
+                *(
+                    (_number(f[col[c]], c) for c in _REACH_COLUMNS)
+                    if has_reach
+                    else (math.nan, math.nan)
+                ),
             )
         except _RowError as e:
             bad.append(f"line {lineno}: {e}")
@@ -383,6 +402,7 @@ def _read_trials(study: Study) -> None:
         "time_to_complete": np.array(rows["time_to_complete"], dtype=np.float64),
         "path_length": np.array(rows["path_length"], dtype=np.float64),
         "raw_path_length": np.array(rows["raw_path_length"], dtype=np.float64),
+        **{c: np.array(rows[c], dtype=np.float64) for c in _REACH_COLUMNS},
     }
     if (study.session is None or not isinstance(study.session.get("participant"), str)) and len(
         rows["participant"]

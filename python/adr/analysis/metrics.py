@@ -1,20 +1,30 @@
-"""The study's metrics: per-target change in completion, path length change, time to first reach.
+"""The study's metrics: per-target reaching, effort and time to first reach, compared paired.
 
-Each remapped condition (ADR, ADR_s) is compared with ¬ADR (the baseline), target by target:
+Each remapped condition (ADR, ADR_s) is compared with ¬ADR (the baseline), target by target;
+every condition shows the same targets, so every comparison is paired by target:
 
 - **colour** (:func:`colour`): green = reached only with the remapping, blue = with both, red =
   only without (the remapping lost it), gray = with neither. "Reached" means completed (the dot
   held on the target for the whole hold time) unless ``outcome="reached"`` is asked for, which
-  counts a first entry within tolerance.
-- **path length change**, for the blue targets only (reached both ways, so the paths do the same
-  job): remapped minus ¬ADR, on the delivered command path and on the raw stick path (the
-  person's effort).
-- **time to first reach**: mean ± sd (sample sd, ddof = 1) over the trials that reached their
-  target, and a two-sided Welch t-test (unequal variances, ``scipy.stats.ttest_ind(...,
-  equal_var=False)``) of each remapped condition against ¬ADR: t > 0 means slower remapped.
+  counts a first entry within tolerance. The tally's test is the exact McNemar test of green
+  against red (the discordant targets).
+- **effort** (:class:`Effort`), over the blue targets: the stick's raw path in the reach phase
+  (from the trial's start to the first entry within tolerance) is the primary measure, as the
+  per-target relative change remapped / ¬ADR − 1, its median with a bootstrap 95 % CI and a
+  Wilcoxon signed-rank test of the differences; the delivered command's reach path is
+  secondary (no test). Both are also given per twist level. The hold phase is left out: the
+  gain magnifies every tremor of a hold.
+- **time to first reach** (:class:`PairedTime`), over the targets first reached in both
+  conditions: the median paired difference (remapped − ¬ADR) with a bootstrap 95 % CI, a
+  Wilcoxon signed-rank test of the differences and a paired t-test on log(time + 1/60 s) (the
+  centre target is reached on the start tick, t = 0).
+- **censored time** (:class:`CensoredTime`), over every target presented in both: a target not
+  reached is censored at the trial's time limit; Kaplan–Meier curves per condition and a
+  log-rank test stratified by target (so it stays paired).
 
-A target presented more than once in a condition (a repeated trial) counts as reached if any of
-its trials reached it; its path lengths and times are the means over its reaching trials.
+A target presented more than once in a condition counts as reached if any of its trials reached
+it; its path lengths and times are the means over its reaching trials. Whatever cannot be
+computed is a :class:`adr.analysis.load.Problem` ("could not compute: why"), never a NaN.
 """
 
 from __future__ import annotations
@@ -26,32 +36,38 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from adr.analysis import stats
 from adr.analysis.load import Problem, Study
 from adr.task.targets import LEVELS as _TASK_LEVELS
+from adr.task.trial import TrialConfig
 
 __all__ = [
     "COLOURS",
     "LEVELS",
+    "LOG_OFFSET",
     "OUTCOMES",
     "REFERENCE",
     "REMAPPED",
+    "CensoredTime",
+    "Effort",
+    "GroupEffect",
+    "PairedTime",
     "ParticipantAnalysis",
-    "PathChange",
+    "StatTest",
     "Tally",
     "TargetComparison",
     "TargetResult",
-    "TimeStats",
-    "TimeTest",
+    "adjust",
     "analyse_study",
+    "censored_time",
     "colour",
     "compare_targets",
-    "path_change",
+    "effort",
+    "group_effects",
+    "paired_time",
     "per_target",
     "tally",
     "target_levels",
-    "time_stats",
-    "time_test",
-    "times_to_first_reach",
 ]
 
 REFERENCE = "noADR"
@@ -60,6 +76,8 @@ COLOURS: tuple[str, ...] = ("green", "blue", "red", "gray")
 OUTCOMES: tuple[str, ...] = ("completed", "reached")
 #: Target grid levels per axis (the task's); target_id = 25 iz + 5 iy + ix.
 LEVELS: tuple[float, ...] = tuple(float(v) for v in _TASK_LEVELS)
+#: Added to times before the log of the paired t-test: one 60 Hz tick.
+LOG_OFFSET = 1.0 / 60.0
 
 
 def target_levels(target_id: int) -> tuple[int, int, int]:
@@ -86,7 +104,8 @@ class TargetResult:
         target_id: 0..124.
         n_trials: trials that presented it.
         success: reached by the chosen outcome in at least one of them.
-        path_length, raw_path_length: means over its successful trials (NaN if none).
+        path_length, raw_path_length: whole-trial paths, means over its successful trials.
+        reach_path_length, raw_reach_path_length: reach-phase paths, the same way.
         time_to_first_reach: mean over its trials that reached it (NaN if none).
     """
 
@@ -96,6 +115,8 @@ class TargetResult:
     path_length: float
     raw_path_length: float
     time_to_first_reach: float
+    reach_path_length: float = math.nan
+    raw_reach_path_length: float = math.nan
 
 
 def _success(trials: dict[str, NDArray[Any]], outcome: str) -> NDArray[np.bool_]:
@@ -121,6 +142,7 @@ def per_target(
     ok = _success(trials, outcome) & rows
     out: dict[int, TargetResult] = {}
     ids = trials["target_id"]
+    nan = np.full(len(ids), math.nan)
     for tid in np.unique(ids[rows]).tolist():
         mine = rows & (ids == tid)
         good = ok & (ids == tid)
@@ -131,6 +153,8 @@ def per_target(
             path_length=_mean(trials["path_length"][good]),
             raw_path_length=_mean(trials["raw_path_length"][good]),
             time_to_first_reach=_mean(trials["time_to_first_reach"][mine]),
+            reach_path_length=_mean(trials.get("reach_path_length", nan)[good]),
+            raw_reach_path_length=_mean(trials.get("raw_reach_path_length", nan)[good]),
         )
     return out
 
@@ -139,8 +163,8 @@ def per_target(
 class TargetComparison:
     """One target under a remapped condition against ¬ADR.
 
-    ``path_change`` and ``raw_path_change`` are remapped minus ¬ADR for blue targets, NaN
-    otherwise; ``*_relative`` are the same as fractions of the ¬ADR path.
+    The ``*_change`` properties are remapped minus ¬ADR for blue targets, NaN otherwise;
+    ``*_relative`` the same as fractions of the ¬ADR value.
     """
 
     target_id: int
@@ -158,12 +182,20 @@ class TargetComparison:
         return self._change("raw_path_length")
 
     @property
-    def path_change_relative(self) -> float:
-        return self._relative("path_length")
+    def raw_reach_change(self) -> float:
+        return self._change("raw_reach_path_length")
 
     @property
-    def raw_path_change_relative(self) -> float:
-        return self._relative("raw_path_length")
+    def reach_change(self) -> float:
+        return self._change("reach_path_length")
+
+    @property
+    def raw_reach_relative(self) -> float:
+        return self._relative("raw_reach_path_length")
+
+    @property
+    def reach_relative(self) -> float:
+        return self._relative("reach_path_length")
 
     def _change(self, name: str) -> float:
         if self.colour != "blue":
@@ -194,9 +226,35 @@ def compare_targets(
 
 
 @dataclass(frozen=True)
+class StatTest:
+    """One hypothesis test of a report; ``p_holm`` is set once the report's family is known.
+
+    Attributes:
+        participant: who ("all participants" for a group test).
+        condition: the remapped condition compared with ¬ADR.
+        measure: what was compared, e.g. "time to first reach".
+        test: the test's name.
+        statistic: its statistic (named in ``test``).
+        p: two-sided p, uncorrected.
+        n: the number of pairs (targets or participants) it used.
+        p_holm: Holm-adjusted p over every test in the report (NaN until set).
+    """
+
+    participant: str
+    condition: str
+    measure: str
+    test: str
+    statistic: float
+    p: float
+    n: int
+    p_holm: float = math.nan
+
+
+@dataclass(frozen=True)
 class Tally:
     """Counts of each colour (a row of the paper's Table I), plus the targets not compared
-    (presented in only one of the two conditions, or in neither)."""
+    (presented in only one of the two conditions, or in neither), and the exact McNemar p of
+    green against red."""
 
     participant: str
     condition: str
@@ -210,6 +268,10 @@ class Tally:
     def compared(self) -> int:
         return self.green + self.blue + self.red + self.gray
 
+    @property
+    def mcnemar_p(self) -> float:
+        return stats.mcnemar_exact(self.green, self.red)
+
 
 def tally(
     comparisons: list[TargetComparison], participant: str, condition: str, n_targets: int = 125
@@ -222,126 +284,142 @@ def tally(
 
 
 @dataclass(frozen=True)
-class PathChange:
-    """Path length change over the blue targets (remapped minus ¬ADR, control units).
+class Effort:
+    """Reach-phase path change over the blue targets (see the module docstring).
 
-    ``by_twist`` holds, per twist level index 0..4, (n, mean delivered change, mean raw change).
+    Attributes:
+        n: blue targets with both reach paths.
+        raw: median relative change of the raw stick's reach path, with its CI.
+        delivered: the same for the delivered command's reach path (secondary).
+        raw_difference: median raw reach path difference (control units), with its CI.
+        by_twist: per twist level 0..4: (n, median raw relative change, median delivered
+            relative change), NaN where a level has no blue target.
     """
 
-    participant: str
-    condition: str
     n: int
-    delivered_mean: float
-    delivered_sd: float
-    raw_mean: float
-    raw_sd: float
-    delivered_relative: float
-    raw_relative: float
+    raw: stats.MedianCI
+    delivered: stats.MedianCI | None
+    raw_difference: stats.MedianCI
     by_twist: tuple[tuple[int, float, float], ...]
 
 
-def _sd(a: NDArray[np.float64]) -> float:
-    return float(np.std(a, ddof=1)) if a.size >= 2 else math.nan
+def _median(a: NDArray[np.float64]) -> float:
+    a = a[np.isfinite(a)]
+    return float(np.median(a)) if a.size else math.nan
 
 
-def path_change(
-    comparisons: list[TargetComparison], participant: str, condition: str
-) -> PathChange:
-    """Summary of the path length change over the targets reached in both conditions."""
+def effort(comparisons: list[TargetComparison]) -> Effort | str:
+    """The reach-phase effort change, or why it cannot be computed."""
     blue = [c for c in comparisons if c.colour == "blue"]
-    d = np.array([c.path_change for c in blue], dtype=np.float64)
-    r = np.array([c.raw_path_change for c in blue], dtype=np.float64)
-    dr = np.array([c.path_change_relative for c in blue], dtype=np.float64)
-    rr = np.array([c.raw_path_change_relative for c in blue], dtype=np.float64)
-    iz = np.array([target_levels(c.target_id)[2] for c in blue], dtype=np.int64)
+    rel = np.array([c.raw_reach_relative for c in blue], dtype=np.float64)
+    ok = np.isfinite(rel)
+    if not ok.any():
+        if not blue:
+            return "no target was reached in both conditions"
+        return "no reach-phase raw path for the targets reached in both (older trials.csv?)"
+    blue = [c for c, k in zip(blue, ok) if k]
+    rel = rel[ok]
+    drel = np.array([c.reach_relative for c in blue], dtype=np.float64)
+    diff = np.array([c.raw_reach_change for c in blue], dtype=np.float64)
+    iz = np.array([target_levels(c.target_id)[2] for c in blue])
     by = tuple(
-        (int((iz == k).sum()), _mean(d[iz == k]), _mean(r[iz == k])) for k in range(len(LEVELS))
+        (int((iz == k).sum()), _median(rel[iz == k]), _median(drel[iz == k]))
+        for k in range(len(LEVELS))
     )
-    return PathChange(
-        participant,
-        condition,
-        len(blue),
-        _mean(d),
-        _sd(d),
-        _mean(r),
-        _sd(r),
-        _mean(dr),
-        _mean(rr),
-        by,
-    )
+    raw = stats.median_ci(rel)
+    rdiff = stats.median_ci(diff)
+    assert raw is not None and rdiff is not None
+    return Effort(len(blue), raw, stats.median_ci(drel), rdiff, by)
 
 
 @dataclass(frozen=True)
-class TimeStats:
-    """Time to first reach over the trials of a condition that reached their target (s)."""
+class PairedTime:
+    """Time to first reach, paired per target over those first reached in both conditions.
 
-    participant: str
-    condition: str
-    n: int
-    mean: float
-    sd: float
-
-
-@dataclass(frozen=True)
-class TimeTest:
-    """Two-sided Welch t-test of a remapped condition's times against ¬ADR's.
-
-    ``t`` is positive when the remapped condition is slower; ``df`` is Welch–Satterthwaite's.
+    Attributes:
+        n: targets reached in both.
+        difference: median of remapped − ¬ADR (s) with its bootstrap CI.
+        median_reference, median_condition: the conditions' median times (s) over them.
     """
 
-    participant: str
-    condition: str
-    t: float
-    p: float
-    df: float
-    n_reference: int
-    n_condition: int
-    test: str = "Welch's t-test (unequal variances), two-sided"
-
-    @property
-    def stars(self) -> str:
-        """'***' p < 0.001, '**' p < 0.01, '*' p < 0.05, 'n.s.' otherwise."""
-        if not math.isfinite(self.p):
-            return ""
-        for cut, mark in ((0.001, "***"), (0.01, "**"), (0.05, "*")):
-            if self.p < cut:
-                return mark
-        return "n.s."
+    n: int
+    difference: stats.MedianCI
+    median_reference: float
+    median_condition: float
 
 
-def times_to_first_reach(trials: dict[str, NDArray[Any]], condition: str) -> NDArray[np.float64]:
-    """Times to first reach (s) of the trials of ``condition`` that reached their target."""
-    if not trials or "condition" not in trials:
-        return np.zeros(0)
-    t = trials["time_to_first_reach"][trials["condition"] == condition]
-    return t[np.isfinite(t)]
+def _first_reach(targets: dict[int, TargetResult]) -> dict[int, float]:
+    return {
+        tid: r.time_to_first_reach
+        for tid, r in targets.items()
+        if math.isfinite(r.time_to_first_reach)
+    }
 
 
-def time_stats(times: NDArray[np.float64], participant: str, condition: str) -> TimeStats:
-    return TimeStats(participant, condition, int(times.size), _mean(times), _sd(times))
+def paired_time(
+    before: dict[int, TargetResult], after: dict[int, TargetResult]
+) -> tuple[PairedTime, NDArray[np.float64], NDArray[np.float64]] | str:
+    """The paired times (and the two time arrays), or why they cannot be computed."""
+    a, b = _first_reach(before), _first_reach(after)
+    common = sorted(set(a) & set(b))
+    if not common:
+        if not a or not b:
+            which = "¬ADR" if not a else "the remapped condition"
+            return f"no target was reached in {which} (every trial censored)"
+        return "no target was reached in both conditions"
+    ta = np.array([a[t] for t in common])
+    tb = np.array([b[t] for t in common])
+    ci = stats.median_ci(tb - ta)
+    assert ci is not None
+    return PairedTime(len(common), ci, float(np.median(ta)), float(np.median(tb))), ta, tb
 
 
-def time_test(
-    reference: NDArray[np.float64], other: NDArray[np.float64], participant: str, condition: str
-) -> TimeTest | None:
-    """Welch's two-sided t-test of ``other`` against ``reference``; None when undefined
-    (fewer than 2 values in either, or no variance in both)."""
-    if reference.size < 2 or other.size < 2:
-        return None
-    if np.ptp(reference) == 0.0 and np.ptp(other) == 0.0:
-        return None
-    from scipy import stats  # SciPy loads only when a test is run, not for the command line
+@dataclass(frozen=True)
+class CensoredTime:
+    """Time to first reach with unreached targets censored at the time limit.
 
-    res = stats.ttest_ind(other, reference, equal_var=False)
-    return TimeTest(
-        participant,
-        condition,
-        float(res.statistic),
-        float(res.pvalue),
-        float(res.df),
-        int(reference.size),
-        int(other.size),
+    Attributes:
+        n: targets presented in both conditions.
+        limit: the time limit (s) the unreached are censored at.
+        reached_reference, reached_condition: targets reached in each.
+        curve_reference, curve_condition: Kaplan–Meier ``(t, S(t))`` of each.
+    """
+
+    n: int
+    limit: float
+    reached_reference: int
+    reached_condition: int
+    curve_reference: tuple[NDArray[np.float64], NDArray[np.float64]]
+    curve_condition: tuple[NDArray[np.float64], NDArray[np.float64]]
+
+
+def censored_time(
+    before: dict[int, TargetResult], after: dict[int, TargetResult], limit: float
+) -> tuple[CensoredTime, tuple[float, float] | None]:
+    """Kaplan–Meier curves and the stratified log-rank test (None when undefined)."""
+    common = sorted(set(before) & set(after))
+    times: list[float] = []
+    events: list[bool] = []
+    groups: list[int] = []
+    for tid in common:
+        for g, r in ((0, before[tid]), (1, after[tid])):
+            hit = math.isfinite(r.time_to_first_reach)
+            times.append(min(r.time_to_first_reach, limit) if hit else limit)
+            events.append(hit)
+            groups.append(g)
+    t = np.array(times)
+    e = np.array(events, dtype=bool)
+    g = np.array(groups)
+    strata = np.repeat(np.arange(len(common)), 2)
+    res = CensoredTime(
+        len(common),
+        limit,
+        int(e[g == 0].sum()),
+        int(e[g == 1].sum()),
+        stats.kaplan_meier(t[g == 0], e[g == 0]),
+        stats.kaplan_meier(t[g == 1], e[g == 1]),
     )
+    return res, stats.logrank(t, e, g, strata) if common else None
 
 
 @dataclass
@@ -353,8 +431,8 @@ class ParticipantAnalysis:
         outcome: "completed" or "reached", what counts as reaching a target.
         targets: per condition, target_id -> :class:`TargetResult`.
         comparisons: per remapped condition with data in both, the per-target comparison.
-        tallies, paths, tests: per remapped condition (only those that could be computed).
-        times: per condition with any reaching trial.
+        tallies, efforts, times, censored: per remapped condition, what could be computed.
+        tests: every hypothesis test computed for this participant.
         problems: what could not be computed (besides the study's reading problems).
     """
 
@@ -363,9 +441,10 @@ class ParticipantAnalysis:
     targets: dict[str, dict[int, TargetResult]] = field(default_factory=dict)
     comparisons: dict[str, list[TargetComparison]] = field(default_factory=dict)
     tallies: dict[str, Tally] = field(default_factory=dict)
-    paths: dict[str, PathChange] = field(default_factory=dict)
-    times: dict[str, TimeStats] = field(default_factory=dict)
-    tests: dict[str, TimeTest] = field(default_factory=dict)
+    efforts: dict[str, Effort] = field(default_factory=dict)
+    times: dict[str, PairedTime] = field(default_factory=dict)
+    censored: dict[str, CensoredTime] = field(default_factory=dict)
+    tests: list[StatTest] = field(default_factory=list)
     problems: list[Problem] = field(default_factory=list)
 
     @property
@@ -375,9 +454,30 @@ class ParticipantAnalysis:
     def note(self, what: str, message: str) -> None:
         self.problems.append(Problem(self.participant, what, message))
 
+    def test(self, condition: str, measure: str) -> StatTest | None:
+        """The test of ``measure`` (its full name, as in :attr:`StatTest.test`) or None."""
+        for t in self.tests:
+            if t.condition == condition and t.test == measure:
+                return t
+        return None
+
+
+#: Names of the tests, as they appear in :attr:`StatTest.test` and the report.
+TEST_MCNEMAR = "exact McNemar (green vs red)"
+TEST_EFFORT = "Wilcoxon signed-rank (raw reach path)"
+TEST_TIME_WILCOXON = "Wilcoxon signed-rank (time to first reach)"
+TEST_TIME_T = "paired t on log time (time to first reach)"
+TEST_LOGRANK = "log-rank stratified by target (censored time)"
+
+
+def _time_limit(study: Study) -> float:
+    opts = (study.session or {}).get("options")
+    v = opts.get("timeout") if isinstance(opts, dict) else None
+    return float(v) if isinstance(v, (int, float)) and v > 0 else TrialConfig.timeout
+
 
 def analyse_study(study: Study, *, outcome: str = "completed") -> ParticipantAnalysis:
-    """All metrics of one study; what cannot be computed is recorded, not raised."""
+    """All metrics and tests of one study; what cannot be computed is recorded, not raised."""
     if outcome not in OUTCOMES:
         raise ValueError(f"outcome must be one of {OUTCOMES}, got {outcome!r}")
     pa = ParticipantAnalysis(study=study, outcome=outcome)
@@ -385,42 +485,140 @@ def analyse_study(study: Study, *, outcome: str = "completed") -> ParticipantAna
     present = study.conditions()
     for cond in present:
         pa.targets[cond] = per_target(study.trials, cond, outcome=outcome)
-        times = times_to_first_reach(study.trials, cond)
-        if times.size:
-            pa.times[cond] = time_stats(times, who, cond)
-    ref_times = times_to_first_reach(study.trials, REFERENCE)
     for cond in REMAPPED:
         if cond not in present:
             continue  # the study's reading problems already say it was not run
         if REFERENCE not in present:
-            pa.note(
-                cond,
-                "no ¬ADR (baseline) trials to compare with: no colours, path or time comparison",
-            )
+            pa.note(cond, "could not compute: no ¬ADR (baseline) trials to compare with")
             continue
-        cmp = compare_targets(pa.targets[REFERENCE], pa.targets[cond], cond)
+        before, after = pa.targets[REFERENCE], pa.targets[cond]
+        cmp = compare_targets(before, after, cond)
         if not cmp:
+            pa.note(cond, "could not compute: no target was presented in both ¬ADR and " + cond)
+            continue
+        pa.comparisons[cond] = cmp
+        t = tally(cmp, who, cond)
+        pa.tallies[cond] = t
+        pa.tests.append(
+            StatTest(who, cond, "reaching", TEST_MCNEMAR, t.green, t.mcnemar_p, t.green + t.red)
+        )
+
+        eff = effort(cmp)
+        if isinstance(eff, str):
+            pa.note(cond, f"effort: could not compute: {eff}")
+        else:
+            pa.efforts[cond] = eff
+            diffs = np.array([c.raw_reach_change for c in cmp if c.colour == "blue"])
+            w = stats.wilcoxon(diffs[np.isfinite(diffs)])
+            if w is None:
+                pa.note(cond, "effort test: could not compute: every raw reach path is unchanged")
+            else:
+                pa.tests.append(StatTest(who, cond, "effort", TEST_EFFORT, w[0], w[1], eff.n))
+
+        paired = paired_time(before, after)
+        if isinstance(paired, str):
+            pa.note(cond, f"time to first reach (paired): could not compute: {paired}")
+        else:
+            pt, ta, tb = paired
+            pa.times[cond] = pt
+            w = stats.wilcoxon(tb - ta)
+            if w is None:
+                pa.note(cond, "time Wilcoxon test: could not compute: every paired time is equal")
+            else:
+                pa.tests.append(StatTest(who, cond, "time", TEST_TIME_WILCOXON, w[0], w[1], pt.n))
+            tt = stats.paired_t(np.log(ta + LOG_OFFSET), np.log(tb + LOG_OFFSET))
+            if tt is None:
+                pa.note(
+                    cond,
+                    f"time paired t-test: could not compute: needs 2 targets reached in both "
+                    f"with some spread in the differences; have {pt.n}",
+                )
+            else:
+                pa.tests.append(StatTest(who, cond, "time", TEST_TIME_T, tt[0], tt[2], pt.n))
+
+        cens, lr = censored_time(before, after, _time_limit(study))
+        pa.censored[cond] = cens
+        if lr is None:
             pa.note(
                 cond,
-                "no target was presented in both ¬ADR and this condition: no "
-                "colours or path length change",
+                "censored time (log-rank): could not compute: no target was reached in "
+                "either condition",
             )
         else:
-            pa.comparisons[cond] = cmp
-            pa.tallies[cond] = tally(cmp, who, cond)
-            pa.paths[cond] = path_change(cmp, who, cond)
-            if pa.paths[cond].n == 0:
-                pa.note(cond, "no target was reached in both conditions: no path length change")
-        # The times compare trials, not targets: they need no target in common.
-        test = time_test(ref_times, times_to_first_reach(study.trials, cond), who, cond)
-        if test is None:
-            pa.note(
-                cond,
-                f"time-to-first-reach t-test undefined (needs at least 2 reaching "
-                f"trials in each condition with some spread; have "
-                f"{ref_times.size} in ¬ADR and "
-                f"{times_to_first_reach(study.trials, cond).size} in {cond})",
-            )
-        else:
-            pa.tests[cond] = test
+            pa.tests.append(StatTest(who, cond, "time", TEST_LOGRANK, lr[0], lr[1], cens.n))
     return pa
+
+
+# --------------------------------------------------------------------------------------------
+# Across participants
+
+
+@dataclass(frozen=True)
+class GroupEffect:
+    """One measure across participants: each one's median effect and a Wilcoxon test of them.
+
+    Attributes:
+        condition, measure: what (measure "time" in s, or "effort" as a relative change).
+        values: participant -> that participant's median effect.
+    """
+
+    condition: str
+    measure: str
+    values: dict[str, float]
+
+
+GROUP = "all participants"
+
+
+def _participant_effect(pa: ParticipantAnalysis, cond: str, measure: str) -> float | None:
+    """The participant's median effect: time difference (s) or raw reach path change."""
+    if measure == "time":
+        return pa.times[cond].difference.median if cond in pa.times else None
+    return pa.efforts[cond].raw.median if cond in pa.efforts else None
+
+
+TEST_GROUP = "Wilcoxon signed-rank across participants"
+
+
+def group_effects(
+    analyses: list[ParticipantAnalysis],
+) -> tuple[list[GroupEffect], list[StatTest], list[Problem]]:
+    """Per condition, the participants' median time differences and raw reach path changes,
+    each with a Wilcoxon signed-rank test across participants (at least 2 needed)."""
+    effects: list[GroupEffect] = []
+    tests: list[StatTest] = []
+    problems: list[Problem] = []
+    for cond in REMAPPED:
+        for measure in ("time", "effort"):
+            values = {
+                pa.participant: _participant_effect(pa, cond, measure)
+                for pa in analyses
+                if _participant_effect(pa, cond, measure) is not None
+            }
+            if not values:
+                continue
+            effects.append(GroupEffect(cond, measure, values))
+            label = f"{measure} across participants ({cond})"
+            if len(values) < 2:
+                problems.append(
+                    Problem(GROUP, label, "could not compute: needs at least 2 participants")
+                )
+                continue
+            w = stats.wilcoxon(np.array(list(values.values())))
+            if w is None:
+                problems.append(Problem(GROUP, label, "could not compute: every effect is 0"))
+                continue
+            tests.append(
+                StatTest(GROUP, cond, measure, f"{TEST_GROUP} ({measure})", w[0], w[1], len(values))
+            )
+    return effects, tests, problems
+
+
+def adjust(tests: list[StatTest]) -> list[StatTest]:
+    """The tests with ``p_holm`` set: Holm over all of them (the report's whole family)."""
+    if not tests:
+        return []
+    adj = stats.holm([t.p for t in tests])
+    from dataclasses import replace
+
+    return [replace(t, p_holm=float(a)) for t, a in zip(tests, adj)]

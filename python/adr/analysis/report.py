@@ -26,14 +26,23 @@ from collections.abc import Callable, Iterable, Sequence
 from adr.atomic import atomic_open
 from adr.analysis import figures as fg
 from adr.analysis.load import Problem, Study, find_studies, load_study
+from adr.analysis import stats
 from adr.analysis.metrics import (
     COLOURS,
     LEVELS,
     OUTCOMES,
     REFERENCE,
     REMAPPED,
+    TEST_EFFORT,
+    TEST_MCNEMAR,
+    TEST_LOGRANK,
+    TEST_TIME_T,
+    TEST_TIME_WILCOXON,
     ParticipantAnalysis,
+    StatTest,
+    adjust,
     analyse_study,
+    group_effects,
     target_levels,
 )
 
@@ -43,6 +52,9 @@ __all__ = [
     "analyze",
     "overview_figures",
     "participant_figures",
+    "across_participants",
+    "plain_summary",
+    "summary_table_text",
     "tally_table_text",
     "write_report",
 ]
@@ -77,6 +89,7 @@ class Report:
     analyses: list[ParticipantAnalysis]
     problems: list[Problem]
     figures: list[Figure] = field(default_factory=list)
+    group: list[StatTest] = field(default_factory=list)
 
     @property
     def html(self) -> Path:
@@ -142,11 +155,33 @@ def analyze(
     analyses = [pa for pa, _, _ in done]
     figs = [f for _, fs, _ in done for f in fs]
     drawing = [p for _, _, ps in done for p in ps]
+    group, group_problems = across_participants(analyses)
     if figures:
         over, over_problems = overview_figures(analyses)
         figs = over + figs
         drawing += over_problems
-    return write_report(analyses, problems + drawing, out, figures=figs, progress=say)
+    return write_report(
+        analyses,
+        problems + group_problems + drawing,
+        out,
+        figures=figs,
+        group=group,
+        progress=say,
+    )
+
+
+def across_participants(
+    analyses: Sequence[ParticipantAnalysis],
+) -> tuple[list[StatTest], list[Problem]]:
+    """The group tests, then Holm over every test of the report (each participant's and the
+    group's), set in place on each analysis; returns the adjusted group tests."""
+    _, group, problems = group_effects(list(analyses))
+    adjusted = adjust([t for pa in analyses for t in pa.tests] + group)
+    k = 0
+    for pa in analyses:
+        pa.tests = adjusted[k : k + len(pa.tests)]
+        k += len(pa.tests)
+    return adjusted[k:], problems
 
 
 def _participant(
@@ -171,12 +206,20 @@ def _unique_ids(studies: Sequence[Any]) -> None:
 # --------------------------------------------------------------------------------------------
 # Tables
 
+#: What each tally colour means, as the terminal table's legend says it.
+LEGEND = (
+    "Green: reached only with the remapping; Blue: reached in both; Red: reached only "
+    "without it (lost); Gray: reached in neither; Not compared: not shown in both. "
+    "McNemar p: exact test of green against red (Holm-adjusted in brackets)."
+)
+
 
 def tally_table_text(analyses: Sequence[ParticipantAnalysis]) -> str:
-    """The tallies as a plain-text table in the layout of the paper's Table I."""
+    """The tallies as a plain-text table in the layout of the paper's Table I, with a legend
+    and, per row, the exact McNemar p (Holm-adjusted when the report set it)."""
     head = (
         f"{'Participant':<14}{'Condition':<11}{'Green':>6}{'Blue':>6}{'Red':>6}{'Gray':>6}"
-        f"{'Not compared':>14}"
+        f"{'Not compared':>14}  {'McNemar p':<18}"
     )
     lines = [head, "-" * len(head)]
     for pa in analyses:
@@ -185,13 +228,57 @@ def tally_table_text(analyses: Sequence[ParticipantAnalysis]) -> str:
             t = pa.tallies.get(cond)
             name = pa.participant if first else ""
             if t is None:
-                lines.append(f"{name:<14}{cond:<11}{'(not computed)':>38}")
+                lines.append(f"{name:<14}{cond:<11}{'(could not compute)':>38}")
             else:
+                test = pa.test(cond, TEST_MCNEMAR)
+                p = "" if test is None else _p_text(test)
                 lines.append(
                     f"{name:<14}{cond:<11}{t.green:>6}{t.blue:>6}{t.red:>6}{t.gray:>6}"
-                    f"{t.not_compared:>14}"
+                    f"{t.not_compared:>14}  {p:<18}"
                 )
             first = False
+    return "\n".join(lines + ["", LEGEND])
+
+
+def _p_text(t: StatTest) -> str:
+    adj = f" [{stats.fmt_p(t.p_holm)}]" if math.isfinite(t.p_holm) else ""
+    return stats.fmt_p(t.p) + adj
+
+
+def _pct(v: float) -> str:
+    return "–" if not math.isfinite(v) else f"{v:+.0%}"
+
+
+def summary_table_text(analyses: Sequence[ParticipantAnalysis]) -> str:
+    """One line per participant and remapped condition: tallies, the paired time difference
+    with its CI and n, and the raw reach path change with its CI and n."""
+    head = (
+        f"{'Participant':<14}{'Cond':<7}{'G':>4}{'B':>5}{'R':>4}{'Gy':>4}  "
+        f"{'Δ time s, median [95% CI] (n)':<32}{'raw reach path [95% CI] (n)':<30}"
+    )
+    lines = [head, "-" * len(head)]
+    for pa in analyses:
+        for cond in REMAPPED:
+            t = pa.tallies.get(cond)
+            if t is None:
+                continue
+            pt = pa.times.get(cond)
+            time = (
+                "could not compute"
+                if pt is None
+                else f"{pt.difference.median:+.3f} [{pt.difference.low:+.3f}, "
+                f"{pt.difference.high:+.3f}] ({pt.n})"
+            )
+            e = pa.efforts.get(cond)
+            eff = (
+                "could not compute"
+                if e is None
+                else f"{_pct(e.raw.median)} [{_pct(e.raw.low)}, {_pct(e.raw.high)}] ({e.n})"
+            )
+            lines.append(
+                f"{pa.participant:<14}{cond:<7}{t.green:>4}{t.blue:>5}{t.red:>4}{t.gray:>4}  "
+                f"{time:<32}{eff:<30}"
+            )
     return "\n".join(lines)
 
 
@@ -230,12 +317,28 @@ def _write_text(path: Path, text: str) -> None:
 
 
 def _tally_rows(analyses: Sequence[ParticipantAnalysis]) -> list[list[Any]]:
-    return [
-        [pa.participant, c, t.green, t.blue, t.red, t.gray, t.compared, t.not_compared]
-        for pa in analyses
-        for c in REMAPPED
-        if (t := pa.tallies.get(c)) is not None
-    ]
+    rows = []
+    for pa in analyses:
+        for c in REMAPPED:
+            t = pa.tallies.get(c)
+            if t is None:
+                continue
+            test = pa.test(c, TEST_MCNEMAR)
+            rows.append(
+                [
+                    pa.participant,
+                    c,
+                    t.green,
+                    t.blue,
+                    t.red,
+                    t.gray,
+                    t.compared,
+                    t.not_compared,
+                    None if test is None else test.p,
+                    None if test is None else test.p_holm,
+                ]
+            )
+    return rows
 
 
 def _per_target_rows(analyses: Sequence[ParticipantAnalysis]) -> list[list[Any]]:
@@ -259,9 +362,13 @@ def _per_target_rows(analyses: Sequence[ParticipantAnalysis]) -> list[list[Any]]
                         r.n_trials,
                         r.success,
                         r.time_to_first_reach,
+                        r.raw_reach_path_length,
+                        r.reach_path_length,
                         r.path_length,
                         r.raw_path_length,
                         c.colour if c else "",
+                        c.raw_reach_relative if c else None,
+                        c.reach_relative if c else None,
                         c.path_change if c else None,
                         c.raw_path_change if c else None,
                     ]
@@ -279,9 +386,13 @@ _PER_TARGET_HEADER = (
     "n_trials",
     "success",
     "time_to_first_reach",
+    "raw_reach_path_length",
+    "reach_path_length",
     "path_length",
     "raw_path_length",
     "colour_vs_noADR",
+    "raw_reach_path_relative_change_vs_noADR",
+    "reach_path_relative_change_vs_noADR",
     "path_change_vs_noADR",
     "raw_path_change_vs_noADR",
 )
@@ -294,11 +405,52 @@ _TALLY_HEADER = (
     "gray",
     "compared",
     "not_compared",
+    "mcnemar_p",
+    "mcnemar_p_holm",
+)
+_TEST_HEADER = ("participant", "condition", "measure", "test", "statistic", "n", "p", "p_holm")
+_TWIST_HEADER = (
+    "participant",
+    "condition",
+    "twist",
+    "n_targets_reached_in_both",
+    "raw_reach_path_median_relative_change",
+    "reach_path_median_relative_change",
 )
 
 
+def _twist_rows(analyses: Sequence[ParticipantAnalysis]) -> list[list[Any]]:
+    return [
+        [pa.participant, c, LEVELS[k], n, raw, dlv]
+        for pa in analyses
+        for c, e in pa.efforts.items()
+        for k, (n, raw, dlv) in enumerate(e.by_twist)
+    ]
+
+
+def _ci(ci: stats.MedianCI | None) -> Any:
+    if ci is None:
+        return None
+    return {"median": ci.median, "ci_low": ci.low, "ci_high": ci.high, "n": ci.n}
+
+
+def _test_json(t: StatTest) -> dict[str, Any]:
+    return {
+        "measure": t.measure,
+        "test": t.test,
+        "statistic": _num(t.statistic),
+        "n": t.n,
+        "p": _num(t.p),
+        "p_holm": _num(t.p_holm),
+    }
+
+
 def _summary(
-    analyses: Sequence[ParticipantAnalysis], problems: Sequence[Problem], outcome: str
+    analyses: Sequence[ParticipantAnalysis],
+    problems: Sequence[Problem],
+    outcome: str,
+    group: Sequence[StatTest],
+    n_tests: int,
 ) -> dict[str, Any]:
     import adr
 
@@ -309,9 +461,11 @@ def _summary(
         people[pa.participant] = {
             "folder": s.path.name,
             "order": s.order,
+            "order_rule": (s.session or {}).get("order_rule"),
             "phases": (s.session or {}).get("phases"),
             "conditions": s.conditions(),
             "trials": s.n_trials,
+            "summary": [plain_summary(pa, c) for c in REMAPPED if c in pa.tallies],
             "profile": None
             if prof is None
             else {
@@ -324,49 +478,126 @@ def _summary(
                 c: {k: getattr(t, k) for k in COLOURS + ("compared", "not_compared")}
                 for c, t in pa.tallies.items()
             },
-            "path_change": {
+            "effort": {
                 c: {
-                    "n": p.n,
-                    "delivered_mean": _num(p.delivered_mean),
-                    "delivered_sd": _num(p.delivered_sd),
-                    "raw_mean": _num(p.raw_mean),
-                    "raw_sd": _num(p.raw_sd),
-                    "delivered_relative": _num(p.delivered_relative),
-                    "raw_relative": _num(p.raw_relative),
+                    "n": e.n,
+                    "raw_reach_path_relative_change": _ci(e.raw),
+                    "delivered_reach_path_relative_change": _ci(e.delivered),
+                    "raw_reach_path_difference": _ci(e.raw_difference),
                     "by_twist": [
-                        {"twist": LEVELS[k], "n": n, "delivered_mean": _num(d), "raw_mean": _num(r)}
-                        for k, (n, d, r) in enumerate(p.by_twist)
+                        {"twist": LEVELS[k], "n": n, "raw": _num(r), "delivered": _num(d)}
+                        for k, (n, r, d) in enumerate(e.by_twist)
                     ],
                 }
-                for c, p in pa.paths.items()
+                for c, e in pa.efforts.items()
             },
             "time_to_first_reach": {
-                c: {"n": t.n, "mean": _num(t.mean), "sd": _num(t.sd)} for c, t in pa.times.items()
-            },
-            "tests": {
                 c: {
-                    "vs": REFERENCE,
-                    "test": t.test,
-                    "t": _num(t.t),
-                    "p": _num(t.p),
-                    "df": _num(t.df),
-                    "n_reference": t.n_reference,
-                    "n_condition": t.n_condition,
+                    "paired_difference_s": _ci(t.difference),
+                    "median_noADR_s": t.median_reference,
+                    f"median_{c}_s": t.median_condition,
                 }
-                for c, t in pa.tests.items()
+                for c, t in pa.times.items()
             },
+            "censored_time": {
+                c: {
+                    "targets": k.n,
+                    "limit_s": k.limit,
+                    "reached_noADR": k.reached_reference,
+                    f"reached_{c}": k.reached_condition,
+                }
+                for c, k in pa.censored.items()
+            },
+            "tests": {c: [_test_json(t) for t in pa.tests if t.condition == c] for c in REMAPPED},
         }
     return {
         "software": f"adr {adr.__version__}",
         "created": _dt.datetime.now(_dt.UTC).astimezone().isoformat(timespec="seconds"),
         "outcome": outcome,
-        "time_test": "Welch's t-test (unequal variances), two-sided, each remapped condition "
-        "against noADR, over trials that reached their target",
+        "tests_in_report": n_tests,
+        "multiple_comparisons": f"Holm over all {n_tests} tests of this report",
         "participants": people,
+        "group": [dict(_test_json(t), condition=t.condition) for t in group],
         "could_not_compute": [
             {"where": p.where, "what": p.what, "message": p.message} for p in problems
         ],
     }
+
+
+# --------------------------------------------------------------------------------------------
+# The plain-language summary
+
+
+def _where(cmps: Sequence[Any], colour: str) -> str:
+    """Where targets of one colour are, in words (corners, twist levels)."""
+    ids = [c.target_id for c in cmps if c.colour == colour]
+    if not ids:
+        return ""
+    lv = [target_levels(t) for t in ids]
+    corners = sum(1 for ix, iy, _ in lv if ix in (0, 4) and iy in (0, 4))
+    twists: dict[float, int] = {}
+    for _, _, iz in lv:
+        twists[LEVELS[iz]] = twists.get(LEVELS[iz], 0) + 1
+    common = sorted(z for z, n in twists.items() if n >= max(1, len(ids) / 4))
+    parts = []
+    if corners:
+        parts.append(f"{corners} {'corner' if corners == 1 else 'corners'}")
+    if common and len(common) < len(LEVELS):
+        parts.append("mostly at twist " + " and ".join(f"{z:+g}" for z in common))
+    return f" ({', '.join(parts)})" if parts else ""
+
+
+def _significance(t: StatTest | None) -> str:
+    if t is None or not math.isfinite(t.p_holm):
+        return ""
+    clear = "statistically clear" if t.p_holm < 0.05 else "not statistically clear"
+    return f"; {clear}, adjusted p = {stats.fmt_p(t.p_holm)}"
+
+
+def plain_summary(pa: ParticipantAnalysis, cond: str) -> str:
+    """One paragraph for a clinician, generated from the numbers of one condition."""
+    name = {"ADR": "the map", "ADR_s": "the smoothed map"}[cond]
+    who = pa.participant
+    t = pa.tallies.get(cond)
+    if t is None:
+        return f"With {name}: could not compare {who} with ¬ADR (see 'Could not compute')."
+    if t.green or t.red:
+        gained = (
+            f"reached {t.green} more {'target' if t.green == 1 else 'targets'}"
+            f"{_where(pa.comparisons[cond], 'green')}"
+            if t.green
+            else "reached no new target"
+        )
+        lost = f"lost {t.red}{_where(pa.comparisons[cond], 'red')}" if t.red else "lost none"
+        reach = f"{gained} and {lost}{_significance(pa.test(cond, TEST_MCNEMAR))}"
+    else:
+        reach = "reached the same targets as without it"
+    sentences = [f"With {name}, {who} {reach}."]
+    e = pa.efforts.get(cond)
+    if e is not None:
+        r = e.raw
+        more = "less" if r.median < 0 else "more"
+        sentences.append(
+            f"Reaching the {e.n} targets reached both ways took {more} stick movement "
+            f"({_pct(r.median)}, 95 % CI {_pct(r.low)} to {_pct(r.high)}"
+            f"{_significance(pa.test(cond, TEST_EFFORT))})."
+        )
+    pt = pa.times.get(cond)
+    if pt is not None:
+        d = pt.difference
+        speed = "faster" if d.median < 0 else "slower" if d.median > 0 else "no faster"
+        sentences.append(
+            f"Getting to the target first was {abs(d.median):.2f} s {speed} (median over "
+            f"{pt.n} targets, 95 % CI {d.low:+.2f} to {d.high:+.2f} s"
+            f"{_significance(pa.test(cond, TEST_TIME_WILCOXON))})."
+        )
+    k = pa.censored.get(cond)
+    if k is not None and k.reached_condition != k.reached_reference:
+        sentences.append(
+            f"Counting every target, {k.reached_condition} of {k.n} were entered within the "
+            f"{k.limit:g} s limit, against {k.reached_reference} without remapping."
+        )
+    return " ".join(sentences)
 
 
 # --------------------------------------------------------------------------------------------
@@ -413,7 +644,7 @@ def overview_figures(
     _draw(
         "time_to_first_reach",
         "overview",
-        "Time to first reach",
+        "Time to first reach: median paired difference per participant with its 95 % CI",
         lambda: fg.time_figure(analyses),
         figs,
         problems,
@@ -431,8 +662,17 @@ def participant_figures(pa: ParticipantAnalysis) -> tuple[list[Figure], list[Pro
     _draw(
         f"{slug}_targets",
         who,
-        "Per-target effect of remapping and path length change",
+        "Per-target effect of remapping and reach path change",
         lambda: fg.target_effects_figure(pa),
+        figs,
+        problems,
+        who,
+    )
+    _draw(
+        f"{slug}_first_reach",
+        who,
+        "Time to first reach per condition (Kaplan–Meier; unreached censored at the limit)",
+        lambda: fg.survival_figure(pa),
         figs,
         problems,
         who,
@@ -493,16 +733,6 @@ img { max-width: 100%; height: auto; }
 """
 
 
-def _fmt(v: float, digits: int = 2) -> str:
-    return "–" if v is None or not math.isfinite(v) else f"{v:.{digits}f}"
-
-
-def _fmt_p(p: float) -> str:
-    if not math.isfinite(p):
-        return "–"
-    return f"{p:.2g}" if p >= 1e-4 else f"{p:.1e}"
-
-
 def _html_tally(analyses: Sequence[ParticipantAnalysis]) -> str:
     rows = []
     for pa in analyses:
@@ -529,60 +759,148 @@ def _html_tally(analyses: Sequence[ParticipantAnalysis]) -> str:
     )
 
 
+def _ci_text(ci: stats.MedianCI | None, pct: bool = False, digits: int = 3) -> str:
+    if ci is None:
+        return "–"
+    f = _pct if pct else (lambda v: f"{v:+.{digits}f}")
+    return f"{f(ci.median)} [{f(ci.low)}, {f(ci.high)}]"
+
+
+def _p_cells(t: StatTest | None) -> str:
+    if t is None:
+        return '<td colspan="2" class="l">could not compute (see above)</td>'
+    return f"<td>{stats.fmt_p(t.p)}</td><td>{stats.fmt_p(t.p_holm)}</td>"
+
+
 def _html_times(analyses: Sequence[ParticipantAnalysis]) -> str:
     rows = []
     for pa in analyses:
-        for cond in (REFERENCE,) + REMAPPED:
-            ts = pa.times.get(cond)
-            if ts is None:
+        for cond in REMAPPED:
+            pt = pa.times.get(cond)
+            k = pa.censored.get(cond)
+            if pt is None and k is None:
                 continue
-            test = pa.tests.get(cond)
-            if cond == REFERENCE:
-                cmp = '<td colspan="4" class="l">(reference)</td>'
-            elif test is None:
-                cmp = '<td colspan="4" class="l">not computed (see above)</td>'
-            else:
-                cmp = (
-                    f"<td>{test.t:+.2f}</td><td>{test.df:.1f}</td><td>{_fmt_p(test.p)}</td>"
-                    f"<td>{test.stars}</td>"
-                )
+            paired = (
+                '<td colspan="4" class="l">could not compute (see above)</td>'
+                if pt is None
+                else f"<td>{pt.n}</td><td>{pt.median_reference:.2f}</td>"
+                f"<td>{pt.median_condition:.2f}</td><td>{_ci_text(pt.difference)}</td>"
+            )
+            cens = (
+                "<td>–</td>"
+                if k is None
+                else f"<td>{k.reached_reference} / {k.reached_condition} of {k.n}</td>"
+            )
             rows.append(
                 f'<tr><td class="l">{html.escape(pa.participant)}</td>'
-                f'<td class="l">{_LABEL[cond]}</td><td>{ts.n}</td>'
-                f"<td>{_fmt(ts.mean)} ± {_fmt(ts.sd)}</td>{cmp}</tr>"
+                f'<td class="l">{_LABEL[cond]}</td>{paired}'
+                f"{_p_cells(pa.test(cond, TEST_TIME_WILCOXON))}"
+                f"{_p_cells(pa.test(cond, TEST_TIME_T))}{cens}"
+                f"{_p_cells(pa.test(cond, TEST_LOGRANK))}</tr>"
             )
     if not rows:
-        return "<p>No trial reached its target; nothing to show.</p>"
+        return "<p>No time to first reach could be compared.</p>"
     return (
-        '<table id="time-table"><thead><tr><th class="l">Participant</th><th class="l">Condition'
-        "</th><th>n</th><th>mean ± sd (s)</th><th>t</th><th>df</th><th>p</th><th></th></tr>"
-        "</thead><tbody>" + "".join(rows) + "</tbody></table>"
+        '<table id="time-table"><thead><tr><th class="l" rowspan="2">Participant</th>'
+        '<th class="l" rowspan="2">Condition</th><th colspan="4">targets reached in both</th>'
+        '<th colspan="2">Wilcoxon</th><th colspan="2">paired t, log time</th>'
+        '<th>censored</th><th colspan="2">log-rank</th></tr><tr><th>n</th>'
+        "<th>median ¬ADR (s)</th><th>median (s)</th><th>Δ median [95% CI] (s)</th>"
+        "<th>p</th><th>p Holm</th><th>p</th><th>p Holm</th><th>reached ¬ADR / remapped</th>"
+        "<th>p</th><th>p Holm</th></tr></thead><tbody>" + "".join(rows) + "</tbody></table>"
     )
 
 
-def _html_paths(analyses: Sequence[ParticipantAnalysis]) -> str:
+def _html_effort(analyses: Sequence[ParticipantAnalysis]) -> str:
     rows = []
+    twist_rows = []
     for pa in analyses:
         for cond in REMAPPED:
-            p = pa.paths.get(cond)
-            if p is None:
+            e = pa.efforts.get(cond)
+            if e is None:
                 continue
-            rel = f"{p.delivered_relative:+.0%}" if math.isfinite(p.delivered_relative) else "–"
-            rrel = f"{p.raw_relative:+.0%}" if math.isfinite(p.raw_relative) else "–"
             rows.append(
                 f'<tr><td class="l">{html.escape(pa.participant)}</td>'
-                f'<td class="l">{_LABEL[cond]}</td><td>{p.n}</td>'
-                f"<td>{_fmt(p.delivered_mean)} ± {_fmt(p.delivered_sd)}</td><td>{rel}</td>"
-                f"<td>{_fmt(p.raw_mean)} ± {_fmt(p.raw_sd)}</td><td>{rrel}</td></tr>"
+                f'<td class="l">{_LABEL[cond]}</td><td>{e.n}</td>'
+                f"<td>{_ci_text(e.raw, pct=True)}</td>"
+                f"{_p_cells(pa.test(cond, TEST_EFFORT))}"
+                f"<td>{_ci_text(e.raw_difference)}</td><td>{_ci_text(e.delivered, pct=True)}</td>"
+                "</tr>"
+            )
+            cells = "".join(f"<td>{_pct(r)} / {_pct(d)} ({n})</td>" for n, r, d in e.by_twist)
+            twist_rows.append(
+                f'<tr><td class="l">{html.escape(pa.participant)}</td>'
+                f'<td class="l">{_LABEL[cond]}</td>{cells}</tr>'
             )
     if not rows:
         return "<p>No target was reached in both ¬ADR and a remapped condition.</p>"
+    twist_head = "".join(f"<th>twist {v:+g}</th>" for v in LEVELS)
     return (
-        '<table id="path-table"><thead><tr><th class="l">Participant</th><th class="l">'
-        "Condition</th><th>targets</th><th>Δ delivered path</th><th>relative</th>"
-        "<th>Δ raw path</th><th>relative</th></tr></thead><tbody>"
+        '<table id="effort-table"><thead><tr><th class="l">Participant</th><th class="l">'
+        "Condition</th><th>targets</th><th>raw reach path, median change [95% CI]</th>"
+        "<th>p (Wilcoxon)</th><th>p Holm</th><th>raw reach path Δ [95% CI] (units)</th>"
+        "<th>delivered reach path, median change [95% CI] (secondary)</th></tr></thead>"
+        "<tbody>" + "".join(rows) + "</tbody></table>"
+        "<p>Per twist level (the paper's hulls; ±0.8 the extreme ones): median change of the "
+        "raw / delivered reach path (targets).</p>"
+        '<table id="effort-twist-table"><thead><tr><th class="l">Participant</th>'
+        f'<th class="l">Condition</th>{twist_head}</tr></thead><tbody>'
+        + "".join(twist_rows)
+        + "</tbody></table>"
+    )
+
+
+def _html_group(group: Sequence[StatTest], analyses: Sequence[ParticipantAnalysis]) -> str:
+    rows = []
+    for cond in REMAPPED:
+        for measure, label in (("time", "Δ time to first reach"), ("effort", "raw reach path")):
+            t = next((g for g in group if g.condition == cond and g.measure == measure), None)
+            values = []
+            for pa in analyses:
+                ci = (
+                    pa.times[cond].difference
+                    if measure == "time" and cond in pa.times
+                    else pa.efforts[cond].raw
+                    if measure == "effort" and cond in pa.efforts
+                    else None
+                )
+                if ci is not None:
+                    values.append(
+                        f"{html.escape(pa.participant)} {_ci_text(ci, pct=measure == 'effort')}"
+                    )
+            if not values:
+                continue
+            p = (
+                '<td colspan="3" class="l">could not compute (see above)</td>'
+                if t is None
+                else f"<td>{t.n}</td><td>{stats.fmt_p(t.p)}</td><td>{stats.fmt_p(t.p_holm)}</td>"
+            )
+            rows.append(
+                f'<tr><td class="l">{_LABEL[cond]}</td><td class="l">{label}</td>'
+                f'<td class="l">{"<br>".join(values)}</td>{p}</tr>'
+            )
+    if not rows:
+        return "<p>No effect could be compared across participants.</p>"
+    return (
+        '<table id="group-table"><thead><tr><th class="l">Condition</th><th class="l">Measure'
+        '</th><th class="l">each participant: median [95% CI]</th><th>participants</th>'
+        "<th>p (Wilcoxon)</th><th>p Holm</th></tr></thead><tbody>"
         + "".join(rows)
         + "</tbody></table>"
+    )
+
+
+def _html_tests(analyses: Sequence[ParticipantAnalysis], group: Sequence[StatTest]) -> str:
+    rows = [
+        f'<tr><td class="l">{html.escape(t.participant)}</td><td class="l">{_LABEL[t.condition]}'
+        f'</td><td class="l">{html.escape(t.test)}</td><td>{t.n}</td><td>{t.statistic:.3g}</td>'
+        f"<td>{stats.fmt_p(t.p)}</td><td>{stats.fmt_p(t.p_holm)}</td></tr>"
+        for t in [t for pa in analyses for t in pa.tests] + list(group)
+    ]
+    return (
+        '<table id="tests-table"><thead><tr><th class="l">Participant</th><th class="l">'
+        'Condition</th><th class="l">Test</th><th>n</th><th>statistic</th><th>p</th>'
+        "<th>p Holm</th></tr></thead><tbody>" + "".join(rows) + "</tbody></table>"
     )
 
 
@@ -610,6 +928,7 @@ def _html(
     problems: Sequence[Problem],
     figures: Sequence[Figure],
     outcome: str,
+    group: Sequence[StatTest] = (),
 ) -> str:
     import adr
 
@@ -622,14 +941,25 @@ def _html(
         if outcome == "completed"
         else "reached: the dot entered the target's tolerance at least once"
     )
+    n_tests = sum(len(pa.tests) for pa in analyses) + len(group)
+    summaries = []
     people = []
     for pa in analyses:
         s = pa.study
+        lines = "".join(
+            f"<p>{html.escape(plain_summary(pa, c))}</p>" for c in REMAPPED if c in s.conditions()
+        )
+        summaries.append(
+            f'<div class="who"><h3>{html.escape(pa.participant)}</h3>'
+            f"{lines or '<p>No remapped condition was run.</p>'}</div>"
+        )
         facts = [f"{s.n_trials} trials from folder <code>{html.escape(s.path.name)}</code>"]
         if s.order:
+            rule = (s.session or {}).get("order_rule")
             facts.append(
                 "remapped order "
                 + " then ".join(_LABEL.get(c, html.escape(str(c))) for c in s.order)
+                + (f" ({html.escape(str(rule))})" if rule else "")
             )
         if s.profile is not None:
             facts.append(f"reach coverage {s.profile.coverage:.0%}")
@@ -646,27 +976,49 @@ def _html(
 <h1>Study report</h1>
 <p class="note">adr {html.escape(adr.__version__)}, {created}. Participants: {names}.</p>
 
+<h2 id="summary">In short</h2>
+<p class="note">Each remapped condition against the same person without remapping (¬ADR), on
+the same targets. "Stick movement" is the length of the stick's own path until the dot first
+reached the target; "faster" compares the time until then, target by target. CIs are 95 %
+bootstrap intervals; "statistically clear" means a Holm-adjusted p below 0.05 over all
+{n_tests} tests of this report.</p>
+{"".join(summaries)}
+
 <h2 id="could-not-compute">Could not compute</h2>
 {_html_problems(problems)}
 
 <h2>Target completion</h2>
 <p>Each target under ADR and ADR<sub>s</sub> against ¬ADR: <b>green</b> reached only with the
 remapping, <b>blue</b> with both, <b>red</b> only without, <b>gray</b> with neither. A target
-counts as reached when {reached}. "Not compared": targets not presented in both conditions.</p>
+counts as reached when {reached}. "Not compared": targets not presented in both conditions.
+McNemar: the exact test of green against red (the targets whose outcome changed).</p>
 {_html_tally(analyses)}
 
+<h2>Effort: stick movement while reaching</h2>
+<p>For targets reached in both ¬ADR and the remapped condition (blue): the path of the raw
+stick (primary) and of the delivered command (secondary) from the trial's start to the dot's
+first entry within tolerance, in control units. The hold that follows is left out (the map's
+gain magnifies every tremor of a hold). Change: per-target remapped / ¬ADR − 1, median with a
+bootstrap 95 % CI; the test is a Wilcoxon signed-rank test of the raw differences.</p>
+{_html_effort(analyses)}
+
 <h2>Time to first reach</h2>
-<p>Seconds from the trial's start to the dot's first entry within tolerance, over the trials
-that got there. Mean ± sample sd; each remapped condition against ¬ADR with Welch's t-test
-(unequal variances, two-sided; <code>scipy.stats.ttest_ind(equal_var=False)</code>);
-t &gt; 0 means slower with the remapping; df by Welch–Satterthwaite.</p>
+<p>Seconds from the trial's start to the dot's first entry within tolerance. Paired by target
+over the targets reached in both conditions: median of the differences (remapped − ¬ADR; &lt; 0
+is faster with the remapping) with a bootstrap 95 % CI, a Wilcoxon signed-rank test of the
+differences and a paired t-test on log(time + 1/60 s). Censored: every target shown in both
+conditions, one not reached counted as censored at the time limit; Kaplan–Meier curves in the
+figures and a log-rank test stratified by target.</p>
 {_html_times(analyses)}
 
-<h2>Path length change</h2>
-<p>For targets reached in both ¬ADR and the remapped condition (blue): remapped minus ¬ADR
-path length in control units, from the trial's start to its end; delivered = the command
-path, raw = the stick path (the person's effort). Relative: mean of per-target ratios − 1.</p>
-{_html_paths(analyses)}
+<h2>Across participants</h2>
+<p>Each participant's median effect with its CI, and a Wilcoxon signed-rank test of the
+participants' medians against 0.</p>
+{_html_group(group, analyses)}
+
+<h2>Every test</h2>
+<p>{n_tests} tests in this report; p Holm is Holm's step-down adjustment over all of them.</p>
+{_html_tests(analyses, group)}
 
 <h2>Overview</h2>
 {overview}
@@ -683,12 +1035,14 @@ def write_report(
     out: str | os.PathLike[str],
     *,
     figures: Sequence[Figure] = (),
+    group: Sequence[StatTest] = (),
     progress: Callable[[str], None] | None = None,
 ) -> Report:
     """Write the report files for computed analyses and drawn figures (see :func:`analyze`).
 
-    ``problems`` are those found outside the studies (folders, figures); each study's own
-    reading and analysis problems are added from ``analyses``.
+    ``problems`` are those found outside the studies (folders, figures, group tests); each
+    study's own reading and analysis problems are added from ``analyses``. ``group`` are the
+    group tests of :func:`across_participants`, which also sets the Holm-adjusted p's.
     """
     say = progress or (lambda text: None)
     folder = Path(out)
@@ -705,10 +1059,26 @@ def write_report(
         fig_dir.mkdir(exist_ok=True)
         for f in figures:
             (fig_dir / f"{f.key}.png").write_bytes(f.png)
+    tests = [t for pa in analyses for t in pa.tests] + list(group)
     _write_csv(folder / "tallies.csv", _TALLY_HEADER, _tally_rows(analyses))
     _write_csv(folder / "per_target.csv", _PER_TARGET_HEADER, _per_target_rows(analyses))
-    summary = _summary(analyses, all_problems, outcome)
+    _write_csv(folder / "effort_by_twist.csv", _TWIST_HEADER, _twist_rows(analyses))
+    _write_csv(
+        folder / "tests.csv",
+        _TEST_HEADER,
+        [
+            [t.participant, t.condition, t.measure, t.test, t.statistic, t.n, t.p, t.p_holm]
+            for t in tests
+        ],
+    )
+    summary = _summary(analyses, all_problems, outcome, group, len(tests))
     _write_text(folder / "summary.json", json.dumps(summary, indent=2, allow_nan=False) + "\n")
-    _write_text(folder / "report.html", _html(analyses, all_problems, figures, outcome))
+    _write_text(folder / "report.html", _html(analyses, all_problems, figures, outcome, group))
     say(f"report written to {folder / 'report.html'}")
-    return Report(out=folder, analyses=list(analyses), problems=all_problems, figures=list(figures))
+    return Report(
+        out=folder,
+        analyses=list(analyses),
+        problems=all_problems,
+        figures=list(figures),
+        group=list(group),
+    )

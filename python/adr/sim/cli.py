@@ -134,11 +134,13 @@ def run_simulate(args: argparse.Namespace) -> int:
 
 def run_demo(args: argparse.Namespace) -> int:
     """Run ``adr demo``; 0 when every participant finished and the report was written."""
-    from adr.analysis.report import tally_table_text
+    from adr.analysis.report import summary_table_text, tally_table_text
     from adr.sim.study import demo
 
     d = demo(args.out, jobs=args.jobs, seed=args.seed, options=_options(args), progress=True)
     print(tally_table_text(d.report.analyses))
+    print()
+    print(summary_table_text(d.report.analyses))
     print(
         f"\nsimulated {len(d.results)} participants in {d.simulate_seconds:.1f} s, "
         f"analysed in {d.analyze_seconds:.1f} s "

@@ -89,6 +89,8 @@ TRIAL_COLUMNS: tuple[str, ...] = _KEY_COLUMNS + (
     "time_to_complete",
     "path_length",
     "raw_path_length",
+    "reach_path_length",
+    "raw_reach_path_length",
 )
 
 TICKS_FILE = "ticks.csv"
@@ -219,6 +221,8 @@ class LogWriter:
         time_to_complete: float | None,
         path_length: float,
         raw_path_length: float,
+        reach_path_length: float,
+        raw_reach_path_length: float,
     ) -> None:
         """Write one finished trial: its ticks, then its row (which makes it count as done).
 
@@ -226,8 +230,9 @@ class LogWriter:
             key: the trial.
             ticks: ``(clock time, raw or None, command, state, fault)`` per tick.
             start: clock time of the trial's start; logged times are relative to it.
-            completed, time_to_first_reach, time_to_complete, path_length, raw_path_length:
-                the trial's results (times from the start, None when not reached).
+            completed, time_to_first_reach, time_to_complete, path_length, raw_path_length,
+                reach_path_length, raw_reach_path_length: the trial's results (times from the
+                start, None when not reached; see :class:`adr.task.trial.Trial`).
         """
         prefix = key.prefix()
         nan3 = ("nan", "nan", "nan")
@@ -242,7 +247,8 @@ class LogWriter:
         row = (
             f"{prefix}{int(bool(completed))},{_fmt_optional(time_to_first_reach)},"
             f"{_fmt_optional(time_to_complete)},{_fmt(path_length)},"
-            f"{_fmt(raw_path_length)}\n"
+            f"{_fmt(raw_path_length)},{_fmt(reach_path_length)},"
+            f"{_fmt(raw_reach_path_length)}\n"
         )
         self._append(self._trials, row)
 

@@ -330,6 +330,8 @@ class Session:
             time_to_complete=trial.completed_at,
             path_length=trial.path_length,
             raw_path_length=trial.raw_path_length,
+            reach_path_length=trial.reach_path_length,
+            raw_reach_path_length=trial.raw_reach_path_length,
         )
         self._done[key.phase] += 1
         status = self.phase_status(key.phase)

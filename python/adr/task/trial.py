@@ -103,6 +103,9 @@ class Trial:
         path_length, raw_path_length: length of the delivered command's and of the raw
             stick's (x, y, z) path since the start; steps next to a missing raw sample are
             left out of the raw path.
+        reach_path_length, raw_reach_path_length: the same over the reach phase only, from
+            the start to the first tick on the target (the whole trial when it never got
+            there); the rest of each path is the hold phase.
     """
 
     def __init__(self, target: np.ndarray, config: TrialConfig = TrialConfig()) -> None:
@@ -118,6 +121,8 @@ class Trial:
         self.ended_at: float | None = None
         self.path_length = 0.0
         self.raw_path_length = 0.0
+        self.reach_path_length = 0.0
+        self.raw_reach_path_length = 0.0
         self._hold_start: float | None = None
         self._last_t: float | None = None
         self._last_cmd: np.ndarray | None = None
@@ -186,9 +191,15 @@ class Trial:
             self.state = "reaching"
         else:
             assert self._last_cmd is not None
-            self.path_length += float(np.linalg.norm(cmd - self._last_cmd))
+            step = float(np.linalg.norm(cmd - self._last_cmd))
+            raw_step = 0.0
             if raw_ok is not None and self._last_raw is not None:
-                self.raw_path_length += float(np.linalg.norm(raw_ok - self._last_raw))
+                raw_step = float(np.linalg.norm(raw_ok - self._last_raw))
+            self.path_length += step
+            self.raw_path_length += raw_step
+            if self.first_reach is None:  # this tick's step still belongs to the reach
+                self.reach_path_length += step
+                self.raw_reach_path_length += raw_step
         self._last_cmd = cmd.copy()
         self._last_raw = raw_ok
 
