@@ -88,5 +88,6 @@ def test_analysis_of_simulated_studies_has_no_gaps(limited, full, tmp_path):
     assert report.problems == []
     for pa in report.analyses:
         assert set(pa.tallies) == {"ADR", "ADR_s"}
-        assert set(pa.tests) == {"ADR", "ADR_s"}
-        assert np.isfinite(pa.times["noADR"].mean)
+        assert {t.condition for t in pa.tests} == {"ADR", "ADR_s"}
+        assert set(pa.times) == set(pa.efforts) == {"ADR", "ADR_s"}
+        assert all(np.isfinite(t.p_holm) for t in pa.tests)
