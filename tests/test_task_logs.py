@@ -21,7 +21,7 @@ def ticks(n, start=10.0):
                 start + k / 60,
                 None if k == 1 else [0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0],
-                "holding",
+                "done" if k == n - 1 else "holding",  # a trial ends on its final state
                 k == 1,
             )
         )
@@ -161,15 +161,31 @@ def test_repair_drops_the_interrupted_trials_ticks_and_cut_lines(tmp_path):
         f.write(KEY2.prefix() + "0.01,0.0,0.0,0.0,0.0,0.0,0.0,reach")
     with open(trial_path, "a") as f:
         f.write(KEY2.prefix() + "1,0.0,")
+    added_ticks = tick_path.read_bytes()[len(good_ticks) :]
+    added_trial = trial_path.read_bytes()[len(good_trials) :]
     dropped = logs.repair_logs(tmp_path)
-    assert dropped == {"ticks_dropped": 2, "trials_dropped": 1}
+    assert {k: dropped[k] for k in ("ticks_dropped", "trials_dropped", "interrupted")} == {
+        "ticks_dropped": 2,
+        "trials_dropped": 1,
+        "interrupted": ("baseline", 1),
+    }
     assert tick_path.read_bytes() == good_ticks and trial_path.read_bytes() == good_trials
+    # What was removed is kept, byte for byte, in files named as backups.
+    backups = {
+        name.split(".backup-")[0]: (tmp_path / name).read_bytes() for name in dropped["backups"]
+    }
+    assert backups == {"ticks.csv": added_ticks, "trials.csv": added_trial}
 
 
 def test_repair_leaves_whole_logs_alone(tmp_path):
     tick_path, trial_path = written(tmp_path)
     before = tick_path.read_bytes(), trial_path.read_bytes()
-    assert logs.repair_logs(tmp_path) == {"ticks_dropped": 0, "trials_dropped": 0}
+    assert logs.repair_logs(tmp_path) == {
+        "ticks_dropped": 0,
+        "trials_dropped": 0,
+        "interrupted": None,
+        "backups": [],
+    }
     assert (tick_path.read_bytes(), trial_path.read_bytes()) == before
 
 

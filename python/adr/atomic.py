@@ -9,6 +9,8 @@ from collections.abc import Iterator
 from os import PathLike
 from typing import IO, Any
 
+from adr.files import naming_the_file
+
 
 def _umask() -> int:
     mask = os.umask(0)
@@ -45,7 +47,7 @@ def atomic_open(path: str | PathLike[str], mode: str = "w", **kwargs: Any) -> It
         prefix="." + os.path.basename(target) + ".", suffix=".tmp", dir=folder
     )
     try:
-        with os.fdopen(fd, mode, **kwargs) as f:
+        with naming_the_file(target), os.fdopen(fd, mode, **kwargs) as f:
             yield f
             f.flush()
             os.fsync(f.fileno())

@@ -18,6 +18,7 @@ not give is ``nan``. ``trial`` is the 0-based position in the phase's presentati
 
 from __future__ import annotations
 
+import datetime as _dt
 import json
 import math
 import os
@@ -28,11 +29,11 @@ from collections.abc import Sequence
 import numpy as np
 
 from adr.atomic import atomic_open
-from adr.files import read_text
+from adr.files import decode, naming_the_file, read_bytes, read_text
 
 from .conditions import CONDITIONS
 from .targets import N_TARGETS, grid
-from .trial import STATES
+from .trial import FINAL_STATES, STATES
 
 __all__ = [
     "CONDITION_OF_PHASE",
@@ -40,6 +41,7 @@ __all__ = [
     "TICK_COLUMNS",
     "TRIAL_COLUMNS",
     "LogWriter",
+    "LogsDisagree",
     "TrialKey",
     "read_json",
     "read_ticks",
@@ -254,9 +256,10 @@ class LogWriter:
 
     @staticmethod
     def _append(f: IO[str], text: str) -> None:
-        f.write(text)
-        f.flush()
-        os.fsync(f.fileno())
+        with naming_the_file(f.name):
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
 
     def close(self) -> None:
         """Close both files."""
@@ -274,9 +277,8 @@ class LogWriter:
 # Reading
 
 
-def _lines(name: str, columns: Sequence[str]) -> list[str]:
+def _lines(name: str, columns: Sequence[str], text: str) -> list[str]:
     """The data lines of a log after checking its header and that it was not cut off."""
-    text = read_text(name)
     if not text:
         raise ValueError(
             f"{name}: the file is empty (expected the header line {','.join(columns)!r})"
@@ -367,9 +369,12 @@ def _float_column(name: str, column: str, fields: Sequence[str], kind: str) -> n
     return np.array([float(v) for v in values])  # numpy's parser is stricter than float()
 
 
-def _read_table(path: PathLike, columns: Sequence[str]) -> dict[str, np.ndarray]:
+def _read_table(
+    path: PathLike, columns: Sequence[str], text: str | None = None
+) -> dict[str, np.ndarray]:
+    """A log as columns; `text` is the file's content when it is already read."""
     name = os.fspath(path)
-    lines = _lines(name, columns)
+    lines = _lines(name, columns, read_text(name) if text is None else text)
     n = len(columns)
     for i, line in enumerate(lines):
         if line.count(",") != n - 1:
@@ -452,84 +457,187 @@ def read_trials(path: PathLike) -> dict[str, np.ndarray]:
 # Repair before a resume
 
 
-def _cut_partial_line(path: str, header: str) -> int:
-    """Drop a last line without a line ending (cut off mid-write); returns bytes dropped."""
-    with open(path, "rb") as f:
-        data = f.read()
-    keep = data.rfind(b"\n") + 1
-    if keep == len(data):
-        return 0
-    if keep == 0:
-        # Not even the header is whole (it is written atomically, so only a foreign file
-        # looks like this); start the file again.
-        with atomic_open(path, "w", encoding="utf-8", newline="") as f:
-            f.write(header)
-        return len(data)
-    with open(path, "r+b") as f:
-        f.truncate(keep)
-        f.flush()
-        os.fsync(f.fileno())
-    return len(data) - keep
+class LogsDisagree(ValueError):
+    """The logs disagree in a way a repair cannot mend without losing committed data."""
 
 
-def repair_logs(folder: PathLike) -> dict[str, int]:
+def _key_of(line: bytes) -> tuple[str, int] | None:
+    """(phase, trial) of a tick or trial row, None when the line is too short to say."""
+    fields = line.split(b",", 4)
+    try:
+        return fields[1].decode(), int(fields[3])
+    except (IndexError, ValueError, UnicodeDecodeError):
+        return None
+
+
+def _split_rows(data: bytes) -> tuple[int, int]:
+    """(end of the header, end of the last whole line) of a log's bytes."""
+    return data.find(b"\n") + 1, data.rfind(b"\n") + 1
+
+
+def _backup_name(folder: str, name: str) -> str:
+    stamp = _dt.datetime.now(_dt.UTC).strftime("%Y%m%dT%H%M%SZ")
+    candidate = f"{name}.backup-{stamp}"
+    n = 1
+    while os.path.exists(os.path.join(folder, candidate)):
+        n += 1
+        candidate = f"{name}.backup-{stamp}-{n}"
+    return candidate
+
+
+def repair_logs(folder: PathLike) -> dict[str, Any]:
     """Make the logs in ``folder`` end with the last committed trial, before appending more.
 
-    Removes a line cut off mid-write at the end of either file, and the tick rows at the end
-    of ``ticks.csv`` that belong to no row of ``trials.csv`` (the trial that was running when
-    the program stopped). Everything else is checked by reading both files.
+    A crash leaves at most one trial that is not committed (its row in ``trials.csv`` is
+    missing or cut off): its tick rows at the end of ``ticks.csv``, whole or cut off, and a
+    cut-off trial row. Only those rows are removed, and a copy of exactly the bytes removed
+    is kept in the folder as ``<log>.backup-<UTC time>``.
+
+    Before anything is changed both logs are read and checked against each other: every
+    committed trial must have its ticks, in one run that ends on the trial's final state, and
+    every tick row must belong to a committed trial or to the one interrupted trial at the
+    end. Anything else (a log deleted, cut short or edited) stops the repair with
+    :class:`LogsDisagree`, naming the files and what disagrees, and changes nothing.
 
     Returns:
-        ``{"ticks_dropped": rows, "trials_dropped": rows}`` (a cut-off line counts as a row).
+        ``{"ticks_dropped": rows, "trials_dropped": rows, "interrupted": (phase, trial) or
+        None, "backups": [file names]}`` (a cut-off line counts as a row).
 
     Raises:
-        ValueError: a file is damaged beyond a cut-off end (see :func:`read_ticks`), or tick
-            rows of an uncommitted trial are followed by committed ones (not written by this
-            program).
+        LogsDisagree: as above.
+        ValueError: a log is damaged beyond a cut-off end (see :func:`read_ticks`).
     """
     folder = os.fspath(folder)
     ticks_path = os.path.join(folder, TICKS_FILE)
     trials_path = os.path.join(folder, TRIALS_FILE)
-    dropped = {"ticks_dropped": 0, "trials_dropped": 0}
-    committed: set[tuple[str, int]] = set()
-    if os.path.exists(trials_path):
-        if _cut_partial_line(trials_path, _header(TRIAL_COLUMNS)):
-            dropped["trials_dropped"] += 1
-        trials = read_trials(trials_path)
-        committed = set(zip(trials["phase"].tolist(), trials["trial"].tolist()))
-    if not os.path.exists(ticks_path):
-        return dropped
-    if _cut_partial_line(ticks_path, _header(TICK_COLUMNS)):
-        dropped["ticks_dropped"] += 1
+    have_ticks, have_trials = os.path.exists(ticks_path), os.path.exists(trials_path)
+    ticks_data = read_bytes(ticks_path) if have_ticks else b""
+    trials_data = read_bytes(trials_path) if have_trials else b""
+    tick_header, tick_end = _split_rows(ticks_data)
+    trial_header, trial_end = _split_rows(trials_data)
+    result: dict[str, Any] = {
+        "ticks_dropped": 0,
+        "trials_dropped": 0,
+        "interrupted": None,
+        "backups": [],
+    }
 
-    with open(ticks_path, "rb") as f:
-        data = f.read()
-    # Walk back over the rows of uncommitted trials; the first committed one ends the tail.
-    end = len(data)
-    header_end = data.find(b"\n") + 1
-    while end > header_end:
-        start = data.rfind(b"\n", 0, end - 1) + 1
-        fields = data[start:end].split(b",", 4)
-        try:
-            key = (fields[1].decode(), int(fields[3]))
-        except (IndexError, ValueError, UnicodeDecodeError):
-            break  # a broken row: leave it for the reader to report with its line
-        if key in committed:
+    # trials.csv: a cut-off last row is the interrupted trial's; the whole rows are committed.
+    if have_trials and trial_header == 0:
+        raise LogsDisagree(f"{trials_path}: not even its header line is whole; not a task log")
+    if not have_trials and len(ticks_data) > tick_header:
+        # Both logs are created together, so ticks without trials.csv mean it was lost.
+        raise LogsDisagree(
+            f"{trials_path} is missing, but {ticks_path} holds ticks of trials; the record of "
+            "which trials were committed is lost. Restore trials.csv from a backup (nothing "
+            "was changed)"
+        )
+    trials = (
+        _read_table(trials_path, TRIAL_COLUMNS, decode(trials_path, trials_data[:trial_end]))
+        if have_trials
+        else {c: np.array([], dtype=np.int64) for c in TRIAL_COLUMNS}
+    )
+    committed = list(zip(trials["phase"].tolist(), trials["trial"].tolist()))
+    committed_set = set(committed)
+    cut_trial = trials_data[trial_end:] if have_trials else b""
+
+    # ticks.csv: after the committed trials' rows, at most one trial's rows (cut off or not).
+    if not have_ticks:
+        if committed:
+            raise LogsDisagree(
+                f"{ticks_path} is missing, but {trials_path} lists {len(committed)} committed "
+                "trials; their ticks are lost. Restore ticks.csv from a backup (nothing was "
+                "changed)"
+            )
+        tick_header = tick_end = 0
+    elif tick_header == 0:
+        raise LogsDisagree(f"{ticks_path}: not even its header line is whole; not a task log")
+    keep = tick_end
+    interrupted: set[tuple[str, int]] = set()
+    cut_key = _key_of(ticks_data[tick_end:]) if tick_end < len(ticks_data) else None
+    if cut_key is not None and cut_key not in committed_set:
+        interrupted.add(cut_key)
+    while keep > tick_header:
+        start = ticks_data.rfind(b"\n", 0, keep - 1) + 1
+        key = _key_of(ticks_data[start:keep])
+        if key is None or key in committed_set:
             break
-        end = start
-        dropped["ticks_dropped"] += 1
-    if end < len(data):
-        with open(ticks_path, "r+b") as f:
+        interrupted.add(key)
+        keep = start
+    if len(interrupted) > 1:
+        shown = ", ".join(f"{p} trial {t}" for p, t in sorted(interrupted))
+        raise LogsDisagree(
+            f"{ticks_path} ends with ticks of {len(interrupted)} trials that {trials_path} "
+            f"does not list ({shown}); a crash leaves at most one, so {trials_path} has lost "
+            "rows (cut short or replaced). Restore it from a backup (nothing was changed)"
+        )
+    if cut_trial and _key_of(cut_trial) not in (None, *interrupted):
+        raise LogsDisagree(
+            f"{trials_path} ends with a cut-off row of a trial whose ticks are not the last "
+            f"in {ticks_path}; the logs were edited (nothing was changed)"
+        )
+    if have_ticks:
+        _check_committed_ticks(
+            ticks_path, trials_path, decode(ticks_path, ticks_data[:keep]), committed
+        )
+
+    # Everything agrees: keep a copy of what goes, then cut it off.
+    for path, data, end, counter in (
+        (ticks_path, ticks_data, keep, "ticks_dropped"),
+        (trials_path, trials_data, trial_end, "trials_dropped"),
+    ):
+        removed = data[end:]
+        if not removed:
+            continue
+        result[counter] = removed.count(b"\n") + (not removed.endswith(b"\n"))
+        backup = _backup_name(folder, os.path.basename(path))
+        with atomic_open(os.path.join(folder, backup), "wb") as f:
+            f.write(removed)
+        result["backups"].append(backup)
+        with naming_the_file(path), open(path, "r+b") as f:
             f.truncate(end)
             f.flush()
             os.fsync(f.fileno())
-    ticks = read_ticks(ticks_path)
-    stray = set(zip(ticks["phase"].tolist(), ticks["trial"].tolist())) - committed
+    if interrupted:
+        result["interrupted"] = next(iter(interrupted))
+    return result
+
+
+def _check_committed_ticks(
+    ticks_path: str, trials_path: str, text: str, committed: Sequence[tuple[str, int]]
+) -> None:
+    """Every committed trial has one run of ticks ending on its final state; nothing else."""
+    ticks = _read_table(ticks_path, TICK_COLUMNS, text)
+    keys = list(zip(ticks["phase"].tolist(), ticks["trial"].tolist()))
+    runs: dict[tuple[str, int], tuple[int, int]] = {}
+    for i, key in enumerate(keys):
+        if key in runs and runs[key][1] != i - 1:
+            raise LogsDisagree(
+                f"{ticks_path}: line {i + 2}: ticks of {key[0]} trial {key[1]} again after "
+                "other trials' ticks; the log was edited (nothing was changed)"
+            )
+        runs[key] = (runs.get(key, (i, i))[0], i)
+    committed_set = set(committed)
+    stray = [k for k in runs if k not in committed_set]
     if stray:
-        phase, trial = sorted(stray)[0]
-        raise ValueError(
-            f"{ticks_path}: has ticks of trial {trial} of phase {phase}, which {trials_path} "
-            "does not list, before ticks of finished trials; the logs were not written by "
-            "this program or were edited"
+        phase, trial = stray[0]
+        raise LogsDisagree(
+            f"{ticks_path}: has ticks of {phase} trial {trial}, which {trials_path} does not "
+            "list, before ticks of committed trials; the logs were not written by this program "
+            "or were edited (nothing was changed)"
         )
-    return dropped
+    missing = [k for k in committed if k not in runs]
+    if missing:
+        shown = ", ".join(f"{p} trial {t}" for p, t in missing[:5])
+        raise LogsDisagree(
+            f"{ticks_path} has no ticks of {len(missing)} trials that {trials_path} lists as "
+            f"committed ({shown}{', ...' if len(missing) > 5 else ''}); ticks.csv was cut "
+            "short or replaced. Restore it from a backup (nothing was changed)"
+        )
+    for key, (_, last) in runs.items():
+        if ticks["state"][last] not in FINAL_STATES:
+            raise LogsDisagree(
+                f"{ticks_path}: line {last + 2}: the ticks of committed {key[0]} trial "
+                f"{key[1]} end in state {ticks['state'][last]!r}, not on the trial's end; "
+                "ticks.csv was cut short. Restore it from a backup (nothing was changed)"
+            )

@@ -356,8 +356,15 @@ def run_protocol(
                 f"{p} {session.done(p)}/{len(session.targets(p))}" for p in session.phases
             )
             say(f"resuming {session.folder}: {done}")
-        if session.repaired["ticks_dropped"]:
-            say("the interrupted trial's ticks were dropped; it will be repeated")
+        repaired = session.repaired
+        if repaired["ticks_dropped"] or repaired["trials_dropped"]:
+            which = repaired["interrupted"]
+            say(
+                f"dropped {repaired['ticks_dropped']} tick rows and {repaired['trials_dropped']} "
+                "cut-off trial rows of the interrupted trial"
+                + (f" ({which[0]} trial {which[1]})" if which else "")
+                + f", which will be repeated; copies kept in {', '.join(repaired['backups'])}"
+            )
         todo = [
             p
             for p in session.phases

@@ -8,6 +8,7 @@ builds, checks or adopts the map of the ADR phases. Running the phases is ``prot
 
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
 import os
 from typing import Any
@@ -46,6 +47,15 @@ PROFILE_FILE = "profile.json"
 REACH_FILE = "reach.png"
 _FORMAT = "adr-task-session"
 _VERSION = 1
+
+
+def _remove_stale_temporaries(folder: str) -> None:
+    """Temporary files of whole-file writes that a killed process left (we hold the lock)."""
+    names = (SESSION_FILE, MAP_FILE, PROFILE_FILE, REACH_FILE, logs.TICKS_FILE, logs.TRIALS_FILE)
+    for entry in os.listdir(folder):
+        if entry.endswith(".tmp") and any(entry.startswith(f".{n}.") for n in names):
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(os.path.join(folder, entry))
 
 
 class SessionMismatch(ValueError):
@@ -166,8 +176,10 @@ class Session:
             else presentation_order(seeds[p], self.options.targets)
             for p in PHASES
         }
+        _remove_stale_temporaries(self.folder)
         self.repaired = logs.repair_logs(self.folder)
         self._done = self._count_done()
+        self._check_progress()
         self._writer = LogWriter(self.folder)  # creates the logs with their headers
         self.record["phases"] = {p: self.phase_status(p) for p in PHASES}
         self.record.setdefault("runs", []).append(
@@ -177,12 +189,17 @@ class Session:
                 "software": _software(),
                 **run,
                 "dropped_ticks_of_interrupted_trial": self.repaired["ticks_dropped"],
+                "repair_backups": self.repaired["backups"],
             }
         )
         self._save()
+        if self.record["map_checksum"] is None:
+            # The map step is committed by session.json recording the checksum; files of a
+            # step that did not get that far are redone.
+            self._discard_uncommitted_map()
         if map_path is not None:
             self._adopt_map(map_path)
-        elif os.path.exists(self.path(MAP_FILE)):
+        elif self.record["map_checksum"] is not None:
             self._load_map()
         elif self.phase_status("baseline") == "done":
             self._build_map()  # the baseline finished but the program stopped before the build
@@ -250,6 +267,19 @@ class Session:
                 f"{where}: seeds do not match its own options; the file was edited by hand"
             )
         return record
+
+    def _check_progress(self) -> None:
+        """The logs hold at least the progress session.json recorded (nothing was lost)."""
+        rank = {"pending": 0, "partial": 1, "done": 2}
+        for p in PHASES:
+            recorded = self.record["phases"].get(p, "pending")
+            if rank.get(recorded, 0) > rank[self.phase_status(p)]:
+                raise logs.LogsDisagree(
+                    f"{self.path(SESSION_FILE)} records phase {p} as {recorded}, but "
+                    f"{self.path(logs.TRIALS_FILE)} holds {self.done(p)} of its "
+                    f"{len(self.targets(p))} trials; committed trials were lost. Restore the "
+                    "logs from a backup (nothing was changed)"
+                )
 
     def _count_done(self) -> dict[str, int]:
         """Committed trials per phase, checked against each phase's presentation order."""
@@ -346,17 +376,26 @@ class Session:
     # -- the map ---------------------------------------------------------------------------
 
     def _set_map(self, remap: Any, source: str) -> None:
+        """The map step: the map, its profile and figure, then session.json commits them."""
         from adr.mapfile import map_checksum
 
         remap.save(self.path(MAP_FILE))
-        logs.write_json(self.path(PROFILE_FILE), remap.profile.to_dict())
-        from .figure import save_reach_figure
-
-        save_reach_figure(remap.profile, self.path(REACH_FILE))
-        self._remap = remap
+        self._write_map_companions(remap)
         self.record["map_checksum"] = map_checksum(remap)
         self.record["map_source"] = source
         self._save()
+        self._remap = remap
+
+    def _write_map_companions(self, remap: Any) -> None:
+        from .figure import save_reach_figure
+
+        logs.write_json(self.path(PROFILE_FILE), remap.profile.to_dict())
+        save_reach_figure(remap.profile, self.path(REACH_FILE))
+
+    def _discard_uncommitted_map(self) -> None:
+        for name in (MAP_FILE, PROFILE_FILE, REACH_FILE):
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(self.path(name))
 
     def _build_map(self) -> None:
         import adr
@@ -382,6 +421,8 @@ class Session:
                 f"{checksum[:12]}..., expected "
                 f"{str(self.record['map_checksum'])[:12]}...); it was replaced"
             )
+        if not all(os.path.exists(self.path(n)) for n in (PROFILE_FILE, REACH_FILE)):
+            self._write_map_companions(remap)  # derived from the map: made again if lost
         self._remap = remap
 
     def _adopt_map(self, map_path: str | os.PathLike[str]) -> None:
