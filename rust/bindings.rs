@@ -16,7 +16,7 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyInt, PyList};
 
-use crate::build::{self, Options, Profile, Samples};
+use crate::build::{self, Options, Profile, ReachModel, Samples};
 use crate::guard::Fault;
 use crate::hull::P2;
 use crate::inflection::InflectionParams;
@@ -34,7 +34,7 @@ fn value_error(msg: String) -> PyErr {
 }
 
 /// The option names `options_from_dict` reads, in DESIGN.md's order.
-const OPTION_NAMES: [&str; 19] = [
+const OPTION_NAMES: [&str; 20] = [
     "resolution",
     "z_bins",
     "gate",
@@ -54,6 +54,7 @@ const OPTION_NAMES: [&str; 19] = [
     "min_step",
     "sample_rate",
     "min_bin_samples",
+    "reach",
 ];
 
 fn get<'py, T: FromPyObjectOwned<'py>>(
@@ -138,6 +139,8 @@ fn options_from_dict(d: &Bound<'_, PyDict>) -> PyResult<Options> {
         f_omit: get(d, "f_omit", def.f_omit)?,
         sample_rate: get(d, "sample_rate", def.sample_rate)?,
         min_bin_samples: count("min_bin_samples", def.min_bin_samples)?,
+        reach: ReachModel::parse(&get::<String>(d, "reach", def.reach.name().into())?)
+            .map_err(value_error)?,
     };
     o.validate().map_err(value_error)?;
     Ok(o)
@@ -164,6 +167,7 @@ fn options_to_dict<'py>(py: Python<'py>, o: &Options) -> PyResult<Bound<'py, PyD
     d.set_item("min_step", o.inflection.min_step)?;
     d.set_item("sample_rate", o.sample_rate)?;
     d.set_item("min_bin_samples", o.min_bin_samples)?;
+    d.set_item("reach", o.reach.name())?;
     Ok(d)
 }
 
@@ -206,7 +210,15 @@ fn profile_to_dict<'py>(py: Python<'py>, p: &Profile) -> PyResult<Bound<'py, PyD
     d.set_item("std", p.std.to_vec().into_pyarray(py))?;
     d.set_item("centroid", p.centroid.to_vec().into_pyarray(py))?;
     d.set_item("coverage", p.coverage)?;
+    d.set_item("reach_model", p.reach_model.name())?;
     d.set_item("reach", p.reach.clone().into_pyarray(py))?;
+    d.set_item("convex_reach", p.convex_reach.clone().into_pyarray(py))?;
+    d.set_item("convex_hull", points_array(py, &p.convex_hull))?;
+    let convex = PyList::empty(py);
+    for h in &p.bin_convex_hulls {
+        convex.append(points_array(py, h))?;
+    }
+    d.set_item("bin_convex_hulls", convex)?;
     d.set_item("z_reach", vec![p.z_reach.0, p.z_reach.1].into_pyarray(py))?;
     d.set_item("hull", points_array(py, &p.hull))?;
     d.set_item(

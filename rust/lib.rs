@@ -2,7 +2,7 @@
 //!
 //! The pipeline, one module a stage: `inflection` (unstable-sample omission), `build` (which runs
 //! validation, omission, the bias profile, the reach model per twist bin and assembly, one
-//! submodule each), `hull` and `radial` (the reach geometry), `mapping`
+//! submodule each), `hull`, `star` and `radial` (the reach geometry), `mapping`
 //! and `table` (the map φ and its lookups); at run time `runtime` chains `guard`, the map and
 //! `smoothing` (ADR_s) each tick. Only `bindings` knows about Python.
 
@@ -14,6 +14,7 @@ pub mod mapping;
 pub mod radial;
 pub mod runtime;
 pub mod smoothing;
+pub mod star;
 pub mod stats;
 pub mod support;
 pub mod table;

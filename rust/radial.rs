@@ -45,13 +45,18 @@ impl Gate {
     }
 }
 
-/// A convex polygon that contains the origin, stored as half-planes n·x ≤ c (n unit, c ≥ 0).
+/// A polygon that contains the origin, stored as half-planes n·x ≤ c (n unit, c ≥ 0).
 ///
-/// The ray from the origin along d leaves the polygon at the first half-plane boundary it
-/// crosses, so R_H(d) = min over edges facing d (n·d > 0) of c / (n·d): exact, no marching.
-/// An angular index keeps that to a few edges per query: each bucket of directions lists the
-/// edges whose angular span (seen from the origin) overlaps it. The edge a ray really leaves
-/// through is always listed, so the minimum over the listed edges is the minimum over all.
+/// Convex polygons: the ray from the origin along d leaves the polygon at the first half-plane
+/// boundary it crosses, so R_H(d) = min over edges facing d (n·d > 0) of c / (n·d): exact, no
+/// marching. An angular index keeps that to a few edges per query: each bucket of directions
+/// lists the edges whose angular span (seen from the origin) overlaps it. The edge a ray really
+/// leaves through is always listed, so the minimum over the listed edges is the minimum over all.
+///
+/// Star-shaped polygons (every ray from the origin meets the boundary once, vertices in angular
+/// order; the star reach model): the ray leaves through the one edge whose angular span holds d,
+/// so among the listed edges only those whose span holds d count. Directions no edge clear of
+/// the origin spans (the polygon touches the origin there) have distance 0.
 #[derive(Clone, Debug)]
 pub struct Reach {
     /// n / c for each edge clear of the origin: the ray leaves through the edge where
@@ -63,6 +68,30 @@ pub struct Reach {
     /// Bucket b lists `listed[starts[b]..starts[b + 1]]` (indices into `scaled`).
     starts: Vec<u32>,
     listed: Vec<u32>,
+    /// For a polygon that is not convex: each entry of `scaled`'s angular span (pseudo-angles of
+    /// its ends, counter-clockwise).
+    star_spans: Option<Vec<(f64, f64)>>,
+}
+
+/// Slack (in pseudo-angle) on an edge's span, so a direction exactly at a vertex belongs to both
+/// of its edges despite rounding.
+const SPAN_SLACK: f64 = 1e-12;
+
+/// Whether pseudo-angle p lies on the counter-clockwise arc from `from` to `to`.
+#[inline]
+fn on_arc(p: f64, from: f64, to: f64) -> bool {
+    let span = (to - from).rem_euclid(4.0);
+    let w = (p - from).rem_euclid(4.0);
+    w <= span + SPAN_SLACK || w >= 4.0 - SPAN_SLACK
+}
+
+/// Whether counter-clockwise vertices make a convex polygon (collinear runs allowed).
+fn is_convex(poly: &[P2]) -> bool {
+    let n = poly.len();
+    (0..n).all(|i| {
+        let (a, b, c) = (poly[(i + n - 1) % n], poly[i], poly[(i + 1) % n]);
+        (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]) >= -1e-12
+    })
 }
 
 /// Edges with an offset at most this are taken to pass through the origin.
@@ -82,7 +111,8 @@ pub fn pseudo_angle(d: P2) -> f64 {
 }
 
 impl Reach {
-    /// From counter-clockwise hull vertices that enclose the origin (it may lie on the boundary).
+    /// From counter-clockwise vertices of a polygon that encloses the origin (it may lie on the
+    /// boundary): a convex hull, or a polygon star-shaped around the origin.
     pub fn from_hull(hull: &[P2]) -> Self {
         let n = hull.len();
         let mut scaled = Vec::with_capacity(n);
@@ -127,11 +157,14 @@ impl Reach {
             listed.extend(m);
             starts.push(listed.len() as u32);
         }
+        let star = !is_convex(hull);
         Reach {
             scaled,
-            through_origin,
+            // A star polygon's edges through the origin do not bound it to one side.
+            through_origin: if star { Vec::new() } else { through_origin },
             starts,
             listed,
+            star_spans: star.then_some(spans),
         }
     }
 
@@ -154,10 +187,21 @@ impl Reach {
         let buckets = self.starts.len() - 1;
         // pseudo ≥ 0, so truncation is floor (and much cheaper than f64::floor).
         let k = ((pseudo * buckets as f64 / 4.0) as usize).min(buckets - 1);
+        let listed = &self.listed[self.starts[k] as usize..self.starts[k + 1] as usize];
         let mut most = 0.0f64;
-        for &e in &self.listed[self.starts[k] as usize..self.starts[k + 1] as usize] {
-            let q = self.scaled[e as usize];
-            most = most.max(q[0] * d[0] + q[1] * d[1]);
+        if let Some(spans) = &self.star_spans {
+            for &e in listed {
+                let (from, to) = spans[e as usize];
+                if on_arc(pseudo, from, to) {
+                    let q = self.scaled[e as usize];
+                    most = most.max(q[0] * d[0] + q[1] * d[1]);
+                }
+            }
+        } else {
+            for &e in listed {
+                let q = self.scaled[e as usize];
+                most = most.max(q[0] * d[0] + q[1] * d[1]);
+            }
         }
         if most > 0.0 {
             1.0 / most
@@ -276,5 +320,46 @@ mod tests {
         let r = Reach::from_hull(&h);
         assert_eq!(r.distance([-1.0, 0.0]), 0.0);
         assert!((r.distance([1.0, 0.0]) - 0.5).abs() < 1e-12);
+    }
+
+    /// The one crossing of the ray with a star polygon's boundary, found by scanning every edge
+    /// for the one whose angular span holds d.
+    fn star_distance_by_scan(poly: &[P2], d: P2) -> f64 {
+        let n = poly.len();
+        let cross = |a: P2, b: P2| a[0] * b[1] - a[1] * b[0];
+        for i in 0..n {
+            let (a, b) = (poly[i], poly[(i + 1) % n]);
+            if cross(a, b) > 1e-15 && cross(a, d) >= 0.0 && cross(d, b) >= 0.0 {
+                let e = [b[0] - a[0], b[1] - a[1]];
+                return cross(a, b) / cross(d, e);
+            }
+        }
+        0.0
+    }
+
+    #[test]
+    fn star_polygon_distance_is_the_one_crossing_of_the_ray() {
+        // 40 rays with a deep bay around 135°, one ray at the origin (a spike of no reach).
+        let k = 40;
+        let poly: Vec<P2> = (0..k)
+            .map(|i| {
+                let a = std::f64::consts::TAU * i as f64 / k as f64;
+                let bay = 0.5 * (-((a - 2.356) / 0.25).powi(2)).exp();
+                let r = if i == 30 { 0.0 } else { 0.8 - bay };
+                [r * a.cos(), r * a.sin()]
+            })
+            .collect();
+        let r = Reach::from_hull(&poly);
+        for j in 0..3600 {
+            let d = unit(j as f64 * std::f64::consts::TAU / 3600.0 + 1e-4);
+            let expected = star_distance_by_scan(&poly, d);
+            assert!(
+                (r.distance(d) - expected).abs() < 1e-12,
+                "direction {j}: {} vs {expected}",
+                r.distance(d)
+            );
+        }
+        // Along the bay the convex rule (nearest edge line) would be wrong: the star keeps it.
+        assert!(r.distance(unit(2.356)) < 0.31);
     }
 }

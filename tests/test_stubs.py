@@ -46,8 +46,9 @@ def test_bias_profile_defaults_are_the_engines_defaults():
 
 
 def test_bias_profile_takes_every_option_that_changes_a_profile():
-    # Options a profile depends on: what omission, binning and the gate read.
+    # Options a profile depends on: what omission, binning, the gate and the reach model read.
     assert set(keyword_defaults(adr.bias_profile)) == {
+        "reach",
         "gate",
         "z_bins",
         "deadzone",

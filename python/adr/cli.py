@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 from adr.atomic import atomic_open
+from adr.remap import REACH_MODELS
 
 
 def _build(args: argparse.Namespace) -> int:
@@ -26,6 +27,7 @@ def _build(args: argparse.Namespace) -> int:
         "max_gain": None if args.max_gain <= 0 else args.max_gain,
         "deadzone": args.deadzone,
         "blend": args.blend,
+        "reach": args.reach,
     }
     start = time.perf_counter()
     remap = adr.build_map(xyz, t, **options)
@@ -72,6 +74,13 @@ def _add_build(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--deadzone", type=float, default=0.0)
     p.add_argument("--blend", type=float, default=0.0)
+    p.add_argument(
+        "--reach",
+        choices=REACH_MODELS,
+        default="hull",
+        help="reach model per twist bin: the convex hull (the paper), a hull stray samples "
+        "cannot set, or a star-shaped polygon that keeps a bay (default %(default)s)",
+    )
     p.set_defaults(run=_build)
 
 

@@ -23,21 +23,30 @@ def _frozen(a: ArrayLike, dtype: type = np.float64) -> NDArray[Any]:
     return arr
 
 
+#: Fields a profile written before the reach models lacks (it was a convex-hull profile).
+_OPTIONAL = frozenset({"reach_model", "convex_reach", "convex_hull", "bin_convex_hulls"})
+
+
 @dataclass(frozen=True, eq=False)
 class BiasProfile:
     """A person's reach, measured from a recording (the paper's ξ and more).
 
     Attributes:
         mean, std: per-axis (x, y, z) mean and population standard deviation of the kept samples.
-        centroid: area centroid (x, y) of the pooled reach hull.
-        coverage: pooled hull area as a fraction of the gate's area.
-        reach: (360,) ratio R_H/R_U at angles 0°, 1°, … 359° (a polar reach profile).
+        reach_model: the reach model the polygons come from: "hull", "robust_hull" or "star".
+        centroid: area centroid (x, y) of the pooled reach polygon.
+        coverage: pooled reach polygon's area as a fraction of the gate's area.
+        reach: (360,) ratio R_H/R_U at angles 0°, 1°, … 359° on the pooled reach polygon of
+            the chosen model (a polar reach profile).
+        convex_reach: the same ratio on the pooled convex hull (equal to `reach` for "hull").
         z_reach: (Z-, Z+), the twist reached to each side.
-        hull: (k, 2) counter-clockwise vertices of the pooled hull (the origin included).
-        hull_weights: kept samples within 0.05 of each pooled-hull vertex.
+        hull: (k, 2) counter-clockwise vertices of the pooled reach polygon (the model's).
+        hull_weights: kept samples within 0.05 of each of its vertices.
         bin_hulls, bin_weights: the same per twist bin (pooled for fallback bins).
+        convex_hull, bin_convex_hulls: the convex hulls of the same samples, pooled and per
+            bin, to show where the model departs from the paper's hull.
         bin_edges: (z_bins + 1,) twist bin edges.
-        fallback_bins: bins that had too few samples and use the pooled hull.
+        fallback_bins: bins that had too few samples and use the pooled polygon.
         n_samples, n_kept, n_omitted_unstable, n_omitted_deadzone: sample counts.
         speed_bound: 99.9th percentile of |Δu|/Δt over the kept samples (units/s), for the guard.
         gate: the control-space shape the ratios refer to.
@@ -61,11 +70,24 @@ class BiasProfile:
     n_omitted_deadzone: int
     speed_bound: float
     gate: str
+    reach_model: str = "hull"
+    convex_reach: NDArray[np.float64] | None = None
+    convex_hull: NDArray[np.float64] | None = None
+    bin_convex_hulls: tuple[NDArray[np.float64], ...] | None = None
+
+    def __post_init__(self) -> None:
+        # A profile from before the reach models: its polygons are the convex hulls.
+        if self.convex_reach is None:
+            object.__setattr__(self, "convex_reach", self.reach)
+        if self.convex_hull is None:
+            object.__setattr__(self, "convex_hull", self.hull)
+        if self.bin_convex_hulls is None:
+            object.__setattr__(self, "bin_convex_hulls", self.bin_hulls)
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> BiasProfile:
         """Builds a profile from `to_dict()` output (or the engine's dict); checks every field."""
-        names = {f.name for f in fields(cls)}
+        names = {f.name for f in fields(cls) if f.name not in _OPTIONAL}
         missing = sorted(names - set(d))
         if missing:
             raise ValueError(f"profile is missing {', '.join(missing)}")
@@ -89,6 +111,16 @@ class BiasProfile:
                 n_omitted_deadzone=int(d["n_omitted_deadzone"]),
                 speed_bound=float(d["speed_bound"]),
                 gate=str(d["gate"]),
+                reach_model=str(d.get("reach_model", "hull")),
+                convex_reach=_frozen(d["convex_reach"]) if "convex_reach" in d else None,
+                convex_hull=(
+                    _frozen(np.reshape(d["convex_hull"], (-1, 2))) if "convex_hull" in d else None
+                ),
+                bin_convex_hulls=(
+                    tuple(_frozen(np.reshape(h, (-1, 2))) for h in d["bin_convex_hulls"])
+                    if "bin_convex_hulls" in d
+                    else None
+                ),
             )
         except (TypeError, ValueError, OverflowError) as e:
             raise ValueError(f"profile has a malformed field: {e}") from None
@@ -167,6 +199,7 @@ class BiasProfile:
         """A short human summary: coverage, reach per direction, kept/omitted."""
         deg = {"right (+x)": 0, "forward (+y)": 90, "left (-x)": 180, "back (-y)": 270}
         lines = [
+            f"reach model     {self.reach_model}",
             f"coverage        {self.coverage:6.1%} of the {self.gate} gate",
             "reach           " + ", ".join(f"{k} {self.reach[v]:.0%}" for k, v in deg.items()),
             f"twist reach     Z- {self.z_reach[0]:.2f}, Z+ {self.z_reach[1]:.2f}",
@@ -203,6 +236,7 @@ def bias_profile(
     min_step: float = 1e-3,
     sample_rate: float = 60.0,
     min_bin_samples: int = 20,
+    reach: str = "hull",
 ) -> BiasProfile:
     """Measures a person's reach from a recording.
 

@@ -27,6 +27,9 @@ __all__ = [
     "polygon_area",
     "polygon_centroid",
     "ray_distance",
+    "robust_hull",
+    "star_polygon",
+    "star_ray_distance",
 ]
 
 #: Keyword options of :func:`build_map` and their defaults (as in the design).
@@ -50,15 +53,22 @@ DEFAULTS: dict[str, Any] = dict(
     min_step=1e-3,
     sample_rate=60.0,
     min_bin_samples=20,
+    reach="hull",
 )
 
 _CHOICES = {
+    "reach": ("hull", "robust_hull", "star"),
     "gate": ("square", "circle"),
     "lookup": ("nearest", "bilinear", "exact"),
     "twist": ("stretch", "keep"),
 }
 _MIN_AREA = 1e-6  # below this a hull counts as degenerate
 _WEIGHT_RADIUS = 0.05  # a sample supports a hull vertex within this distance
+_ROBUST_SUPPORT = 5  # robust hull: samples within _WEIGHT_RADIUS a vertex needs, itself included
+_STAR_RAYS = (32, 360)  # star: fewest and most rays
+_STAR_TRIM, _STAR_TAIL = 3, 0.01  # star: the top max(3, floor(1% n)) observations are set aside
+_STAR_REST = 0.05  # star: observations this close to neutral are the stick at rest, not reach
+_STAR_SPARSE = 1  # star: a ray needs the mean number of observations per ray (and >= 7)
 
 
 # --------------------------------------------------------------------------- input
@@ -236,6 +246,125 @@ def polygon_centroid(poly: np.ndarray) -> np.ndarray:
     return np.array([np.sum((x + x1) * w), np.sum((y + y1) * w)]) / (6.0 * area)
 
 
+# ------------------------------------------------------------------ reach models
+
+
+def robust_hull(points: Any) -> np.ndarray:
+    """The robust hull of 2-D samples: the convex hull of the origin and the samples that have at
+    least 5 samples (themselves included) within 0.05.
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    if len(pts) == 0:
+        return convex_hull(pts)
+    from scipy.spatial import cKDTree
+
+    support = cKDTree(pts).query_ball_point(pts, _WEIGHT_RADIUS, return_length=True)
+    return convex_hull(pts[np.asarray(support) >= _ROBUST_SUPPORT])
+
+
+def star_polygon(points: Any, joined: Any) -> np.ndarray:
+    """The star polygon of a track of 2-D samples in recording order.
+
+    ``joined[i]`` says the segment from sample i - 1 to sample i is a movement. K rays at angles
+    2 pi k / K (K = 8 floor(sqrt(n) / 8) within [32, 360]) collect observations: each sample
+    farther than 0.05 from neutral its length, at its nearest ray; each joined segment between
+    two such samples the distance at which it crosses a ray, for every ray it crosses strictly
+    farther than 0.05 out. A ray with at least max(7, the mean count per ray) observations
+    takes the largest once the top max(3, floor(0.01 n_k)) are set aside; the others
+    are bridged by the straight segment between the nearest such rays on either side (0 when
+    those are half a turn or more apart); then one circular pass of weights (1/4, 1/2, 1/4).
+    Returns the K vertices counter-clockwise, or an empty array when no ray has enough data.
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    joined = np.asarray(joined, dtype=bool).reshape(-1)
+    n = len(pts)
+    k_rays = int(np.clip(8 * int(math.sqrt(n) / 8), *_STAR_RAYS))
+    theta = 2 * np.pi * np.arange(k_rays) / k_rays
+    e = np.column_stack([np.cos(theta), np.sin(theta)])
+    obs: list[list[float]] = [[] for _ in range(k_rays)]
+
+    r = np.hypot(pts[:, 0], pts[:, 1])
+    nz = r > _STAR_REST
+    angle = np.mod(np.arctan2(pts[:, 1], pts[:, 0]), 2 * np.pi)
+    nearest = np.floor(angle / (2 * np.pi) * k_rays + 0.5).astype(np.int64) % k_rays
+    for k, length in zip(nearest[nz], r[nz]):
+        obs[k].append(float(length))
+
+    seg = np.flatnonzero(joined[1:] & nz[1:] & nz[:-1]) + 1
+    a, b = pts[seg - 1], pts[seg]
+    for k in range(k_rays):
+        # Signed sides of the ray's line; a strict sign change is a crossing of the line.
+        sa = e[k, 0] * a[:, 1] - e[k, 1] * a[:, 0]
+        sb = e[k, 0] * b[:, 1] - e[k, 1] * b[:, 0]
+        hit = sa * sb < 0
+        lam = sa[hit] / (sa[hit] - sb[hit])  # how far from a towards b the line is crossed
+        x = a[hit] + lam[:, None] * (b[hit] - a[hit])
+        along = x @ e[k]
+        obs[k].extend(along[along > _STAR_REST].tolist())
+
+    radius = np.zeros(k_rays)
+    own = np.zeros(k_rays, dtype=bool)
+    total = sum(len(o) for o in obs)
+    least = max(2 * _STAR_TRIM + 1, math.ceil(total / (_STAR_SPARSE * k_rays)))
+    for k, o in enumerate(obs):
+        if len(o) >= least:
+            trim = max(_STAR_TRIM, int(_STAR_TAIL * len(o)))
+            radius[k] = np.sort(o)[len(o) - 1 - trim]
+            own[k] = True
+    if not own.any():
+        return np.zeros((0, 2))
+    supported = np.flatnonzero(own)
+    step = 2 * np.pi / k_rays
+    filled = radius.copy()
+    for k in np.flatnonzero(~own):
+        after = supported[supported > k][0] if np.any(supported > k) else supported[0]
+        before = supported[supported < k][-1] if np.any(supported < k) else supported[-1]
+        gap_ab = ((after - before) % k_rays) * step
+        gap_ak = ((k - before) % k_rays) * step
+        gap_kb = ((after - k) % k_rays) * step
+        ra, rb = radius[before], radius[after]
+        den = ra * math.sin(gap_ak) + rb * math.sin(gap_kb)
+        filled[k] = 0.0 if gap_ab >= np.pi or den <= 0 else ra * rb * math.sin(gap_ab) / den
+    smooth = 0.25 * np.roll(filled, 1) + 0.5 * filled + 0.25 * np.roll(filled, -1)
+    return e * smooth[:, None]
+
+
+def star_ray_distance(poly: Any, d: Any) -> np.ndarray:
+    """R(d) of a polygon star-shaped around the origin, vertices counter-clockwise in angle.
+
+    The ray along d leaves through the edge a -> b whose angular span holds d (a x d >= 0 and
+    d x b >= 0, a x b > 0), at distance (a x b) / (d x (b - a)). No such edge: 0.
+    """
+    poly = np.asarray(poly, dtype=float).reshape(-1, 2)
+    d = np.asarray(d, dtype=float).reshape(-1, 2)
+    best = np.zeros(len(d))
+    for a, b in zip(poly, np.roll(poly, -1, axis=0)):
+        ab = a[0] * b[1] - a[1] * b[0]
+        if ab <= 1e-12 * max(1.0, np.hypot(*a) * np.hypot(*b)):
+            continue
+        ad = a[0] * d[:, 1] - a[1] * d[:, 0]
+        db = d[:, 0] * b[1] - d[:, 1] * b[0]
+        span = (ad >= -1e-12) & (db >= -1e-12)
+        den = d[:, 0] * (b[1] - a[1]) - d[:, 1] * (b[0] - a[0])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            best = np.where(span & (den > 0), np.maximum(best, ab / den), best)
+    return best
+
+
+def _reach_polygon(reach: str, xy: np.ndarray, joined: np.ndarray) -> np.ndarray:
+    """The reach model's polygon of one bin's (or all) kept samples, in recording order."""
+    if reach == "robust_hull":
+        return robust_hull(xy)
+    if reach == "star":
+        return star_polygon(xy, joined)
+    return convex_hull(xy)
+
+
+def _distance(reach: str, poly: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """R_H(d) of a model's polygon: the convex formula for hulls, the star one for stars."""
+    return star_ray_distance(poly, d) if reach == "star" else ray_distance(poly, d)
+
+
 # ---------------------------------------------------------------- radial distances
 
 
@@ -284,7 +413,7 @@ def _phi(hull: np.ndarray, uv: np.ndarray, opts: dict[str, Any]) -> np.ndarray:
         return out
     d = uv[live] / r[live, None]
     r_u = gate_radius(d, opts["gate"])
-    r_eff = ray_distance(hull, d)
+    r_eff = _distance(opts["reach"], hull, d)
     if max_gain is not None:
         r_eff = np.maximum(r_eff, r_u / max_gain)  # the gain cap: never stretch more than max_gain
     r_eff = np.maximum(r_eff, dz + 1e-9)
@@ -515,18 +644,31 @@ def bias_profile(xyz: Any, t: Any = None, **options: Any) -> dict[str, Any]:
         bins = np.floor((np.clip(z_kept, zlo, zhi) - zlo) / w)
         bins = np.clip(bins, 0, z_bins - 1).astype(np.int64)
 
-    pooled_weights = _vertex_weights(pooled, xy)
-    bin_hulls, bin_weights, fallback = [], [], []
+    # Tracks for the star: a kept sample is joined to the one before it when that raw sample is
+    # kept too (and, within a bin, in the same bin).
+    idx = np.flatnonzero(kept)
+    after_kept = np.concatenate([[False], np.diff(idx) == 1])
+    reach = opts["reach"]
+    model = _reach_polygon(reach, xy, after_kept)
+    if polygon_area(model) < _MIN_AREA:
+        raise ValueError(f"too few usable samples: the {reach} reach model has no area")
+
+    pooled_weights = _vertex_weights(model, xy)
+    bin_hulls, bin_weights, bin_convex, fallback = [], [], [], []
     for b in range(z_bins):
-        xy_b = xy[bins == b]
-        hull_b = convex_hull(xy_b)
-        if len(xy_b) < opts["min_bin_samples"] or polygon_area(hull_b) < _MIN_AREA:
+        sel = bins == b
+        xy_b = xy[sel]
+        same_bin = np.concatenate([[False], bins[1:] == bins[:-1]])
+        model_b = _reach_polygon(reach, xy_b, (after_kept & same_bin)[sel])
+        if len(xy_b) < opts["min_bin_samples"] or polygon_area(model_b) < _MIN_AREA:
             fallback.append(b)
-            bin_hulls.append(pooled)
+            bin_hulls.append(model)
             bin_weights.append(pooled_weights)
+            bin_convex.append(pooled)
         else:
-            bin_hulls.append(hull_b)
-            bin_weights.append(_vertex_weights(hull_b, xy_b))
+            bin_hulls.append(model_b)
+            bin_weights.append(_vertex_weights(model_b, xy_b))
+            bin_convex.append(convex_hull(xy_b))
 
     kept_xyz = np.column_stack([xy, z_kept])
     theta = 2.0 * np.pi * np.arange(360) / 360.0
@@ -536,11 +678,15 @@ def bias_profile(xyz: Any, t: Any = None, **options: Any) -> dict[str, Any]:
     return {
         "mean": kept_xyz.mean(axis=0),
         "std": kept_xyz.std(axis=0),
-        "centroid": polygon_centroid(pooled),
-        "coverage": polygon_area(pooled) / (4.0 if opts["gate"] == "square" else np.pi),
-        "reach": ray_distance(pooled, d) / gate_radius(d, opts["gate"]),
+        "reach_model": reach,
+        "centroid": polygon_centroid(model),
+        "coverage": polygon_area(model) / (4.0 if opts["gate"] == "square" else np.pi),
+        "reach": _distance(reach, model, d) / gate_radius(d, opts["gate"]),
+        "convex_reach": ray_distance(pooled, d) / gate_radius(d, opts["gate"]),
+        "convex_hull": pooled,
+        "bin_convex_hulls": bin_convex,
         "z_reach": (0.0 - zlo, zhi + 0.0),  # (Zm_raw, Zp_raw); + 0.0 avoids -0.0
-        "hull": pooled,
+        "hull": model,
         "bin_hulls": bin_hulls,
         "bin_weights": bin_weights,
         "hull_weights": pooled_weights,
@@ -576,6 +722,7 @@ def build_map(
     min_step: float = 1e-3,
     sample_rate: float = 60.0,
     min_bin_samples: int = 20,
+    reach: str = "hull",
 ) -> ReferenceMap:
     """Build the whole map from raw samples: omission, profile, per-bin hulls, tables and twist."""
     opts = _options(
@@ -598,6 +745,7 @@ def build_map(
         min_step=min_step,
         sample_rate=sample_rate,
         min_bin_samples=min_bin_samples,
+        reach=reach,
     )
     profile = bias_profile(xyz, t, **opts)
     n_axes = np.asarray(xyz).shape[1]

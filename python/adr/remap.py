@@ -12,6 +12,9 @@ from adr import _core
 from adr.profile import BiasProfile
 from adr.samples import as_samples
 
+#: The reach models `build_map(reach=...)` knows, the paper's first.
+REACH_MODELS: tuple[str, ...] = ("hull", "robust_hull", "star")
+
 
 class RemapSet:
     """A built map φ: one table per twist bin, the exact map, and the profile it came from.
@@ -178,6 +181,7 @@ def build_map(
     min_step: float = 1e-3,
     sample_rate: float = 60.0,
     min_bin_samples: int = 20,
+    reach: str = "hull",
 ) -> RemapSet:
     """Builds a person's map from a recording of their joystick use.
 
@@ -193,7 +197,11 @@ def build_map(
         blend: 0 = hard switch between twist bins, 1 = linear between bin centres.
         omit_unstable, f_rate, window, f_omit, turn_deg, min_step: omission of unstable samples
             by inflection frequency (see DESIGN.md); sample_rate: assumed rate when t is None.
-        min_bin_samples: a bin with fewer kept samples uses the pooled hull.
+        min_bin_samples: a bin with fewer kept samples uses the pooled reach model.
+        reach: the reach model of each twist bin: "hull" (the convex hull, the paper),
+            "robust_hull" (a convex hull that stray samples cannot set) or "star" (a
+            star-shaped polygon around the origin, which keeps a bay in the reach); see
+            docs/definitions.md.
 
     Raises:
         ValueError: bad data (naming the row), too few usable samples, or a bad option value.

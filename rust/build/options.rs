@@ -1,6 +1,7 @@
 //! Build options and their validation: every option with its default, and the limits that keep
 //! a build sensible.
 
+use super::reach::ReachModel;
 use crate::inflection::InflectionParams;
 use crate::mapping::Twist;
 use crate::radial::Gate;
@@ -25,6 +26,7 @@ pub struct Options {
     pub f_omit: f64,
     pub sample_rate: f64,
     pub min_bin_samples: usize,
+    pub reach: ReachModel,
 }
 
 impl Default for Options {
@@ -46,6 +48,7 @@ impl Default for Options {
             f_omit: 8.0,
             sample_rate: 60.0,
             min_bin_samples: 20,
+            reach: ReachModel::Hull,
         }
     }
 }

@@ -3,7 +3,7 @@
 
 use super::omission::Omission;
 use super::options::Options;
-use super::reach::{bin_reach, split_by_bin, BinReach, MIN_HULL_AREA};
+use super::reach::{bin_reach, BinReach, ReachModel, MIN_HULL_AREA, VERTEX_SUPPORT_RADIUS};
 use super::samples::Samples;
 use crate::hull::{polygon_area, polygon_centroid, P2};
 use crate::mapping::Bins;
@@ -11,8 +11,6 @@ use crate::radial::{Gate, Reach};
 use crate::stats::{mean_std, quantile};
 use crate::support::SupportCounter;
 
-/// Kept samples within this distance of a hull vertex count as its support.
-pub const VERTEX_SUPPORT_RADIUS: f64 = 0.05;
 /// Quantile of the kept speed that bounds plausible motion for the guard.
 pub const SPEED_QUANTILE: f64 = 0.999;
 /// Number of angles in the polar reach profile.
@@ -27,10 +25,14 @@ pub struct Profile {
     pub n_omitted_deadzone: usize,
     pub mean: [f64; 3],
     pub std: [f64; 3],
+    /// The reach model every polygon below (except the convex ones) comes from.
+    pub reach_model: ReachModel,
     pub centroid: P2,
     pub coverage: f64,
-    /// R_H / R_U at REACH_ANGLES evenly spaced angles on the pooled hull.
+    /// R_H / R_U at REACH_ANGLES evenly spaced angles on the pooled reach polygon.
     pub reach: Vec<f64>,
+    /// The same on the pooled convex hull (equal to `reach` for the hull model).
+    pub convex_reach: Vec<f64>,
     /// (Z-, Z+) as measured, before any floor.
     pub z_reach: (f64, f64),
     pub hull: Vec<P2>,
@@ -39,8 +41,23 @@ pub struct Profile {
     pub bin_hulls: Vec<Vec<P2>>,
     pub bin_weights: Vec<Vec<usize>>,
     pub fallback_bins: Vec<usize>,
+    /// The convex hulls of the same samples, pooled and per bin (pooled for fallback bins).
+    pub convex_hull: Vec<P2>,
+    pub bin_convex_hulls: Vec<Vec<P2>>,
     pub speed_bound: f64,
     pub gate: Gate,
+}
+
+/// R_H(θ) / R_U(θ) of a polygon at REACH_ANGLES evenly spaced angles.
+fn reach_ratios(poly: &[P2], gate: Gate) -> Vec<f64> {
+    let reach = Reach::from_hull(poly);
+    (0..REACH_ANGLES)
+        .map(|k| {
+            let a = 2.0 * std::f64::consts::PI * k as f64 / REACH_ANGLES as f64;
+            let d = [a.cos(), a.sin()];
+            reach.distance(d) / gate.radius(d)
+        })
+        .collect()
 }
 
 /// Support of each vertex: how many kept samples lie within VERTEX_SUPPORT_RADIUS of it, for the
@@ -118,16 +135,26 @@ impl Profile {
             blend: o.blend,
         };
 
-        let per_bin = split_by_bin(s, &kept, &bins);
         let BinReach {
+            model,
             pooled: hull,
             bins: bin_hulls,
             fallback_bins,
-        } = bin_reach(&per_bin, o.min_bin_samples);
+            convex_pooled,
+            convex_bins,
+        } = bin_reach(s, &kept, &bins, o.reach, o.min_bin_samples);
+        let convex_area = polygon_area(&convex_pooled);
+        if convex_area < MIN_HULL_AREA {
+            return Err(too_few(format!(
+                "the kept samples span an area of {convex_area:.3e}, under {MIN_HULL_AREA:.0e}"
+            )));
+        }
         let area = polygon_area(&hull);
         if area < MIN_HULL_AREA {
             return Err(too_few(format!(
-                "the kept samples span an area of {area:.3e}, under {MIN_HULL_AREA:.0e}"
+                "the {} reach model of the kept samples has an area of {area:.3e}, under \
+                 {MIN_HULL_AREA:.0e} (reach=\"hull\" needs the least data)",
+                model.name()
             )));
         }
 
@@ -147,14 +174,12 @@ impl Profile {
         let (my, sy) = stat(1);
         let (mz, sz) = stat(2);
 
-        let pooled_reach = Reach::from_hull(&hull);
-        let reach = (0..REACH_ANGLES)
-            .map(|k| {
-                let a = 2.0 * std::f64::consts::PI * k as f64 / REACH_ANGLES as f64;
-                let d = [a.cos(), a.sin()];
-                pooled_reach.distance(d) / o.gate.radius(d)
-            })
-            .collect();
+        let reach = reach_ratios(&hull, o.gate);
+        let convex_reach = if model == ReachModel::Hull {
+            reach.clone()
+        } else {
+            reach_ratios(&convex_pooled, o.gate)
+        };
 
         Ok(Profile {
             n_samples: n,
@@ -163,9 +188,11 @@ impl Profile {
             n_omitted_deadzone: n_deadzone,
             mean: [mx, my, mz],
             std: [sx, sy, sz],
+            reach_model: model,
             centroid: polygon_centroid(&hull),
             coverage: area / o.gate.area(),
             reach,
+            convex_reach,
             z_reach: (-z_lo, z_hi),
             hull,
             hull_weights: pooled_weights,
@@ -173,6 +200,8 @@ impl Profile {
             bin_hulls,
             bin_weights,
             fallback_bins,
+            convex_hull: convex_pooled,
+            bin_convex_hulls: convex_bins,
             speed_bound: speed_bound(s, &kept),
             gate: o.gate,
         })

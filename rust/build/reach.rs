@@ -1,9 +1,14 @@
-//! The reach model of each twist bin: the polygon a bin's map stretches onto the gate, with the
-//! pooled fallback for bins too sparse or too flat to have their own.
+//! The reach model of each twist bin: the polygon a bin's map stretches onto the gate (convex
+//! hull, robust hull or star), with the pooled fallback for bins too sparse or too flat to have
+//! their own. Every model is a counter-clockwise polygon that contains the origin and meets each
+//! ray from it once, which is all the map needs to know of it.
 
 use super::samples::Samples;
 use crate::hull::{convex_hull_ccw, polygon_area, P2};
 use crate::mapping::Bins;
+use crate::radial::Reach;
+use crate::star::{star_polygon, Track};
+use crate::stats::VertexGrid;
 
 /// Area below which a hull counts as degenerate.
 pub const MIN_HULL_AREA: f64 = 1e-6;
@@ -30,33 +35,263 @@ pub fn reach_hulls(per_bin: &[Vec<P2>]) -> (Vec<Vec<P2>>, Vec<P2>) {
     (hulls, pooled)
 }
 
-/// The reach polygons of a build: one per bin, and the pooled one of all kept samples.
+/// Which polygon models a bin's reach.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ReachModel {
+    /// The convex hull of the samples and the origin (the paper).
+    Hull,
+    /// The convex hull of the origin and the samples with enough others near them.
+    RobustHull,
+    /// A star-shaped polygon around the origin, radius per direction from the samples.
+    Star,
+}
+
+impl ReachModel {
+    pub fn parse(name: &str) -> Result<Self, String> {
+        match name {
+            "hull" => Ok(ReachModel::Hull),
+            "robust_hull" => Ok(ReachModel::RobustHull),
+            "star" => Ok(ReachModel::Star),
+            _ => Err(format!(
+                "reach must be \"hull\", \"robust_hull\" or \"star\", got {name:?}"
+            )),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            ReachModel::Hull => "hull",
+            ReachModel::RobustHull => "robust_hull",
+            ReachModel::Star => "star",
+        }
+    }
+}
+
+/// Support a robust-hull vertex needs: this many kept samples (its own included) within
+/// VERTEX_SUPPORT_RADIUS of it.
+pub const ROBUST_MIN_SUPPORT: usize = 5;
+/// The radius support is counted in (the profile's vertex weights use the same).
+pub const VERTEX_SUPPORT_RADIUS: f64 = 0.05;
+
+/// How many of `samples` lie within VERTEX_SUPPORT_RADIUS of each target: one pass over the
+/// samples against a grid of the targets.
+pub fn support(targets: &[P2], samples: &[P2]) -> Vec<usize> {
+    let grid = VertexGrid::new(&[targets], VERTEX_SUPPORT_RADIUS);
+    let mut counts = vec![0; targets.len()];
+    for &p in samples {
+        grid.near(p, VERTEX_SUPPORT_RADIUS, |_, v| counts[v] += 1);
+    }
+    counts
+}
+
+/// The robust hull: the convex hull of the origin and the samples that have at least
+/// ROBUST_MIN_SUPPORT samples within VERTEX_SUPPORT_RADIUS. `points` starts with the origin (not a
+/// sample); `hull` is their convex hull.
+///
+/// Only vertices can need trimming, so the usual case costs one support count of the hull's
+/// vertices. Otherwise the supported vertices' hull Q is part of the answer, only points outside
+/// Q can still be vertices, and those few are counted at once.
+pub fn robust_hull(points: &[P2], hull: &[P2]) -> Vec<P2> {
+    let samples = &points[1..];
+    let is_origin = |p: &P2| *p == [0.0, 0.0];
+    let counts = support(hull, samples);
+    let supported = |p: &P2, c: usize| is_origin(p) || c >= ROBUST_MIN_SUPPORT;
+    if hull.iter().zip(&counts).all(|(p, &c)| supported(p, c)) {
+        return hull.to_vec();
+    }
+    let mut core: Vec<P2> = hull
+        .iter()
+        .zip(&counts)
+        .filter(|(p, &c)| supported(p, c))
+        .map(|(p, _)| *p)
+        .collect();
+    core.push([0.0, 0.0]);
+    let core = convex_hull_ccw(&core);
+    let inside = Reach::from_hull(&core);
+    let outside: Vec<P2> = samples
+        .iter()
+        .filter(|p| {
+            let r = p[0].hypot(p[1]);
+            r > 0.0 && r >= inside.distance([p[0] / r, p[1] / r]) * (1.0 - 1e-12)
+        })
+        .copied()
+        .collect();
+    let counts = support(&outside, samples);
+    let mut kept: Vec<P2> = outside
+        .into_iter()
+        .zip(counts)
+        .filter(|&(_, c)| c >= ROBUST_MIN_SUPPORT)
+        .map(|(p, _)| p)
+        .collect();
+    kept.extend_from_slice(&core);
+    kept.push([0.0, 0.0]);
+    convex_hull_ccw(&kept)
+}
+
+/// The kept samples as tracks in recording order: one per bin, and one of all of them (last).
+/// A sample is joined to the one before it when that one is kept too (and, in a bin's track,
+/// in the same bin).
+pub fn split_tracks(s: &Samples, kept: &[usize], bins: &Bins) -> Vec<Track> {
+    let mut tracks = vec![Track::default(); bins.count + 1];
+    let mut prev: Option<(usize, usize)> = None;
+    for &i in kept {
+        let b = bins.index(s.z[i]);
+        let after = prev.map(|(j, _)| j + 1 == i);
+        tracks[b].push(s.xy[i], after == Some(true) && prev.map(|p| p.1) == Some(b));
+        tracks[bins.count].push(s.xy[i], after == Some(true));
+        prev = Some((i, b));
+    }
+    tracks
+}
+
+/// The reach polygons of a build: the model's, one per bin and pooled, and the convex hulls
+/// beside them (for showing where the model departs from the paper's hull).
 #[derive(Clone, Debug, PartialEq)]
 pub struct BinReach {
+    pub model: ReachModel,
     pub pooled: Vec<P2>,
     /// One polygon per bin; a fallback bin holds a copy of the pooled one.
     pub bins: Vec<Vec<P2>>,
     /// Bins with fewer than `min_bin_samples` samples or a degenerate polygon.
     pub fallback_bins: Vec<usize>,
+    /// The convex hulls of the same samples (pooled for fallback bins).
+    pub convex_pooled: Vec<P2>,
+    pub convex_bins: Vec<Vec<P2>>,
 }
 
-/// Each bin's reach polygon, falling back to the pooled one where the bin is too sparse or flat.
-pub fn bin_reach(per_bin: &[Vec<P2>], min_bin_samples: usize) -> BinReach {
-    let (raw_hulls, pooled) = reach_hulls(per_bin);
+/// Each bin's reach polygon under `model`, falling back to the pooled one where the bin has
+/// fewer than `min_bin_samples` kept samples or its polygon is degenerate.
+pub fn bin_reach(
+    s: &Samples,
+    kept: &[usize],
+    bins: &Bins,
+    model: ReachModel,
+    min_bin_samples: usize,
+) -> BinReach {
+    let per_bin = split_by_bin(s, kept, bins);
+    let (convex, convex_pooled) = reach_hulls(&per_bin);
+    let (own, pooled) = match model {
+        ReachModel::Hull => (convex.clone(), convex_pooled.clone()),
+        ReachModel::RobustHull => {
+            let own = per_bin
+                .iter()
+                .zip(&convex)
+                .map(|(pts, h)| robust_hull(pts, h))
+                .collect();
+            let mut all = Vec::with_capacity(kept.len() + 1);
+            all.push([0.0, 0.0]);
+            all.extend(kept.iter().map(|&i| s.xy[i]));
+            (own, robust_hull(&all, &convex_pooled))
+        }
+        ReachModel::Star => {
+            let mut stars: Vec<Vec<P2>> = split_tracks(s, kept, bins)
+                .iter()
+                .map(star_polygon)
+                .collect();
+            let pooled = stars.pop().unwrap_or_default();
+            (stars, pooled)
+        }
+    };
     let mut fallback_bins = Vec::new();
-    let mut bins = Vec::with_capacity(per_bin.len());
-    for (b, (pts, h)) in per_bin.iter().zip(raw_hulls).enumerate() {
+    let mut polys = Vec::with_capacity(per_bin.len());
+    let mut convex_bins = Vec::with_capacity(per_bin.len());
+    for (b, ((pts, poly), hull)) in per_bin.iter().zip(own).zip(convex).enumerate() {
         // pts starts with the origin, which is not a sample.
-        if pts.len() - 1 < min_bin_samples || polygon_area(&h) < MIN_HULL_AREA {
+        if pts.len() - 1 < min_bin_samples || polygon_area(&poly) < MIN_HULL_AREA {
             fallback_bins.push(b);
-            bins.push(pooled.clone());
+            polys.push(pooled.clone());
+            convex_bins.push(convex_pooled.clone());
         } else {
-            bins.push(h);
+            polys.push(poly);
+            convex_bins.push(hull);
         }
     }
     BinReach {
+        model,
         pooled,
-        bins,
+        bins: polys,
         fallback_bins,
+        convex_pooled,
+        convex_bins,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A dense ring of samples of radius 0.5 (a golden-angle spiral out to it), the origin first.
+    fn ring(n: usize) -> Vec<P2> {
+        let mut pts = vec![[0.0, 0.0]];
+        pts.extend((1..n).map(|i| {
+            let a = i as f64 * 2.399_963_229_728_653;
+            let r = 0.5 * (i as f64 / n as f64).sqrt();
+            [r * a.cos(), r * a.sin()]
+        }));
+        pts
+    }
+
+    /// The definition, by brute force: the hull of the origin and every sample with at least
+    /// ROBUST_MIN_SUPPORT samples within the radius.
+    fn robust_by_brute_force(points: &[P2]) -> Vec<P2> {
+        let samples = &points[1..];
+        let r2 = VERTEX_SUPPORT_RADIUS * VERTEX_SUPPORT_RADIUS;
+        let mut keep = vec![[0.0, 0.0]];
+        for p in samples {
+            let near = samples
+                .iter()
+                .filter(|q| (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) <= r2)
+                .count();
+            if near >= ROBUST_MIN_SUPPORT {
+                keep.push(*p);
+            }
+        }
+        convex_hull_ccw(&keep)
+    }
+
+    fn sorted(mut v: Vec<P2>) -> Vec<P2> {
+        v.sort_by(|p, q| p[0].total_cmp(&q[0]).then(p[1].total_cmp(&q[1])));
+        v
+    }
+
+    #[test]
+    fn clean_data_keeps_its_hull() {
+        let pts = ring(3000);
+        let hull = convex_hull_ccw(&pts);
+        assert_eq!(robust_hull(&pts, &hull), hull);
+    }
+
+    #[test]
+    fn stray_samples_are_trimmed_as_the_definition_says() {
+        let mut pts = ring(3000);
+        // Two lone spikes, and a tight cluster of 6 far out (enough support to count).
+        pts.extend_from_slice(&[[0.9, 0.0], [0.0, -0.8]]);
+        pts.extend((0..6).map(|i| [-0.7 + 0.005 * i as f64, 0.1]));
+        let hull = convex_hull_ccw(&pts);
+        let robust = robust_hull(&pts, &hull);
+        assert_eq!(sorted(robust.clone()), sorted(robust_by_brute_force(&pts)));
+        assert!(!robust.contains(&[0.9, 0.0]) && !robust.contains(&[0.0, -0.8]));
+        assert!(robust.iter().any(|p| p[0] < -0.69));
+    }
+
+    #[test]
+    fn sparse_data_gives_a_degenerate_robust_hull_not_a_panic() {
+        let pts: Vec<P2> = std::iter::once([0.0, 0.0])
+            .chain((0..30).map(|i| {
+                let a = i as f64 * 0.7;
+                [0.6 * a.cos(), 0.6 * a.sin()]
+            }))
+            .collect();
+        let robust = robust_hull(&pts, &convex_hull_ccw(&pts));
+        assert!(polygon_area(&robust) < MIN_HULL_AREA);
+    }
+
+    #[test]
+    fn reach_model_names_round_trip_and_unknown_names_are_refused() {
+        for m in [ReachModel::Hull, ReachModel::RobustHull, ReachModel::Star] {
+            assert_eq!(ReachModel::parse(m.name()), Ok(m));
+        }
+        let err = ReachModel::parse("blob").unwrap_err();
+        assert!(err.contains("robust_hull") && err.contains("blob"), "{err}");
     }
 }

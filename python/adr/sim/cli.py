@@ -12,6 +12,7 @@ import sys
 import time
 from typing import Any
 
+from adr.remap import REACH_MODELS
 from adr.sim.presets import PRESETS
 
 __all__ = ["add_commands", "run_demo", "run_simulate"]
@@ -34,11 +35,21 @@ def _task_rules(p: argparse.ArgumentParser) -> None:
     g.add_argument("--training-targets", type=int, help="targets in training")
     g.add_argument("--timeout", type=float, help="seconds before a trial times out")
     g.add_argument("--hold", type=float, help="seconds to hold on a target")
+    g.add_argument(
+        "--reach",
+        choices=REACH_MODELS,
+        help="reach model of the map built after the baseline (default hull)",
+    )
 
 
 def _options(args: argparse.Namespace) -> dict[str, Any]:
     keys = ("targets", "training_targets", "timeout", "hold")
-    return {k: getattr(args, k) for k in keys if getattr(args, k, None) is not None}
+    options: dict[str, Any] = {
+        k: getattr(args, k) for k in keys if getattr(args, k, None) is not None
+    }
+    if getattr(args, "reach", None) is not None:
+        options["map_options"] = {"reach": args.reach}
+    return options
 
 
 def add_commands(subparsers: Any) -> tuple[argparse.ArgumentParser, argparse.ArgumentParser]:

@@ -12,6 +12,8 @@ import sys
 from typing import Any
 from collections.abc import Sequence
 
+from adr.remap import REACH_MODELS
+
 from .logs import PHASES
 from .protocol import SessionMismatch, TaskOptions, run_protocol
 from .trial import TrialConfig
@@ -163,6 +165,12 @@ def _configure(p: argparse.ArgumentParser) -> None:
         "--targets", type=int, help="targets in each main phase (default all 125; fewer for pilots)"
     )
     rules.add_argument(
+        "--reach",
+        choices=REACH_MODELS,
+        help="reach model of the map built after the baseline (default hull; the same as "
+        "--map-option reach=NAME)",
+    )
+    rules.add_argument(
         "--map-option",
         type=_map_option,
         action="append",
@@ -216,8 +224,15 @@ def _options(args: argparse.Namespace) -> TaskOptions:
         break_every=args.break_every,
         training_targets=args.training_targets,
         targets=args.targets,
-        map_options=dict(args.map_option),
+        map_options=_map_options(args),
     )
+
+
+def _map_options(args: argparse.Namespace) -> dict[str, Any]:
+    options = dict(args.map_option)
+    if args.reach is not None:
+        options["reach"] = args.reach
+    return options
 
 
 def _open_source(args: argparse.Namespace, window: Any) -> tuple[Any, dict[str, Any]]:

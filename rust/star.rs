@@ -1,0 +1,277 @@
+//! The star-shaped reach model: a radius at each of K evenly spaced ray angles, joined by
+//! straight segments (piecewise-linear in x–y), so the boundary meets every ray from the origin
+//! exactly once and a bay in the person's reach stays a bay.
+//!
+//! Each ray's radius comes from observations of how far the data reaches along it: every sample
+//! counts for its nearest ray, and every segment between consecutive samples counts for each ray
+//! it crosses (at the crossing), which keeps sparse, fast sweeps from leaving gaps. The radius is
+//! a trimmed maximum (a high quantile), so a stray sample or two cannot set it; rays with too few
+//! observations (fewer than the mean per ray: directions the person did not work in) are bridged
+//! from their supported neighbours, as a hull would; one light circular smoothing pass follows. See docs/definitions.md for the exact rule.
+
+use crate::hull::P2;
+use std::f64::consts::TAU;
+
+/// Fewest and most rays; K grows with the square root of the bin's sample count between them.
+pub const MIN_RAYS: usize = 32;
+pub const MAX_RAYS: usize = 360;
+/// The top max(TRIM, ⌊TAIL · n⌋) observations of a ray are set aside before taking its radius.
+pub const TRIM: usize = 3;
+pub const TAIL: f64 = 0.01;
+/// A ray with fewer observations than this, or than the mean per ray, has no radius of its own
+/// and is bridged: directions the person worked in get at least their share of the data.
+pub const MIN_OBSERVATIONS: usize = 2 * TRIM + 1;
+/// Samples and crossings this close to neutral are the stick at rest, which says nothing of
+/// reach (the runtime's neutral radius).
+pub const REST: f64 = 0.05;
+
+/// K for a bin of `n` samples: 8·⌊√n / 8⌋ (a multiple of 8, so the axes and diagonals are rays),
+/// clamped to [MIN_RAYS, MAX_RAYS].
+pub fn ray_count(n: usize) -> usize {
+    (8 * ((n as f64).sqrt() / 8.0) as usize).clamp(MIN_RAYS, MAX_RAYS)
+}
+
+/// Unit direction of ray k of K.
+fn ray(k: usize, rays: usize) -> P2 {
+    let a = TAU * k as f64 / rays as f64;
+    [a.cos(), a.sin()]
+}
+
+fn cross(a: P2, b: P2) -> f64 {
+    a[0] * b[1] - a[1] * b[0]
+}
+
+/// Nearest ray of K to a non-zero point: round(atan2 / (2π / K)) mod K.
+fn nearest_ray(p: P2, rays: usize) -> usize {
+    let a = p[1].atan2(p[0]).rem_euclid(TAU);
+    ((a / TAU * rays as f64).round() as usize) % rays
+}
+
+/// Where ray e crosses the segment p→q: the distance along e, when p and q lie strictly on
+/// opposite sides of e's line and the crossing is on e's side of the origin.
+fn crossing(e: P2, p: P2, q: P2) -> Option<f64> {
+    let (sp, sq) = (cross(e, p), cross(e, q));
+    if sp * sq >= 0.0 {
+        return None;
+    }
+    let w = sq / (sq - sp); // the weight of p at the crossing
+    let x = [w * p[0] + (1.0 - w) * q[0], w * p[1] + (1.0 - w) * q[1]];
+    let along = x[0] * e[0] + x[1] * e[1];
+    (along > 0.0).then_some(along)
+}
+
+/// Samples of one bin in recording order; `joined[i]` says sample i - 1 → i is a movement to
+/// learn from (both kept, adjacent in the recording, in this bin).
+#[derive(Clone, Debug, Default)]
+pub struct Track {
+    pub points: Vec<P2>,
+    pub joined: Vec<bool>,
+}
+
+impl Track {
+    pub fn push(&mut self, p: P2, joined: bool) {
+        self.joined.push(joined && !self.points.is_empty());
+        self.points.push(p);
+    }
+
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+}
+
+/// Every ray's observations: the nearest-ray distance of each sample and the crossings of each
+/// joined segment.
+fn observations(track: &Track, rays: usize) -> Vec<Vec<f64>> {
+    let dirs: Vec<P2> = (0..rays).map(|k| ray(k, rays)).collect();
+    let mut obs: Vec<Vec<f64>> = vec![Vec::new(); rays];
+    let mut prev: Option<(P2, usize)> = None;
+    for (&p, &joined) in track.points.iter().zip(&track.joined) {
+        let r = p[0].hypot(p[1]);
+        let k = (r > REST).then(|| nearest_ray(p, rays));
+        if let Some(k) = k {
+            obs[k].push(r);
+        }
+        if let (true, Some((q, kq)), Some(kp)) = (joined, prev, k) {
+            // The rays between the two ends' nearest rays (one more each side for rounding),
+            // walked the short way round; the exact crossing test decides.
+            let turn = cross(q, p);
+            if turn != 0.0 {
+                let (from, to) = if turn > 0.0 { (kq, kp) } else { (kp, kq) };
+                let steps = (to + rays - from) % rays + 2;
+                for s in 0..=steps.min(rays - 1) {
+                    let j = (from + rays - 1 + s) % rays;
+                    match crossing(dirs[j], q, p) {
+                        Some(d) if d > REST => obs[j].push(d),
+                        _ => {}
+                    }
+                }
+            }
+        }
+        prev = k.map(|k| (p, k));
+    }
+    obs
+}
+
+/// The radius along ray k from the segment between supported rays a and b (a before k before b,
+/// counter-clockwise, less than a half-turn apart): the polygon's own piecewise-linear boundary.
+fn bridge(rays: usize, radii: &[f64], a: usize, k: usize, b: usize) -> f64 {
+    let step = TAU / rays as f64;
+    let gap = |from: usize, to: usize| ((to + rays - from) % rays) as f64 * step;
+    let (ab, ak, kb) = (gap(a, b), gap(a, k), gap(k, b));
+    let (ra, rb) = (radii[a], radii[b]);
+    let den = ra * ak.sin() + rb * kb.sin();
+    if ab >= std::f64::consts::PI || den <= 0.0 {
+        0.0
+    } else {
+        ra * rb * ab.sin() / den
+    }
+}
+
+/// The star polygon of one bin: K counter-clockwise vertices, vertex k at angle 2πk/K.
+pub fn star_polygon(track: &Track) -> Vec<P2> {
+    let rays = ray_count(track.len());
+    let obs = observations(track, rays);
+    let mut radii = vec![0.0; rays];
+    let mut supported = vec![false; rays];
+    let total: usize = obs.iter().map(Vec::len).sum();
+    let least = MIN_OBSERVATIONS.max(total.div_ceil(rays));
+    for (k, mut o) in obs.into_iter().enumerate() {
+        let n = o.len();
+        if n < least {
+            continue;
+        }
+        let trim = TRIM.max((TAIL * n as f64) as usize);
+        let (_, r, _) = o.select_nth_unstable_by(n - 1 - trim, f64::total_cmp);
+        radii[k] = *r;
+        supported[k] = true;
+    }
+    let own: Vec<usize> = (0..rays).filter(|&k| supported[k]).collect();
+    if own.is_empty() {
+        return Vec::new();
+    }
+    let filled: Vec<f64> = (0..rays)
+        .map(|k| {
+            if supported[k] {
+                return radii[k];
+            }
+            // The nearest supported rays before and after k.
+            let i = own.partition_point(|&j| j < k);
+            let after = own[i % own.len()];
+            let before = own[(i + own.len() - 1) % own.len()];
+            bridge(rays, &radii, before, k, after)
+        })
+        .collect();
+    (0..rays)
+        .map(|k| {
+            let r = 0.25 * filled[(k + rays - 1) % rays]
+                + 0.5 * filled[k]
+                + 0.25 * filled[(k + 1) % rays];
+            let e = ray(k, rays);
+            [r * e[0], r * e[1]]
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hull::polygon_area;
+
+    /// A slow sweep around a circle of radius r with a bay: between 120° and 150° the reach dips
+    /// to `bay`.
+    fn bay_sweep(n: usize, r: f64, bay: f64) -> Track {
+        let mut t = Track::default();
+        for i in 0..n {
+            let a = TAU * 3.0 * i as f64 / n as f64;
+            let deg = a.to_degrees().rem_euclid(360.0);
+            let rad = if (120.0..150.0).contains(&deg) {
+                bay
+            } else {
+                r
+            };
+            t.push([rad * a.cos(), rad * a.sin()], true);
+        }
+        t
+    }
+
+    fn radius_at(poly: &[P2], deg: f64) -> f64 {
+        let e = [deg.to_radians().cos(), deg.to_radians().sin()];
+        let n = poly.len();
+        (0..n)
+            .filter_map(|i| {
+                let (a, b) = (poly[i], poly[(i + 1) % n]);
+                let (sa, sb) = (cross(e, a), cross(e, b));
+                (sa <= 0.0 && sb >= 0.0 && sb - sa > 0.0).then(|| {
+                    let w = sb / (sb - sa);
+                    let x = [w * a[0] + (1.0 - w) * b[0], w * a[1] + (1.0 - w) * b[1]];
+                    x[0] * e[0] + x[1] * e[1]
+                })
+            })
+            .find(|&d| d > 0.0)
+            .unwrap_or(0.0)
+    }
+
+    #[test]
+    fn ray_count_follows_the_data_within_its_limits() {
+        assert_eq!(ray_count(0), MIN_RAYS);
+        assert_eq!(ray_count(100), MIN_RAYS);
+        assert_eq!(ray_count(10_000), 96);
+        assert_eq!(ray_count(10_000_000), MAX_RAYS);
+        assert_eq!(ray_count(10_000) % 8, 0);
+    }
+
+    #[test]
+    fn a_bay_stays_a_bay() {
+        let poly = star_polygon(&bay_sweep(6000, 0.8, 0.4));
+        assert!(radius_at(&poly, 135.0) < 0.5, "{}", radius_at(&poly, 135.0));
+        for deg in [0.0, 45.0, 90.0, 200.0, 300.0] {
+            assert!((radius_at(&poly, deg) - 0.8).abs() < 0.03, "{deg}");
+        }
+    }
+
+    #[test]
+    fn a_single_stray_sample_does_not_set_a_radius() {
+        let mut t = bay_sweep(6000, 0.5, 0.5);
+        let calm = star_polygon(&t);
+        t.push([0.95, 0.0], true); // one spasm sample out along +x, and back
+        t.push([0.5, 0.0], true);
+        let poly = star_polygon(&t);
+        assert_eq!(poly.len(), calm.len());
+        assert!((radius_at(&poly, 0.0) - radius_at(&calm, 0.0)).abs() < 1e-3);
+    }
+
+    #[test]
+    fn segments_fill_rays_that_no_sample_lands_near() {
+        // Eight samples on a circle, far apart: only the crossings of the segments reach the
+        // rays between them, so the polygon still spans the circle's inscribed octagon.
+        let mut t = Track::default();
+        for lap in 0..8 {
+            for i in 0..8 {
+                let a = TAU * (i as f64 + 0.5) / 8.0 + lap as f64 * 1e-3;
+                t.push([0.6 * a.cos(), 0.6 * a.sin()], true);
+            }
+        }
+        let poly = star_polygon(&t);
+        let octagon = 0.6 * (TAU / 16.0).cos();
+        for deg in [0.0, 90.0, 180.0, 270.0] {
+            assert!((radius_at(&poly, deg) - octagon).abs() < 0.02, "{deg}");
+        }
+    }
+
+    #[test]
+    fn no_usable_data_gives_no_polygon_and_one_sided_data_leaves_the_origin_on_the_boundary() {
+        assert!(star_polygon(&Track::default()).is_empty());
+        let mut t = Track::default();
+        for i in 0..400 {
+            let a = 0.3 * (i as f64 / 40.0).sin(); // only to the right
+            t.push([0.5 * a.cos(), 0.5 * a.sin()], true);
+        }
+        let poly = star_polygon(&t);
+        assert!(polygon_area(&poly) > 0.0);
+        assert_eq!(radius_at(&poly, 180.0), 0.0);
+    }
+}
