@@ -8,7 +8,7 @@ use crate::hull::{convex_hull_ccw, polygon_area, P2};
 use crate::mapping::Bins;
 use crate::radial::Reach;
 use crate::star::{star_polygon, Track};
-use crate::stats::VertexGrid;
+use crate::support::SupportCounter;
 
 /// Area below which a hull counts as degenerate.
 pub const MIN_HULL_AREA: f64 = 1e-6;
@@ -73,15 +73,12 @@ pub const ROBUST_MIN_SUPPORT: usize = 5;
 /// The radius support is counted in (the profile's vertex weights use the same).
 pub const VERTEX_SUPPORT_RADIUS: f64 = 0.05;
 
-/// How many of `samples` lie within VERTEX_SUPPORT_RADIUS of each target: one pass over the
-/// samples against a grid of the targets.
+/// How many of `samples` lie within VERTEX_SUPPORT_RADIUS of each target (one pass over the
+/// samples).
 pub fn support(targets: &[P2], samples: &[P2]) -> Vec<usize> {
-    let grid = VertexGrid::new(&[targets], VERTEX_SUPPORT_RADIUS);
-    let mut counts = vec![0; targets.len()];
-    for &p in samples {
-        grid.near(p, VERTEX_SUPPORT_RADIUS, |_, v| counts[v] += 1);
-    }
-    counts
+    let mut counter = SupportCounter::new(targets, VERTEX_SUPPORT_RADIUS);
+    samples.iter().for_each(|&p| counter.add(p));
+    counter.counts()
 }
 
 /// The robust hull: the convex hull of the origin and the samples that have at least
