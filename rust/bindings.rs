@@ -7,10 +7,10 @@
 use std::borrow::Cow;
 use std::sync::Arc;
 
-use numpy::ndarray::{Array1, Array2, Array4, Dimension};
+use numpy::ndarray::{Array1, Array2, ArrayView4, Dimension};
 use numpy::{
-    IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArray, PyReadonlyArray1, PyReadonlyArray2,
-    PyReadonlyArrayDyn, PyUntypedArrayMethods,
+    IntoPyArray, PyArray4, PyArrayDyn, PyArrayMethods, PyReadonlyArray, PyReadonlyArray1,
+    PyReadonlyArray2, PyReadonlyArrayDyn, PyUntypedArrayMethods,
 };
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -382,14 +382,19 @@ impl MapEngine {
         options_to_dict(py, &self.options)
     }
 
-    /// A fresh (z_bins, m, m, 2) copy of the tables.
-    fn table<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        let t = &self.model.tables;
+    /// The (z_bins, m, m, 2) tables as a read-only NumPy view of the map's own memory: no
+    /// copy. The view's base is this map, which exports no buffer, so NumPy refuses to make the
+    /// view (or any view of it) writeable.
+    fn table(slf: Bound<'_, Self>) -> PyResult<Bound<'_, PyAny>> {
+        let model = Arc::clone(&slf.get().model);
+        let t = &model.tables;
         let m = t.resolution;
-        Array4::from_shape_vec((t.bins, m, m, 2), t.values.clone())
-            .expect("table shape")
-            .into_pyarray(py)
-            .into_any()
+        let view = ArrayView4::from_shape((t.bins, m, m, 2), &t.values).expect("table shape");
+        // SAFETY: the tables belong to the map behind `slf`, which is frozen (never changes
+        // them) and which the array keeps alive as its base object.
+        let array = unsafe { PyArray4::borrow_from_array(&view, slf.into_any()) };
+        array.call_method1("setflags", (false,))?;
+        Ok(array.into_any())
     }
 
     /// Per-bin hull vertices the map was built from.

@@ -3,7 +3,7 @@
 
 use crate::hull::P2;
 use crate::radial::{pseudo_angle, Gate, Reach};
-use crate::table::{Lookup, Tables};
+use crate::table::{Corners, Lookup, Tables};
 
 /// How the twist axis is mapped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -279,17 +279,26 @@ impl MapModel {
     #[inline]
     pub fn apply(&self, u: [f64; 3]) -> [f64; 3] {
         match self.lookup {
-            Lookup::Exact => self.apply_with(u, |b, xy| self.phi(b, xy)),
-            Lookup::Nearest => self.apply_with(u, |b, xy| self.tables.nearest(b, xy)),
-            Lookup::Bilinear => self.apply_with(u, |b, xy| self.tables.bilinear(b, xy)),
+            Lookup::Exact => self.apply_with(u, |b, xy| self.phi(b, xy), |v| v),
+            Lookup::Nearest => self.apply_with(
+                u,
+                |b, xy| self.tables.nearest_at(b, xy),
+                |at| self.tables.value(at),
+            ),
+            Lookup::Bilinear => self.apply_with(
+                u,
+                |b, xy| self.tables.bilinear_at(b, xy),
+                |at| self.tables.bilinear_value(at),
+            ),
         }
     }
 
-    /// `apply` with the lookup mode chosen by the caller, so a batch matches it once, not per row.
+    /// Everything about one input that comes before reading a table: finiteness, clipping, the
+    /// deadzone, the bins and their blend weight, and the twist. None for non-finite input.
     #[inline(always)]
-    fn apply_with(&self, u: [f64; 3], xy_of_bin: impl Fn(usize, P2) -> P2) -> [f64; 3] {
+    fn prepare(&self, u: [f64; 3]) -> Option<Prepared> {
         if !(u[0].is_finite() && u[1].is_finite() && u[2].is_finite()) {
-            return [0.0; 3];
+            return None;
         }
         let c = [
             u[0].clamp(-1.0, 1.0),
@@ -302,27 +311,62 @@ impl MapModel {
         } else {
             xy == [0.0, 0.0]
         };
-        let out_xy = if neutral {
-            [0.0, 0.0]
-        } else {
-            let (lo, hi, lam) = self.bins.weights(c[2]);
-            let a = xy_of_bin(lo, xy);
-            if lam == 0.0 {
-                a
-            } else {
-                let b = xy_of_bin(hi, xy);
-                [
-                    (1.0 - lam) * a[0] + lam * b[0],
-                    (1.0 - lam) * a[1] + lam * b[1],
-                ]
-            }
-        };
+        let (lo, hi, lam) = self.bins.weights(c[2]);
         let z = if self.two_axis {
             0.0
         } else {
             self.twist.apply(c[2])
         };
-        [out_xy[0], out_xy[1], z]
+        Some(Prepared {
+            xy,
+            lo,
+            hi,
+            lam,
+            neutral,
+            z,
+        })
+    }
+
+    /// The output from a prepared input and the values its bins gave.
+    #[inline(always)]
+    fn finish(p: &Prepared, a: P2, b: P2) -> [f64; 3] {
+        if p.neutral {
+            return [0.0, 0.0, p.z];
+        }
+        if p.lam == 0.0 {
+            return [a[0], a[1], p.z];
+        }
+        let lam = p.lam;
+        [
+            (1.0 - lam) * a[0] + lam * b[0],
+            (1.0 - lam) * a[1] + lam * b[1],
+            p.z,
+        ]
+    }
+
+    /// `apply` with the lookup chosen by the caller as two steps: `locate` finds where bin b's
+    /// value for xy is (a table offset, or the value itself for the exact map) and `read` reads
+    /// it. A batch matches the mode once, not per row.
+    #[inline(always)]
+    fn apply_with<L: Copy>(
+        &self,
+        u: [f64; 3],
+        locate: impl Fn(usize, P2) -> L,
+        read: impl Fn(L) -> P2,
+    ) -> [f64; 3] {
+        let Some(p) = self.prepare(u) else {
+            return [0.0; 3];
+        };
+        if p.neutral {
+            return Self::finish(&p, [0.0; 2], [0.0; 2]);
+        }
+        let a = read(locate(p.lo, p.xy));
+        let b = if p.lam == 0.0 {
+            a
+        } else {
+            read(locate(p.hi, p.xy))
+        };
+        Self::finish(&p, a, b)
     }
 
     /// Applies the map to rows of `cols` (2 or 3) values, writing the same layout into `out`.
@@ -347,28 +391,84 @@ impl MapModel {
 
     /// `apply_rows` on this thread.
     fn apply_rows_here(&self, input: &[f64], cols: usize, out: &mut [f64]) {
-        match self.lookup {
-            Lookup::Exact => self.rows_with(input, cols, out, |b, xy| self.phi(b, xy)),
-            Lookup::Nearest => self.rows_with(input, cols, out, |b, xy| self.tables.nearest(b, xy)),
-            Lookup::Bilinear => {
-                self.rows_with(input, cols, out, |b, xy| self.tables.bilinear(b, xy))
-            }
+        if cols == 3 {
+            self.rows_in_mode::<3>(input, out)
+        } else {
+            self.rows_in_mode::<2>(input, out)
         }
     }
 
-    fn rows_with(
-        &self,
-        input: &[f64],
-        cols: usize,
-        out: &mut [f64],
-        xy_of_bin: impl Fn(usize, P2) -> P2 + Copy,
-    ) {
-        for (row, dst) in input.chunks_exact(cols).zip(out.chunks_exact_mut(cols)) {
-            let z = if cols == 3 { row[2] } else { 0.0 };
-            let v = self.apply_with([row[0], row[1], z], xy_of_bin);
-            dst.copy_from_slice(&v[..cols]);
+    fn rows_in_mode<const C: usize>(&self, input: &[f64], out: &mut [f64]) {
+        let t = &self.tables;
+        match self.lookup {
+            Lookup::Exact => self.rows_with::<C, P2>(input, out, |b, xy| self.phi(b, xy), |v| v),
+            Lookup::Nearest => self.rows_with::<C, usize>(
+                input,
+                out,
+                |b, xy| t.nearest_at(b, xy),
+                |at| t.value(at),
+            ),
+            Lookup::Bilinear => self.rows_with::<C, Corners>(
+                input,
+                out,
+                |b, xy| t.bilinear_at(b, xy),
+                |at| t.bilinear_value(at),
+            ),
         }
     }
+
+    /// Rows of C columns, a run at a time: first every row of the run is prepared and its cells
+    /// located, then the cells are read. Reading a table is a random memory access; done in a
+    /// tight second loop, many of them are in flight at once instead of one per row.
+    fn rows_with<const C: usize, L: Copy + Default>(
+        &self,
+        input: &[f64],
+        out: &mut [f64],
+        locate: impl Fn(usize, P2) -> L,
+        read: impl Fn(L) -> P2,
+    ) {
+        const RUN: usize = 64;
+        let mut prepared = [None::<Prepared>; RUN];
+        let mut at = [(L::default(), L::default()); RUN];
+        for (src, dst) in input.chunks(C * RUN).zip(out.chunks_mut(C * RUN)) {
+            let rows = src.len() / C;
+            for (k, row) in src.chunks_exact(C).enumerate() {
+                let p = self.prepare([row[0], row[1], if C == 3 { row[2] } else { 0.0 }]);
+                if let Some(p) = &p {
+                    if !p.neutral {
+                        let a = locate(p.lo, p.xy);
+                        at[k] = (a, if p.lam == 0.0 { a } else { locate(p.hi, p.xy) });
+                    }
+                }
+                prepared[k] = p;
+            }
+            for k in 0..rows {
+                let v = match &prepared[k] {
+                    None => [0.0; 3],
+                    Some(p) if p.neutral => Self::finish(p, [0.0; 2], [0.0; 2]),
+                    Some(p) => {
+                        let (a, b) = at[k];
+                        let a = read(a);
+                        let b = if p.lam == 0.0 { a } else { read(b) };
+                        Self::finish(p, a, b)
+                    }
+                };
+                dst[k * C..(k + 1) * C].copy_from_slice(&v[..C]);
+            }
+        }
+    }
+}
+
+/// One input after `MapModel::prepare`: clipped x–y, its bins and blend weight, whether it is
+/// neutral, and the mapped twist.
+#[derive(Clone, Copy, Debug)]
+struct Prepared {
+    xy: P2,
+    lo: usize,
+    hi: usize,
+    lam: f64,
+    neutral: bool,
+    z: f64,
 }
 
 #[cfg(test)]

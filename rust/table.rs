@@ -102,10 +102,20 @@ impl Tables {
     }
 
     #[inline]
-    fn at(&self, bin: usize, ix: usize, iy: usize) -> P2 {
+    fn offset(&self, bin: usize, ix: usize, iy: usize) -> usize {
         let m = self.resolution;
-        let k = ((bin * m + ix) * m + iy) * 2;
-        [self.values[k], self.values[k + 1]]
+        ((bin * m + ix) * m + iy) * 2
+    }
+
+    #[cfg(test)]
+    fn at(&self, bin: usize, ix: usize, iy: usize) -> P2 {
+        self.value(self.offset(bin, ix, iy))
+    }
+
+    /// The value stored at `offset` (an offset from `nearest_at` or a `Corners`).
+    #[inline]
+    pub fn value(&self, offset: usize) -> P2 {
+        [self.values[offset], self.values[offset + 1]]
     }
 
     /// The cell that holds coordinate v in [-1, 1].
@@ -116,9 +126,17 @@ impl Tables {
         (((v + 1.0) / 2.0 * m as f64) as usize).min(m - 1)
     }
 
+    /// Where the nearest lookup of u reads: the offset of the cell that holds it. Lookups are
+    /// split into finding the cells and reading them so that a batch can find a whole run of
+    /// cells first and then read them with many memory loads in flight.
+    #[inline]
+    pub fn nearest_at(&self, bin: usize, u: P2) -> usize {
+        self.offset(bin, self.cell_index(u[0]), self.cell_index(u[1]))
+    }
+
     #[inline]
     pub fn nearest(&self, bin: usize, u: P2) -> P2 {
-        self.at(bin, self.cell_index(u[0]), self.cell_index(u[1]))
+        self.value(self.nearest_at(bin, u))
     }
 
     /// Lower neighbouring centre and the fraction towards the next one (held at the edges).
@@ -130,26 +148,53 @@ impl Tables {
         (i0, (p - i0 as f64).clamp(0.0, 1.0))
     }
 
+    /// Where the bilinear lookup of u reads: the lower corner and the fractions.
     #[inline]
-    pub fn bilinear(&self, bin: usize, u: P2) -> P2 {
+    pub fn bilinear_at(&self, bin: usize, u: P2) -> Corners {
         let (i, fx) = self.between_centres(u[0]);
         let (j, fy) = self.between_centres(u[1]);
-        let (a, b, c, d) = (
-            self.at(bin, i, j),
-            self.at(bin, i + 1, j),
-            self.at(bin, i, j + 1),
-            self.at(bin, i + 1, j + 1),
+        Corners {
+            offset: self.offset(bin, i, j),
+            fx,
+            fy,
+        }
+    }
+
+    /// The bilinear mix of the four cells around `c`.
+    #[inline]
+    pub fn bilinear_value(&self, c: Corners) -> P2 {
+        let row = 2 * self.resolution; // the next ix
+        let (a, b, cc, d) = (
+            self.value(c.offset),
+            self.value(c.offset + row),
+            self.value(c.offset + 2),
+            self.value(c.offset + row + 2),
         );
+        let (fx, fy) = (c.fx, c.fy);
         // A convex combination of values in [-1, 1], but its rounding can land one ulp past 1.
         let mix = |k: usize| {
             ((1.0 - fx) * (1.0 - fy) * a[k]
                 + fx * (1.0 - fy) * b[k]
-                + (1.0 - fx) * fy * c[k]
+                + (1.0 - fx) * fy * cc[k]
                 + fx * fy * d[k])
                 .clamp(-1.0, 1.0)
         };
         [mix(0), mix(1)]
     }
+
+    #[inline]
+    pub fn bilinear(&self, bin: usize, u: P2) -> P2 {
+        self.bilinear_value(self.bilinear_at(bin, u))
+    }
+}
+
+/// The four cells a bilinear lookup mixes: the offset of the lower one and the fractions
+/// towards the next cell centre in x and y.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Corners {
+    pub offset: usize,
+    pub fx: f64,
+    pub fy: f64,
 }
 
 #[cfg(test)]
