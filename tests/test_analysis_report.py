@@ -265,3 +265,25 @@ def test_report_renders_in_headless_chromium(report, tmp_path):
     assert 'id="tally-table"' in dom
     table = dom.split('id="tally-table"')[1].split("</table>")[0]
     assert table.count("<tr>") == 1 + 4  # header and one row per participant and condition
+
+
+def test_map_warnings_open_the_participants_summary(tmp_path):
+    # A baseline that only went as far as the targets (a raster over their square) and a
+    # tremor-like omission: both are said in the report, not left for the reader to find.
+    import adr
+    from adr.mapfile import map_checksum
+    from test_checks import _wander
+
+    d = write_study(tmp_path / "s" / "w", participant="W")
+    xyz, t = _wander(square=0.84)
+    remap = adr.build_map(xyz, t, omit_unstable=False, resolution=40, z_bins=1)
+    remap.save(d / "map.npz")
+    session = json.loads((d / "session.json").read_text())
+    session["map_checksum"] = map_checksum(remap)
+    (d / "session.json").write_text(json.dumps(session))
+    rep = analyze([d], tmp_path / "r", figures=False)
+    (pa,) = rep.analyses
+    assert any("square the task's targets span" in w for w in pa.warnings)
+    text = rep.html.read_text()
+    assert "Check the map first" in text and "square the task" in text
+    assert json.loads(rep.summary_json.read_text())["participants"]["W"]["warnings"]

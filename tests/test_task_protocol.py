@@ -325,3 +325,19 @@ def test_map_from_a_limited_reach_baseline_helps_under_adr(tmp_path):
     assert rate["ADR"] > rate["baseline"] + 0.3 and rate["ADR_s"] > rate["baseline"] + 0.3
     tk = read_ticks(tmp_path / "ticks.csv")
     assert tk["fault"].dtype.kind == "i" and set(tk["fault"][tk["condition"] == "noADR"]) == {0}
+
+
+def test_profile_json_of_the_task_carries_the_map_warnings(tmp_path):
+    # The scripted stand-in reaches every target exactly: its hull is the targets' square.
+    lines = []
+    run_protocol(
+        tmp_path,
+        small(targets=None, break_every=200),
+        ScriptedSource(),
+        phase="baseline",
+        controller_factory=stand_in,
+        report=lines.append,
+    )
+    warnings = json.loads((tmp_path / "profile.json").read_text())["warnings"]
+    assert any("square the task's targets span" in w for w in warnings)
+    assert any(line.startswith("warning: ") for line in lines)

@@ -7,6 +7,7 @@ import json
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 from adr.atomic import atomic_open
 from adr.remap import REACH_MODELS
@@ -42,7 +43,16 @@ def _build(args: argparse.Namespace) -> int:
         print(f"read            {recorded.describe()}")
     else:
         print(f"read            {recorded.source} (the example recording shipped with adr)")
-    print(remap.profile.summary())
+    from adr.checks import suggest_f_omit
+
+    context: dict[str, Any] = {}
+    if recorded.kind in ("ticks", "study"):  # the task's baseline: its targets stop at 0.8
+        from adr.task.targets import LEVELS
+
+        context["target_range"] = max(LEVELS)
+    if remap.profile.n_kept < remap.profile.n_samples / 2:
+        context["suggested_f_omit"] = suggest_f_omit(xyz, t, {})
+    print(remap.profile.summary(**context))
     print(
         f"map             {remap.table.shape[0]} twist bins x {args.resolution}x{args.resolution} cells, "
         f"built in {elapsed * 1e3:.1f} ms"

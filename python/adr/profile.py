@@ -195,8 +195,9 @@ class BiasProfile:
         """The angles (radians) that `reach` is sampled at."""
         return np.arange(self.reach.size) * (2 * math.pi / self.reach.size)
 
-    def summary(self) -> str:
-        """A short human summary: coverage, reach per direction, kept/omitted."""
+    def summary(self, **context: Any) -> str:
+        """A short human summary: coverage, reach per direction, kept/omitted, and the
+        warnings of :meth:`warnings` (``context`` as there)."""
         deg = {"right (+x)": 0, "forward (+y)": 90, "left (-x)": 180, "back (-y)": 270}
         lines = [
             f"reach model     {self.reach_model}",
@@ -208,11 +209,15 @@ class BiasProfile:
             f"{self.n_omitted_unstable} unstable, {self.n_omitted_deadzone} in the deadzone",
             f"speed bound     {self.speed_bound:.2f} units/s",
         ]
-        if self.fallback_bins:
-            lines.append(
-                f"fallback bins   {list(self.fallback_bins)} use the pooled hull (too few samples)"
-            )
+        lines += [f"warning         {w}" for w in self.warnings(**context)]
         return "\n".join(lines)
+
+    def warnings(self, **context: Any) -> list[str]:
+        """What to check before trusting a map of this profile, in sentences (see
+        :func:`adr.checks.profile_warnings` for ``context``: the task's target range, ...)."""
+        from adr.checks import profile_warnings
+
+        return profile_warnings(self, **context)
 
     def __repr__(self) -> str:
         return (

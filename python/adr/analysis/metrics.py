@@ -433,6 +433,7 @@ class ParticipantAnalysis:
         comparisons: per remapped condition with data in both, the per-target comparison.
         tallies, efforts, times, censored: per remapped condition, what could be computed.
         tests: every hypothesis test computed for this participant.
+        warnings: what to check about the map's profile (:func:`profile_warnings`).
         problems: what could not be computed (besides the study's reading problems).
     """
 
@@ -446,6 +447,7 @@ class ParticipantAnalysis:
     censored: dict[str, CensoredTime] = field(default_factory=dict)
     tests: list[StatTest] = field(default_factory=list)
     problems: list[Problem] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
 
     @property
     def participant(self) -> str:
@@ -470,6 +472,35 @@ TEST_TIME_T = "paired t on log time (time to first reach)"
 TEST_LOGRANK = "log-rank stratified by target (censored time)"
 
 
+def profile_warnings(study: Study) -> list[str]:
+    """The warnings of the study's profile in the task's context (target range, tolerance);
+    the omission warning names a threshold to try, found on the baseline samples."""
+    from adr.checks import suggest_f_omit
+
+    p = study.profile
+    if p is None:
+        return []
+    opts = (study.session or {}).get("options")
+    opts = opts if isinstance(opts, dict) else {}
+    tol = opts.get("position_tol")
+    suggestion = None
+    if p.n_kept < p.n_samples / 2:
+        samples = study.baseline_samples()
+        map_options = opts.get("map_options")
+        if samples is not None:
+            try:
+                suggestion = suggest_f_omit(
+                    *samples, map_options if isinstance(map_options, dict) else {}
+                )
+            except ValueError:
+                suggestion = None  # options this adr does not know: no suggestion
+    return p.warnings(
+        target_range=max(LEVELS),
+        position_tol=float(tol) if isinstance(tol, (int, float)) else TrialConfig.position_tol,
+        suggested_f_omit=suggestion,
+    )
+
+
 def _time_limit(study: Study) -> float:
     opts = (study.session or {}).get("options")
     v = opts.get("timeout") if isinstance(opts, dict) else None
@@ -481,6 +512,7 @@ def analyse_study(study: Study, *, outcome: str = "completed") -> ParticipantAna
     if outcome not in OUTCOMES:
         raise ValueError(f"outcome must be one of {OUTCOMES}, got {outcome!r}")
     pa = ParticipantAnalysis(study=study, outcome=outcome)
+    pa.warnings = profile_warnings(study)
     who = study.participant
     present = study.conditions()
     for cond in present:

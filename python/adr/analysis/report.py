@@ -466,6 +466,7 @@ def _summary(
             "conditions": s.conditions(),
             "trials": s.n_trials,
             "summary": [plain_summary(pa, c) for c in REMAPPED if c in pa.tallies],
+            "warnings": pa.warnings,
             "profile": None
             if prof is None
             else {
@@ -730,6 +731,7 @@ td.gray { color: #777; }
 figure { margin: 1em 0; } figcaption { font-size: 0.85em; color: #555; }
 img { max-width: 100%; height: auto; }
 .note { font-size: 0.85em; color: #555; }
+.warn { color: #8a4b00; }
 """
 
 
@@ -949,6 +951,12 @@ def _html(
         lines = "".join(
             f"<p>{html.escape(plain_summary(pa, c))}</p>" for c in REMAPPED if c in s.conditions()
         )
+        if pa.warnings:
+            lines += (
+                '<p class="warn"><b>Check the map first:</b></p><ul class="warn">'
+                + "".join(f"<li>{html.escape(w)}</li>" for w in pa.warnings)
+                + "</ul>"
+            )
         summaries.append(
             f'<div class="who"><h3>{html.escape(pa.participant)}</h3>'
             f"{lines or '<p>No remapped condition was run.</p>'}</div>"

@@ -389,6 +389,8 @@ def run_protocol(
             )
             if session.remap is not None and not had_map:
                 say(f"map built from the baseline: {session.remap!r}")
+                for w in session.warnings:
+                    say(f"warning: {w}")
             if runner.status == "stopped":
                 say(f"{p} stopped: {runner.stop_reason}; run the same command to resume")
                 session.result = f"stopped: {runner.stop_reason}"

@@ -133,6 +133,8 @@ class Session:
     ) -> None:
         self.folder = os.fspath(folder)
         self._order_rule = order_rule
+        #: Warnings about the map built in this sitting (see :meth:`map_warnings`).
+        self.warnings: list[str] = []
         os.makedirs(self.folder, exist_ok=True)
         self.options = options
         self._lock = _FolderLock(self.folder)
@@ -375,21 +377,24 @@ class Session:
 
     # -- the map ---------------------------------------------------------------------------
 
-    def _set_map(self, remap: Any, source: str) -> None:
+    def _set_map(self, remap: Any, source: str, warnings: Sequence[str] | None = None) -> None:
         """The map step: the map, its profile and figure, then session.json commits them."""
         from adr.mapfile import map_checksum
 
         remap.save(self.path(MAP_FILE))
-        self._write_map_companions(remap)
+        self._write_map_companions(remap, warnings)
         self.record["map_checksum"] = map_checksum(remap)
         self.record["map_source"] = source
         self._save()
         self._remap = remap
 
-    def _write_map_companions(self, remap: Any) -> None:
+    def _write_map_companions(self, remap: Any, warnings: Sequence[str] | None = None) -> None:
         from .figure import save_reach_figure
 
-        logs.write_json(self.path(PROFILE_FILE), remap.profile.to_dict())
+        self.warnings = list(self.map_warnings(remap) if warnings is None else warnings)
+        logs.write_json(
+            self.path(PROFILE_FILE), {**remap.profile.to_dict(), "warnings": self.warnings}
+        )
         save_reach_figure(remap.profile, self.path(REACH_FILE))
 
     def _discard_uncommitted_map(self) -> None:
@@ -407,7 +412,25 @@ class Session:
             raise ValueError(
                 f"cannot build the map from the baseline in {self.folder}: {e}"
             ) from None
-        self._set_map(remap, "baseline")
+        self._set_map(remap, "baseline", self.map_warnings(remap, xyz, t))
+
+    def map_warnings(self, remap: Any, xyz: Any = None, t: Any = None) -> list[str]:
+        """The profile's warnings in this task's context: its target range and tolerance, and
+        a higher omission threshold to try when omission dropped most samples (needs the
+        baseline samples ``xyz``, ``t``)."""
+        from adr.checks import suggest_f_omit
+
+        from .targets import LEVELS
+
+        p = remap.profile
+        suggestion = None
+        if xyz is not None and p.n_kept < p.n_samples / 2:
+            suggestion = suggest_f_omit(xyz, t, dict(self.options.map_options))
+        return p.warnings(
+            target_range=max(LEVELS),
+            position_tol=self.options.position_tol,
+            suggested_f_omit=suggestion,
+        )
 
     def _load_map(self) -> None:
         from adr.mapfile import read_map
