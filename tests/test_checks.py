@@ -98,3 +98,20 @@ def test_build_command_prints_the_warnings(tmp_path, capsys, kind):
     assert main(["build", str(log), "-o", str(tmp_path / "m"), "--resolution", "40"]) == 0
     out = capsys.readouterr().out
     assert "warning" in out and "omission dropped" in out and "try f_omit=" in out
+
+
+@pytest.mark.parametrize("hz", [4.0, 5.0, 12.0])
+def test_inflection_frequency_reads_a_tremor_at_twice_its_frequency_or_more(hz):
+    # The departures table's claim: f reads a back-and-forth tremor at 2x (and more) its own
+    # frequency, so f_omit = 8 Hz omits any tremor from about 4 Hz.
+    from adr.task.conditions import identity_map
+
+    r = adr.Remapper(identity_map(), smoothing=True)
+    t = np.arange(0, 6, 1 / 60)
+    x = 0.4 + 0.03 * np.sin(2 * np.pi * hz * t)
+    y = 0.2 + 0.018 * np.sin(2 * np.pi * hz * t) + 0.05 * t
+    f = []
+    for ti, xi, yi in zip(t, x, y):
+        r.step([xi, yi, 0.0], ti)
+        f.append(r.state.frequency)
+    assert np.median(f[120:]) >= 2 * hz > 0

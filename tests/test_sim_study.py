@@ -91,6 +91,17 @@ def test_simulate_command(tmp_path, capsys):
     assert (tmp_path / "full" / "trials.csv").is_file()
 
 
+def test_simulate_paper_mode_reaches_every_participants_map(tmp_path):
+    import json
+
+    from adr.task.conditions import PAPER_MAP_OPTIONS
+
+    argv = ["simulate", "--participants", "full", "--out", str(tmp_path), "--jobs", "1"]
+    assert main([*argv, "--targets", "2", "--training-targets", "1", "--paper"]) == 0
+    session = json.loads((tmp_path / "full" / "session.json").read_text())
+    assert session["options"]["map_options"] == PAPER_MAP_OPTIONS
+
+
 def test_simulate_command_lists_presets_for_a_wrong_name(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["simulate", "--participants", "nobody", "--out", str(tmp_path)])

@@ -139,3 +139,23 @@ def test_module_entry_point_prints_help():
         [sys.executable, "-m", "adr.task", "--help"], capture_output=True, text=True, timeout=60
     )
     assert proc.returncode == 0 and "--participant" in proc.stdout and "--phase" in proc.stdout
+
+
+def test_paper_mode_builds_the_map_as_the_paper_did(tmp_path, capsys):
+    from adr.task.conditions import PAPER_MAP_OPTIONS
+
+    argv = ["--participant", "P01", "--out", str(tmp_path), "--input", "scripted", "--headless"]
+    assert main([*argv, *QUICK, "--paper"]) == 0
+    session = json.loads((tmp_path / "session.json").read_text())
+    assert session["options"]["map_options"] == PAPER_MAP_OPTIONS
+    o = adr.RemapSet.load(tmp_path / "map.npz").options
+    assert o["twist"] == "keep" and o["max_gain"] is None and o["lookup"] == "nearest"
+    assert o["blend"] == 0.0 and o["resolution"] == 160 and o["z_bins"] == 5
+
+
+def test_paper_mode_refuses_a_contradicting_map_option(tmp_path, capsys):
+    argv = ["--participant", "P01", "--out", str(tmp_path), "--input", "scripted", "--headless"]
+    assert main([*argv, *QUICK, "--paper", "--map-option", "max_gain=2"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("adr task: error: --paper") and "max_gain=2" in err
+    assert not (tmp_path / "session.json").exists()

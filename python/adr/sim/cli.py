@@ -40,6 +40,12 @@ def _task_rules(p: argparse.ArgumentParser) -> None:
         choices=REACH_MODELS,
         help="reach model of the map built after the baseline (default hull)",
     )
+    g.add_argument(
+        "--paper",
+        action="store_true",
+        help="build each map exactly as the paper did: twist=keep, max_gain=None, nearest "
+        "lookup, blend=0, 5 equal-width bins of 160x160 (guards stay on; see docs/departures.md)",
+    )
 
 
 def _options(args: argparse.Namespace) -> dict[str, Any]:
@@ -49,6 +55,10 @@ def _options(args: argparse.Namespace) -> dict[str, Any]:
     }
     if getattr(args, "reach", None) is not None:
         options["map_options"] = {"reach": args.reach}
+    if getattr(args, "paper", False):
+        from adr.task.conditions import paper_map_options
+
+        options["map_options"] = paper_map_options(options.get("map_options"))
     return options
 
 

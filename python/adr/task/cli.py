@@ -14,6 +14,7 @@ from collections.abc import Sequence
 
 from adr.remap import REACH_MODELS
 
+from .conditions import paper_map_options
 from .logs import PHASES
 from .protocol import SessionMismatch, TaskOptions, run_protocol
 from .trial import TrialConfig
@@ -179,6 +180,12 @@ def _configure(p: argparse.ArgumentParser) -> None:
         help="an adr.build_map option for the map built after the baseline, "
         "e.g. max_gain=null or lookup=bilinear (repeatable)",
     )
+    rules.add_argument(
+        "--paper",
+        action="store_true",
+        help="build the map exactly as the paper did: twist=keep, max_gain=None, nearest "
+        "lookup, blend=0, 5 equal-width bins of 160x160 (guards stay on; see docs/departures.md)",
+    )
 
 
 def add_command(subparsers: Any) -> argparse.ArgumentParser:
@@ -232,7 +239,7 @@ def _map_options(args: argparse.Namespace) -> dict[str, Any]:
     options = dict(args.map_option)
     if args.reach is not None:
         options["reach"] = args.reach
-    return options
+    return paper_map_options(options) if args.paper else options
 
 
 def _open_source(args: argparse.Namespace, window: Any) -> tuple[Any, dict[str, Any]]:

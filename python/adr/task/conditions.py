@@ -24,10 +24,48 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["CONDITIONS", "Controller", "ControllerFactory", "identity_map", "make_controller"]
+__all__ = [
+    "CONDITIONS",
+    "PAPER_MAP_OPTIONS",
+    "Controller",
+    "ControllerFactory",
+    "identity_map",
+    "make_controller",
+    "paper_map_options",
+]
 
 #: Condition names, as they appear in the logs.
 CONDITIONS: tuple[str, ...] = ("noADR", "ADR", "ADR_s")
+
+#: The map exactly as the paper built it (``--paper``): twist passed through, no gain cap,
+#: nearest-cell lookup of a 160 x 160 table, hard switch between 5 equal-width twist bins (the
+#: only kind adr builds), convex hulls. The guard stays on in every condition. docs/departures.md lists the
+#: rest.
+PAPER_MAP_OPTIONS: dict[str, Any] = {
+    "twist": "keep",
+    "max_gain": None,
+    "lookup": "nearest",
+    "blend": 0.0,
+    "resolution": 160,
+    "z_bins": 5,
+    "reach": "hull",
+}
+
+
+def paper_map_options(given: dict[str, Any] | None = None) -> dict[str, Any]:
+    """:data:`PAPER_MAP_OPTIONS` with ``given`` options that do not contradict it.
+
+    Raises:
+        ValueError: ``given`` sets one of the paper's options to another value.
+    """
+    given = dict(given or {})
+    clash = sorted(k for k in given if k in PAPER_MAP_OPTIONS and given[k] != PAPER_MAP_OPTIONS[k])
+    if clash:
+        raise ValueError(
+            "--paper builds the map as the paper did, so it cannot be combined with "
+            + ", ".join(f"{k}={given[k]!r} (the paper: {PAPER_MAP_OPTIONS[k]!r})" for k in clash)
+        )
+    return {**given, **PAPER_MAP_OPTIONS}
 
 
 class Controller(Protocol):
