@@ -14,6 +14,10 @@ use crate::hull::P2;
 /// Vertices a leaf of the tree tests one by one.
 const LEAF: usize = 8;
 
+/// Up to this many vertices (most reach hulls), a sample tests the vertices of the grid cells
+/// around it directly: cheaper than walking the tree, and never more than this many tests.
+const FEW: usize = 256;
+
 #[derive(Clone, Copy, Debug)]
 struct Node {
     lo: u32,
@@ -33,9 +37,12 @@ pub struct SupportCounter {
     nodes: Vec<Node>,
     /// Coarse grid over [-1, 1]² (cells of `radius`): whether any vertex is within one cell, so
     /// most samples, far from every vertex, stop at one look-up.
-    cell: f64,
+    per_cell: f64,
     side: usize,
     near_any: Vec<bool>,
+    /// Vertices bucketed by grid cell: cell c holds `members[starts[c]..starts[c + 1]]`.
+    starts: Vec<u32>,
+    members: Vec<u32>,
     /// Difference array over vertex indices: the running sum is the count.
     diff: Vec<i64>,
 }
@@ -47,13 +54,24 @@ impl SupportCounter {
             vertices: vertices.to_vec(),
             r2: radius * radius,
             nodes: Vec::new(),
-            cell: radius,
+            per_cell: 1.0 / radius,
             side,
             near_any: vec![false; side * side],
+            starts: Vec::new(),
+            members: Vec::new(),
             diff: vec![0; vertices.len() + 1],
         };
         if !vertices.is_empty() {
             c.build(0, vertices.len());
+        }
+        let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); side * side];
+        for (v, p) in vertices.iter().enumerate() {
+            buckets[c.cell_of(p[0]) * side + c.cell_of(p[1])].push(v as u32);
+        }
+        c.starts.push(0);
+        for b in buckets {
+            c.members.extend(b);
+            c.starts.push(c.members.len() as u32);
         }
         for p in vertices {
             let (gx, gy) = (c.cell_of(p[0]), c.cell_of(p[1]));
@@ -69,7 +87,7 @@ impl SupportCounter {
     /// Grid cell of a coordinate (clamped into the grid).
     #[inline]
     fn cell_of(&self, v: f64) -> usize {
-        (((v + 1.0) / self.cell).max(0.0) as usize).min(self.side - 1)
+        (((v + 1.0) * self.per_cell).max(0.0) as usize).min(self.side - 1)
     }
 
     /// Builds the node for vertices lo..hi and returns its index.
@@ -107,6 +125,9 @@ impl SupportCounter {
         {
             return;
         }
+        if self.vertices.len() <= FEW {
+            return self.add_near(p);
+        }
         let r2 = self.r2;
         let mut stack = [0u32; 64];
         let mut depth = 1;
@@ -137,6 +158,24 @@ impl SupportCounter {
                 stack[depth] = n.left;
                 stack[depth + 1] = n.right;
                 depth += 2;
+            }
+        }
+    }
+
+    /// `add` for a short chain: the vertices of the 3×3 cells around p, one by one.
+    fn add_near(&mut self, p: P2) {
+        let (cx, cy) = (self.cell_of(p[0]), self.cell_of(p[1]));
+        for gx in cx.saturating_sub(1)..=(cx + 1).min(self.side - 1) {
+            for gy in cy.saturating_sub(1)..=(cy + 1).min(self.side - 1) {
+                let b = gx * self.side + gy;
+                for &v in &self.members[self.starts[b] as usize..self.starts[b + 1] as usize] {
+                    let q = self.vertices[v as usize];
+                    let (dx, dy) = (p[0] - q[0], p[1] - q[1]);
+                    if dx * dx + dy * dy <= self.r2 {
+                        self.diff[v as usize] += 1;
+                        self.diff[v as usize + 1] -= 1;
+                    }
+                }
             }
         }
     }
@@ -210,6 +249,17 @@ mod tests {
         let counts = c.counts();
         assert_eq!(counts, brute(&vertices, &samples, 0.05));
         assert!(counts.iter().all(|&k| k > 0));
+    }
+
+    #[test]
+    fn short_and_long_chains_count_alike() {
+        let samples = spiral(3000, 0.9);
+        for n in [3, FEW, FEW + 1, 500] {
+            let vertices = circle(n, 0.62);
+            let mut c = SupportCounter::new(&vertices, 0.05);
+            samples.iter().for_each(|&p| c.add(p));
+            assert_eq!(c.counts(), brute(&vertices, &samples, 0.05), "{n} vertices");
+        }
     }
 
     #[test]
