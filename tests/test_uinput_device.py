@@ -239,3 +239,101 @@ def test_pyglet_sees_the_deadman_and_neutral_on_close():
     finally:
         js.close()
         sink.close()
+
+
+# --------------------------------------------------------------------------------------------
+# adr drive end to end: a stand-in stick (itself a uinput device) -> adr drive -> the virtual
+# joystick, read back with evdev
+
+
+def stand_in_stick():
+    info = evdev.AbsInfo(value=0, min=-AXIS_MAX, max=AXIS_MAX, fuzz=0, flat=0, resolution=0)
+    events = {
+        evdev.ecodes.EV_ABS: [(code, info) for code in (ABS_X, ABS_Y, ABS_RZ)],
+        evdev.ecodes.EV_KEY: [evdev.ecodes.BTN_TRIGGER, evdev.ecodes.BTN_THUMB],
+    }
+    return evdev.UInput(events, name="stand-in stick", vendor=0x1209, product=0x0002)
+
+
+def move(stick, x, y, z, buttons, steps=40, seconds=0.8, start=(0.0, 0.0, 0.0)):
+    """Glide the stand-in stick from `start` to (x, y, z) (as device values, Linux signs)."""
+    for k in range(1, steps + 1):
+        s = k / steps
+        for code, a, b in zip((ABS_X, ABS_Y, ABS_RZ), start, (x, y, z)):
+            stick.write(EV_ABS, code, round(a + (b - a) * s))
+        for code, pressed in zip((evdev.ecodes.BTN_TRIGGER, evdev.ecodes.BTN_THUMB), buttons):
+            stick.write(evdev.ecodes.EV_KEY, code, int(pressed))
+        stick.syn()
+        time.sleep(seconds / steps)
+
+
+def test_adr_drive_from_a_joystick_to_the_virtual_joystick(tmp_path):
+    from adr.output.uinput import axis_value
+    from test_runtime_support import person_map
+
+    remap = person_map()
+    remap.save(tmp_path / "map.npz")
+    stick = stand_in_stick()
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "adr",
+            "drive",
+            "--map",
+            str(tmp_path / "map.npz"),
+            "--source",
+            "joystick",
+            "--device",
+            "stand-in",
+            "--output",
+            "uinput",
+            "--deadman",
+            "1",
+            "--buttons",
+            "2",
+            "--quiet",
+        ],
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        # adr drive says where it sends once the virtual joystick exists (a slow guest may
+        # take a minute to import numpy and scipy).
+        watchdog = threading.Timer(180.0, proc.kill)  # never hang the guest's one run
+        watchdog.start()
+        started = proc.stderr.readline()
+        watchdog.cancel()
+        assert started.startswith("adr drive: joystick -> uinput"), started + proc.stderr.read()
+        out = retry(
+            lambda: next(
+                evdev.InputDevice(p)
+                for p in evdev.list_devices()
+                if evdev.InputDevice(p).name == "adr remapped joystick"
+            )
+        )
+        pose = (9830, -6553, 3277)  # device values: x 0.3 right, y 0.2 forward, twist 0.1
+        move(stick, *pose, buttons=(True, True))  # deadman (button 1) held
+        settle(out, 0.3)
+        # What adr reads (pyglet's scaling, y flipped) and what the map makes of it.
+        u = np.array([pose[0], -pose[1], pose[2]]) * (2.0 / (2 * AXIS_MAX))
+        want = remap(u)
+        assert axes_of(out) == (
+            axis_value(want[0], 1),
+            axis_value(want[1], -1),
+            axis_value(want[2], 1),
+        )
+        assert sorted(out.active_keys()) == list(button_codes(2))  # buttons passed through
+        move(stick, *pose, buttons=(True, False), steps=2, seconds=0.05, start=pose)
+        settle(out, 0.3)
+        assert axes_of(out) == (0, 0, 0)  # deadman released: exact neutral
+        move(stick, *pose, buttons=(True, True), steps=2, seconds=0.05, start=pose)
+        settle(out, 0.3)
+        assert axes_of(out) != (0, 0, 0)
+        proc.send_signal(signal.SIGTERM)
+        events = events_until_gone(out)
+        assert proc.wait(timeout=30) == 128 + signal.SIGTERM, proc.stderr.read()
+        assert last_axes(events) == (0, 0, 0)
+    finally:
+        proc.kill()
+        stick.close()
