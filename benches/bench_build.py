@@ -5,7 +5,7 @@
 Times `adr.build_map` (the Rust engine) and `adr.reference.build_map` (NumPy) over table sizes
 and sample counts, batch lookups per mode, and single `remap(u)` calls from Python. Every figure
 is a median; ratios compare calls interleaved in this run, so load from other processes hits
-both sides alike. Prints Markdown tables with DESIGN.md's targets beside the figures.
+both sides alike. Prints Markdown tables with the project's targets beside the figures.
 """
 
 from __future__ import annotations
@@ -34,11 +34,15 @@ Z_BINS = 5
 #: A reference call slower than this is not repeated, and larger sizes skip the reference.
 REFERENCE_LIMIT_S = 60.0
 
-TARGET_BUILD_S = 5e-3
+TARGET_BUILD_S = 2e-3
 TARGET_SPEEDUP = 50.0
-TARGET_NEAREST = 50e6
-TARGET_EXACT = 10e6
-TARGET_CALL_S = 2e-6
+TARGET_NEAREST = 100e6
+TARGET_EXACT = 40e6
+TARGET_BILINEAR = 60e6
+TARGET_CALL_S = 1e-6
+#: Samples of the shape series, and the time the largest may take whatever its shape.
+SHAPE_SAMPLES = (500_000, 5_000_000)
+TARGET_SHAPE_S = 1.0
 #: Growth exponent of build time in cells between the two largest tables that still counts as linear.
 LINEAR_EXPONENT = 1.1
 
@@ -113,6 +117,38 @@ def lookup_rates(xyz: np.ndarray, t: np.ndarray, n: int, repeats: int) -> dict[s
     return out
 
 
+def shape_cloud(shape: str, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """n samples at 1 kHz: uniform over a square of reach, or slow sweeps along a circle of
+    reach (nearly every sample a hull vertex: the hardest case for the hull and its support)."""
+    t = np.arange(n) / 1000.0
+    if shape == "uniform":
+        return np.random.default_rng(SEED).uniform(-0.6, 0.6, (n, 3)), t
+    a = np.linspace(0.0, 2 * np.pi * 5, n)
+    return np.column_stack([0.6 * np.cos(a), 0.6 * np.sin(a), 0.3 * np.sin(a / 7)]), t
+
+
+def shape_builds(counts: tuple[int, ...], repeats: int) -> list[dict[str, Any]]:
+    """Build time (160×160×5) per sample count and shape: linear whatever the shape."""
+    out = []
+    for n in counts:
+        for shape in ("uniform", "circle"):
+            xyz, t = shape_cloud(shape, n)
+            options = {"omit_unstable": shape == "circle"}
+            cpu: list[float] = []
+            build = partial(adr.build_map, xyz, t, **options)
+            times = [timed(build, cpu) for _ in range(repeats)]
+            out.append(
+                {
+                    "n": n,
+                    "shape": shape,
+                    "median": statistics.median(times),
+                    "cpu_median": statistics.median(cpu),
+                }
+            )
+            print(f"shape {shape:>7} n={n:>9,}: {ms(out[-1]['median'])}", file=sys.stderr)
+    return out
+
+
 def call_latency(remap: adr.RemapSet, u: Any, blocks: int, calls: int) -> dict[str, Any]:
     """Median over blocks of the mean time of one call (a block of calls hides the timer's cost)."""
     per_call = []
@@ -143,7 +179,10 @@ def ms(s: float | None) -> str:
 
 
 def rate(r: dict[str, Any]) -> str:
-    return f"{r['rate'] / 1e6:.1f} M/s ({r['cpu_rate'] / 1e6:.1f} M/s CPU)"
+    return (
+        f"{r['rate'] / 1e6:.1f} M/s ({r['cpu_rate'] / 1e6:.1f} M/s CPU; "
+        f"{1e9 / r['cpu_rate']:.1f} ns CPU a sample)"
+    )
 
 
 def ok(met: bool) -> str:
@@ -168,20 +207,21 @@ def report(r: dict[str, Any]) -> str:
         f"Machine: {r['machine']} (shared; medians, ratios from interleaved calls in one run). "
         f"Python {r['python']}, NumPy {r['numpy']}, adr {r['adr']}.",
         "",
-        "| measure | adr | target (DESIGN.md) | met |",
+        "| measure | adr | target | met |",
         "| --- | ---: | ---: | :---: |",
         f"| `build_map`, 50k samples, 160×160×5 (wall; CPU over all threads) | {ms(main['rust_median'])} "
-        f"({ms(main['rust_cpu_median'])} CPU) | ≤ 5 ms | {ok(main['rust_median'] <= TARGET_BUILD_S)} |",
+        f"({ms(main['rust_cpu_median'])} CPU) | ≤ 2 ms | {ok(main['rust_median'] <= TARGET_BUILD_S)} |",
         f"| speed-up over `adr.reference` (same data, same run) | {main['ratio']:.1f}× "
         f"({ms(main['reference_median'])}) | ≥ 50× | {ok(main['ratio'] >= TARGET_SPEEDUP)} |",
-        f"| batch lookup, nearest ({lk['n']:,} samples; wall, and per CPU second) | {rate(lk['nearest'])} | ≥ 50 M/s "
+        f"| batch lookup, nearest ({lk['n']:,} samples; wall, and per CPU second) | {rate(lk['nearest'])} | ≥ 100 M/s "
         f"| {ok(lk['nearest']['rate'] >= TARGET_NEAREST)} |",
-        f"| batch lookup, bilinear | {rate(lk['bilinear'])} | — | |",
-        f"| batch lookup, exact | {rate(lk['exact'])} | ≥ 10 M/s | {ok(lk['exact']['rate'] >= TARGET_EXACT)} |",
+        f"| batch lookup, bilinear | {rate(lk['bilinear'])} | ≥ 60 M/s "
+        f"| {ok(lk['bilinear']['rate'] >= TARGET_BILINEAR)} |",
+        f"| batch lookup, exact | {rate(lk['exact'])} | ≥ 40 M/s | {ok(lk['exact']['rate'] >= TARGET_EXACT)} |",
         f"| for scale: `u.copy()` of the same input | {rate(lk['copy'])} | — | |",
-        f"| one `remap(u)` call, u a (3,) float64 array | {call_a * 1e6:.2f} µs | ≤ 2 µs "
+        f"| one `remap(u)` call, u a (3,) float64 array | {call_a * 1e6:.2f} µs | ≤ 1 µs "
         f"| {ok(call_a <= TARGET_CALL_S)} |",
-        f"| one `remap(u)` call, u a list of 3 floats | {call_l * 1e6:.2f} µs | ≤ 2 µs "
+        f"| one `remap(u)` call, u a list of 3 floats | {call_l * 1e6:.2f} µs | ≤ 1 µs "
         f"| {ok(call_l <= TARGET_CALL_S)} |",
         f"| build growth in cells, {below['resolution']}² → {top['resolution']}² (CPU; wall) "
         f"| exponent {exponent:.2f} "
@@ -200,6 +240,22 @@ def report(r: dict[str, Any]) -> str:
             f"| {ms(b['rust_cpu_median'])} "
             f"| {ms(b['core_median'])} | {ms(b['reference_median'])} | {ratio} | {per_cell} |"
         )
+    largest = [b for b in r["shapes"] if b["n"] == max(SHAPE_SAMPLES)]
+    lines += [
+        "",
+        "| samples | shape | build | build CPU | per sample |",
+        "| ---: | --- | ---: | ---: | ---: |",
+    ]
+    for b in r["shapes"]:
+        lines.append(
+            f"| {b['n']:,} | {b['shape']} | {ms(b['median'])} | {ms(b['cpu_median'])} "
+            f"| {b['median'] / b['n'] * 1e9:.0f} ns |"
+        )
+    worst = max(b["median"] for b in largest) if largest else float("nan")
+    lines.append(
+        f"\n{max(SHAPE_SAMPLES):,} samples whatever their shape ≤ {TARGET_SHAPE_S:.0f} s: "
+        f"{ok(worst <= TARGET_SHAPE_S)} (slowest {ms(worst)})."
+    )
     if r["skipped"]:
         lines += [
             "",
@@ -209,7 +265,7 @@ def report(r: dict[str, Any]) -> str:
         "",
         '"adr" is wall time; "adr CPU" is the process CPU time of the same calls, over every thread (the '
         'table fill uses all cores), which load from other processes does not inflate. "of which engine" is '
-        "`adr._core.build_map` alone; the rest is Python-side conversion (profile dict, table copy). "
+        "`adr._core.build_map` alone; the rest is Python-side conversion (the profile dict). "
         "Lookups: inputs uniform over U = [-1, 1]³.",
     ]
     return "\n".join(lines)
@@ -253,9 +309,11 @@ def main(argv: list[str] | None = None) -> None:
     blocks, calls = (50, 1000) if args.quick else (200, 2000)
     call_array = call_latency(remap, np.array([0.3, -0.2, 0.1]), blocks, calls)
     call_list = call_latency(remap, [0.3, -0.2, 0.1], blocks, calls)
+    shapes = shape_builds(SHAPE_SAMPLES[:1] if args.quick else SHAPE_SAMPLES, 3)
 
     result = {
         "machine": machine(),
+        "shapes": shapes,
         "python": platform.python_version(),
         "numpy": np.__version__,
         "adr": adr.__version__,
