@@ -13,8 +13,8 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant, SystemTime};
 
 use adr::build::{
-    build, map_from_hulls, reach_hulls, speed_bound, split_by_bin, vertex_support, Omission,
-    Options, Profile, Samples,
+    build, checked_speed_bound, map_from_hulls, reach_hulls, split_by_bin, vertex_support,
+    Omission, Options, Profile, Samples,
 };
 use adr::hull::{convex_hull_ccw, P2};
 use adr::mapping::Bins;
@@ -172,7 +172,7 @@ fn bench_stages(c: &mut Criterion) {
         b.iter(|| vertex_support(black_box(&s), &kept, &bins, &p.hull, &p.bin_hulls))
     });
     g.bench_function("profile_part_speed_bound", |b| {
-        b.iter(|| speed_bound(black_box(&s), &kept))
+        b.iter(|| checked_speed_bound(black_box(&s), &kept))
     });
     for &m in &[40usize, 160, 640] {
         let o = Options {
@@ -462,7 +462,7 @@ fn print_stage_breakdown() {
         black_box(vertex_support(&s, &kept, &bins, &p.hull, &p.bin_hulls));
         lap(6, t0);
         let t0 = Mark::now();
-        black_box(speed_bound(&s, &kept));
+        black_box(checked_speed_bound(&s, &kept).ok());
         lap(7, t0);
         let t0 = Mark::now();
         let reach = Reach::from_hull(&p.hull);

@@ -10,7 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from adr import _core
 from adr.profile import BiasProfile
-from adr.samples import as_samples
+from adr.samples import as_samples, refuse_non_real
 
 #: The reach models `build_map(reach=...)` knows, the paper's first.
 REACH_MODELS: tuple[str, ...] = ("hull", "robust_hull", "star")
@@ -43,6 +43,7 @@ class RemapSet:
             return self._engine.apply(u)
         except TypeError:
             # Lists, tuples, other dtypes: convert once, then the same path.
+            refuse_non_real(u, "u")
             return self._engine.apply(np.asarray(u, dtype=np.float64))
 
     @property

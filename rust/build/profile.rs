@@ -85,10 +85,39 @@ pub fn vertex_support(
     )
 }
 
-/// The guard's speed bound: SPEED_QUANTILE of |Δu|/Δt between consecutive kept samples.
-pub fn speed_bound(s: &Samples, kept: &[usize]) -> f64 {
-    let mut speeds: Vec<f64> = kept
-        .windows(2)
+/// Largest speed bound a profile may hold (units of U per second): far beyond any hand. A
+/// larger one means the time steps are not in seconds, and it would turn the guard's check off.
+pub const MAX_SPEED_BOUND: f64 = 1e6;
+
+/// The guard's speed bound: SPEED_QUANTILE of |Δu|/Δt between consecutive kept samples, or the
+/// largest such speed when the quantile is 0 (a recording that almost never moves). Always
+/// finite and positive: time steps so small that it is not are refused, with the reason.
+pub fn checked_speed_bound(s: &Samples, kept: &[usize]) -> Result<f64, String> {
+    let mut speeds = speeds(s, kept);
+    let bound = quantile(&mut speeds, SPEED_QUANTILE);
+    let bound = if bound == 0.0 {
+        speeds.iter().copied().fold(0.0, f64::max)
+    } else {
+        bound
+    };
+    if !(bound > 0.0 && bound <= MAX_SPEED_BOUND) {
+        let smallest = kept
+            .windows(2)
+            .map(|w| s.t[w[1]] - s.t[w[0]])
+            .fold(f64::INFINITY, f64::min);
+        return Err(format!(
+            "the speed bound (the {}th percentile of |du|/dt between kept samples) would be \
+             {bound} units/s, which is not a positive number up to {MAX_SPEED_BOUND:e}: the \
+             time steps (the smallest is {smallest:e} s) are too small to be seconds, or the \
+             kept samples do not move",
+            SPEED_QUANTILE * 100.0
+        ));
+    }
+    Ok(bound)
+}
+
+fn speeds(s: &Samples, kept: &[usize]) -> Vec<f64> {
+    kept.windows(2)
         .map(|w| {
             let (i, j) = (w[0], w[1]);
             let d = [
@@ -98,8 +127,7 @@ pub fn speed_bound(s: &Samples, kept: &[usize]) -> f64 {
             ];
             (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() / (s.t[j] - s.t[i])
         })
-        .collect();
-    quantile(&mut speeds, SPEED_QUANTILE)
+        .collect()
 }
 
 impl Profile {
@@ -202,8 +230,48 @@ impl Profile {
             fallback_bins,
             convex_hull: convex_pooled,
             bin_convex_hulls: convex_bins,
-            speed_bound: speed_bound(s, &kept),
+            speed_bound: checked_speed_bound(s, &kept)?,
             gate: o.gate,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn moving(n: usize, dt: f64) -> Samples {
+        let xyz: Vec<f64> = (0..n)
+            .flat_map(|i| {
+                [
+                    0.5 * (i as f64 * 0.7).sin(),
+                    0.5 * (i as f64 * 0.3).cos(),
+                    0.0,
+                ]
+            })
+            .collect();
+        let t: Vec<f64> = (0..n).map(|i| i as f64 * dt).collect();
+        Samples::new(&xyz, 3, Some(&t), 60.0).unwrap()
+    }
+
+    #[test]
+    fn speed_bound_is_finite_and_positive_or_refused() {
+        let kept: Vec<usize> = (0..50).collect();
+        let b = checked_speed_bound(&moving(50, 1.0 / 60.0), &kept).unwrap();
+        assert!(b.is_finite() && b > 0.0);
+        // Time steps of the smallest double: |du|/dt is infinite, the percentile NaN.
+        let err = checked_speed_bound(&moving(50, 5e-324), &kept).unwrap_err();
+        assert!(err.contains("too small"), "{err}");
+    }
+
+    #[test]
+    fn a_recording_that_almost_never_moves_gets_its_largest_speed() {
+        let mut xyz = vec![0.0; 3 * 5000];
+        xyz[3 * 4000] = 0.5; // one step out and back in 5000 samples
+        let t: Vec<f64> = (0..5000).map(|i| i as f64 / 60.0).collect();
+        let s = Samples::new(&xyz, 3, Some(&t), 60.0).unwrap();
+        let kept: Vec<usize> = (0..5000).collect();
+        let b = checked_speed_bound(&s, &kept).unwrap();
+        assert!((b - 0.5 * 60.0).abs() < 1e-9, "{b}");
     }
 }

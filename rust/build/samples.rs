@@ -45,7 +45,18 @@ impl Samples {
             z.push(if cols == 3 { clip(row[2]) } else { 0.0 });
         }
         let t = match t {
-            None => (0..n).map(|i| i as f64 / sample_rate).collect(),
+            None => {
+                let last = (n - 1) as f64 / sample_rate;
+                check(last.is_finite(), || {
+                    format!(
+                        "sample_rate {sample_rate:e} Hz is too small: the time of sample {} \
+                         ({} / sample_rate) is not a finite number of seconds",
+                        n - 1,
+                        n - 1
+                    )
+                })?;
+                (0..n).map(|i| i as f64 / sample_rate).collect()
+            }
             Some(t) => {
                 check(t.len() == n, || {
                     format!("t has {} values but xyz has {n} rows", t.len())
@@ -100,5 +111,15 @@ mod tests {
         // Rounding excess is clipped, not refused.
         let s = Samples::new(&[1.0 + 1e-12, 0.0, 0.0], 3, None, 60.0).unwrap();
         assert_eq!(s.xy[0][0], 1.0);
+    }
+
+    #[test]
+    fn a_sample_rate_whose_times_overflow_is_refused() {
+        let err = Samples::new(&[0.0; 6], 3, None, 5e-324).unwrap_err();
+        assert!(
+            err.contains("sample_rate") && err.contains("too small"),
+            "{err}"
+        );
+        assert!(Samples::new(&[0.0; 3], 3, None, 5e-324).is_ok()); // one sample at t = 0
     }
 }
