@@ -355,7 +355,8 @@ def test_missing_joystick_exits_1_and_suggests_another_source(map_file):
     assert "adr drive: error:" in p.stderr and "--source mouse" in p.stderr
 
 
-def test_sigterm_to_adr_drive_sends_neutral_last(map_file):
+@pytest.mark.parametrize("sig, code", [(signal.SIGTERM, 128 + signal.SIGTERM), (signal.SIGINT, 0)])
+def test_sigterm_or_ctrl_c_to_adr_drive_sends_neutral_last(map_file, sig, code):
     rx = Receiver()
     rx.start()
     proc = subprocess.Popen(
@@ -375,14 +376,16 @@ def test_sigterm_to_adr_drive_sends_neutral_last(map_file):
         ],
         stderr=subprocess.PIPE,
         text=True,
+        # as from a terminal: a runner started in the background would pass SIGINT ignored
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and not (
         len(rx.got) > 20 and any(abs(m[0]) > 0.05 for m in rx.got)
     ):
         time.sleep(0.05)
-    proc.send_signal(signal.SIGTERM)
-    assert proc.wait(timeout=30) == 128 + signal.SIGTERM
+    proc.send_signal(sig)
+    assert proc.wait(timeout=30) == code, proc.stderr.read()
     got = rx.finish()
     assert len(got) > 20 and any(abs(m[0]) > 0.05 for m in got)
     assert got[-1][:3] == (0.0, 0.0, 0.0)
