@@ -24,7 +24,8 @@ from collections.abc import Sequence
 
 import numpy as np
 from matplotlib.cm import ScalarMappable
-from matplotlib.colors import LinearSegmentedColormap, TwoSlopeNorm
+from matplotlib.colors import LinearSegmentedColormap, Normalize, TwoSlopeNorm
+from matplotlib.lines import Line2D
 from matplotlib.figure import Figure
 from matplotlib.patches import Polygon, Rectangle
 from numpy.typing import NDArray
@@ -108,7 +109,7 @@ def target_effects_figure(pa: ParticipantAnalysis) -> Figure | None:
     fig.subplots_adjust(
         left=0.12,
         right=0.86,
-        top=1 - 0.55 / fig.get_figheight(),
+        top=1 - 0.85 / fig.get_figheight(),
         bottom=1.0 / fig.get_figheight(),
         hspace=0.25,
     )
@@ -417,10 +418,28 @@ def reach_hulls_figure(
         if b in getattr(profile, "fallback_bins", ()):
             label += " (pooled hull)"
         _square_axes(ax, label, first=b == 0)
-    fig.suptitle(
-        f"{title}: reach hull (red), level sets of the map (blue), rays; grey: baseline samples",
-        fontsize=9,
-    )
+        ax.set_xlabel("stick x", fontsize=9)
+    axes[0].set_ylabel("stick y", fontsize=9)
+    handles = [
+        Line2D([], [], marker="o", linestyle="", color="#777777", alpha=0.5, label="samples"),
+        Line2D([], [], color="#d62728", linewidth=1.2, label="reach hull"),
+    ]
+    handles += [
+        Line2D([], [], color=c, linewidth=0.9, linestyle=ls, label=f"sent {lab} of the way")
+        for c, ls, lab in (
+            ("#9ecae1", "solid", "25 %"),
+            ("#6baed6", "solid", "50 %"),
+            ("#3182bd", "solid", "75 %"),
+            ("#08519c", "dashed", "to the gate"),
+        )
+    ]
+    handles += [
+        Line2D([], [], color="#555555", linewidth=0.6, label="ray up to the gate"),
+        Line2D([], [], color="#555555", linewidth=0.6, linestyle=":", label="ray, saturated"),
+        Line2D([], [], color="black", linewidth=0.8, label="gate"),
+    ]
+    fig.legend(handles=handles, loc="outside lower center", ncol=5, fontsize=9, frameon=False)
+    fig.suptitle(f"{title}: reach hull and the map's level sets per twist bin", fontsize=10)
     return fig
 
 
@@ -436,10 +455,12 @@ def displacement_figure(remap: Any, title: str = "", n: int = 13) -> Figure:
     g = np.linspace(-0.9, 0.9, n)
     gx, gy = np.meshgrid(g, g)
     xy = np.column_stack([gx.ravel(), gy.ravel()])
+    moves = [_apply(remap, xy, zc)[:, :2] - xy for _lo, zc, _hi in bins]
+    # One scale for every bin, so the same colour is the same distance in each panel.
+    norm = Normalize(0.0, max(max(float(np.hypot(*m.T).max()) for m in moves), 1e-9))
     for b, (_lo, zc, _hi) in enumerate(bins):
         ax = axes[b]
-        out = _apply(remap, xy, zc)[:, :2]
-        move = out - xy
+        move = moves[b]
         size = np.hypot(move[:, 0], move[:, 1])
         ax.quiver(
             xy[:, 0],
@@ -448,6 +469,7 @@ def displacement_figure(remap: Any, title: str = "", n: int = 13) -> Figure:
             move[:, 1],
             size,
             cmap="viridis",
+            norm=norm,
             angles="xy",
             scale_units="xy",
             scale=1.0,
@@ -457,6 +479,13 @@ def displacement_figure(remap: Any, title: str = "", n: int = 13) -> Figure:
         ax.add_patch(Polygon(hull, closed=True, fill=False, edgecolor="#d62728", linewidth=1.0))
         _draw_gate(ax, gate)
         _square_axes(ax, f"twist {zc:+.2f}" if len(bins) > 1 else "x–y", first=b == 0)
+        ax.set_xlabel("stick x", fontsize=9)
+    axes[0].set_ylabel("stick y", fontsize=9)
+    bar = fig.colorbar(
+        ScalarMappable(norm=norm, cmap="viridis"), ax=list(axes[: len(bins)]), shrink=0.8
+    )
+    bar.set_label("distance moved\n(control units)", fontsize=9)
+    bar.ax.tick_params(labelsize=9)
     if remap.columns == 3:
         ax = axes[-1]
         z = np.linspace(-1.0, 1.0, 401)
@@ -466,8 +495,10 @@ def displacement_figure(remap: Any, title: str = "", n: int = 13) -> Figure:
         zm, zp = (float(v) for v in profile.z_reach)
         ax.axvline(-zm, color="#d62728", linewidth=0.8)
         ax.axvline(zp, color="#d62728", linewidth=0.8)
+        _square_axes(ax, "twist curve (red: reach)")
         ax.set_xlabel("raw twist", fontsize=9)
-        _square_axes(ax, "twist: raw → command (red: reach)")
+        ax.set_ylabel("command twist", fontsize=9)
+        ax.tick_params(labelleft=True)
     fig.suptitle(
         f"{title}: where the map moves each stick position (arrow: stick → command)", fontsize=9
     )
