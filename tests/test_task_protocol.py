@@ -341,3 +341,31 @@ def test_profile_json_of_the_task_carries_the_map_warnings(tmp_path):
     warnings = json.loads((tmp_path / "profile.json").read_text())["warnings"]
     assert any("square the task's targets span" in w for w in warnings)
     assert any(line.startswith("warning: ") for line in lines)
+
+
+class Tremoring(ScriptedSource):
+    """The scripted stand-in with a 5 Hz back-and-forth tremor on top."""
+
+    def read(self):
+        t, u = super().read()
+        if u is not None:
+            w = 0.05 * np.sin(2 * np.pi * 5.0 * self._k / 60.0)
+            self._k += 1
+            u = np.clip(u + np.array([w, 0.6 * w, 0.0]), -1, 1)
+        return t, u
+
+    _k = 0
+
+
+def test_a_tremor_baseline_warns_about_omission_with_a_threshold_to_try(tmp_path):
+    from adr.analysis.report import analyze
+
+    opts = small(participant="T1", targets=20, break_every=200)
+    run_protocol(tmp_path / "T1", opts, Tremoring(), phase="baseline", controller_factory=stand_in)
+    warnings = json.loads((tmp_path / "T1" / "profile.json").read_text())["warnings"]
+    (omission,) = [w for w in warnings if w.startswith("omission dropped")]
+    assert "try f_omit=" in omission
+    report = analyze([tmp_path / "T1"], tmp_path / "report", figures=False)
+    assert any(
+        w.startswith("omission dropped") and "try f_omit=" in w for w in report.analyses[0].warnings
+    )

@@ -425,7 +425,7 @@ def reach_hulls_figure(
         Line2D([], [], color="#d62728", linewidth=1.2, label="reach hull"),
     ]
     handles += [
-        Line2D([], [], color=c, linewidth=0.9, linestyle=ls, label=f"sent {lab} of the way")
+        Line2D([], [], color=c, linewidth=0.9, linestyle=ls, label=f"sent {lab} of the way")  # type: ignore[arg-type]
         for c, ls, lab in (
             ("#9ecae1", "solid", "25 %"),
             ("#6baed6", "solid", "50 %"),

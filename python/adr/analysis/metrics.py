@@ -402,11 +402,11 @@ def censored_time(
     events: list[bool] = []
     groups: list[int] = []
     for tid in common:
-        for g, r in ((0, before[tid]), (1, after[tid])):
+        for group, r in ((0, before[tid]), (1, after[tid])):
             hit = math.isfinite(r.time_to_first_reach)
             times.append(min(r.time_to_first_reach, limit) if hit else limit)
             events.append(hit)
-            groups.append(g)
+            groups.append(group)
     t = np.array(times)
     e = np.array(events, dtype=bool)
     g = np.array(groups)
@@ -485,15 +485,17 @@ def profile_warnings(study: Study) -> list[str]:
     tol = opts.get("position_tol")
     suggestion = None
     if p.n_kept < p.n_samples / 2:
-        samples = study.baseline_samples()
+        from adr.task.logs import read_ticks
+        from adr.task.session import baseline_samples
+
         map_options = opts.get("map_options")
-        if samples is not None:
-            try:
-                suggestion = suggest_f_omit(
-                    *samples, map_options if isinstance(map_options, dict) else {}
-                )
-            except ValueError:
-                suggestion = None  # options this adr does not know: no suggestion
+        try:  # the baseline as the task built its map from it (trials laid end to end)
+            xyz, t = baseline_samples(read_ticks(study.path / "ticks.csv"))
+            suggestion = suggest_f_omit(
+                xyz, t, map_options if isinstance(map_options, dict) else {}
+            )
+        except (OSError, ValueError):
+            suggestion = None  # no readable baseline, or options this adr does not know
     return p.warnings(
         target_range=max(LEVELS),
         position_tol=float(tol) if isinstance(tol, (int, float)) else TrialConfig.position_tol,
@@ -622,11 +624,11 @@ def group_effects(
     problems: list[Problem] = []
     for cond in REMAPPED:
         for measure in ("time", "effort"):
-            values = {
-                pa.participant: _participant_effect(pa, cond, measure)
-                for pa in analyses
-                if _participant_effect(pa, cond, measure) is not None
-            }
+            values: dict[str, float] = {}
+            for pa in analyses:
+                v = _participant_effect(pa, cond, measure)
+                if v is not None:
+                    values[pa.participant] = v
             if not values:
                 continue
             effects.append(GroupEffect(cond, measure, values))

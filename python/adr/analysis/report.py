@@ -586,9 +586,9 @@ def plain_summary(pa: ParticipantAnalysis, cond: str) -> str:
     pt = pa.times.get(cond)
     if pt is not None:
         d = pt.difference
-        speed = "faster" if d.median < 0 else "slower" if d.median > 0 else "no faster"
+        speed = "sooner" if d.median < 0 else "later" if d.median > 0 else "no sooner"
         sentences.append(
-            f"Getting to the target first was {abs(d.median):.2f} s {speed} (median over "
+            f"The dot first reached each target {abs(d.median):.2f} s {speed} (median over "
             f"{pt.n} targets, 95 % CI {d.low:+.2f} to {d.high:+.2f} s"
             f"{_significance(pa.test(cond, TEST_TIME_WILCOXON))})."
         )

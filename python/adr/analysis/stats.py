@@ -79,7 +79,7 @@ def wilcoxon(d: ArrayLike) -> tuple[float, float] | None:
     a = a[np.isfinite(a)]
     if not np.any(a != 0.0):
         return None
-    from scipy import stats
+    from scipy import stats  # type: ignore[import-untyped]
 
     res = stats.wilcoxon(a, zero_method="wilcox", alternative="two-sided")
     return float(res.statistic), float(res.pvalue)
@@ -93,7 +93,7 @@ def paired_t(a: ArrayLike, b: ArrayLike) -> tuple[float, float, float] | None:
     d = y - x
     if d.size < 2 or np.ptp(d) == 0.0:
         return None
-    from scipy import stats
+    from scipy import stats  # type: ignore[import-untyped]
 
     res = stats.ttest_rel(y, x)
     return float(res.statistic), float(d.size - 1), float(res.pvalue)
@@ -155,7 +155,7 @@ def logrank(
     if not e.any() or var <= 0.0:
         return None
     chi2 = o_minus_e**2 / var
-    from scipy import stats
+    from scipy import stats  # type: ignore[import-untyped]
 
     return float(chi2), float(stats.chi2.sf(chi2, 1))
 
@@ -166,7 +166,7 @@ def mcnemar_exact(b: int, c: int) -> float:
     n = b + c
     if n == 0:
         return 1.0
-    from scipy import stats
+    from scipy import stats  # type: ignore[import-untyped]
 
     return float(min(1.0, 2.0 * stats.binom.cdf(min(b, c), n, 0.5)))
 

@@ -71,7 +71,10 @@ def paper_map_options(given: dict[str, Any] | None = None) -> dict[str, Any]:
 class Controller(Protocol):
     """What the task needs from a condition."""
 
-    state: Any
+    @property
+    def state(self) -> Any:
+        """The last tick's state; ``state.fault`` says whether the guard distrusted it."""
+        ...
 
     def step(self, u: np.ndarray | None, t: float) -> np.ndarray:
         """The command for one tick, shape (3,), in [-1, 1]."""
