@@ -68,7 +68,7 @@ def save_reach_figure(profile: Any, path: str | os.PathLike[str]) -> None:
         f"Reach: coverage {profile.coverage:.0%}, "
         f"{profile.n_kept} of {profile.n_samples} samples kept"
     )
-    ax.legend(loc="lower left", fontsize=7, framealpha=0.85)
+    ax.legend(loc="lower left", fontsize=9, framealpha=0.85)
     with atomic_open(path, "wb") as f:
         fig.savefig(f, format="png")
 
