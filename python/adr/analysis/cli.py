@@ -19,11 +19,13 @@ def add_command(subparsers: Any) -> argparse.ArgumentParser:
     """Add ``analyze`` to an ``argparse`` subparsers object; returns its parser."""
     p = subparsers.add_parser(
         "analyze",
-        help="report on study folders: target tallies, path length, time to first reach",
+        help="report on study folders: tallies, effort, time to first reach, paired tests",
         description="Analyse one or more study folders written by 'adr task' (or 'adr "
-        "simulate') and write report.html, tallies.csv, per_target.csv and "
-        "summary.json. A folder whose subfolders are studies counts as all of them. "
-        "Missing or damaged files are listed in the report, not fatal.",
+        "simulate') and write report.html (a plain-language summary per participant, then "
+        "the tables and figures), tallies.csv, per_target.csv, effort_by_twist.csv, tests.csv "
+        "and summary.json. Comparisons are paired by target, with Holm's adjustment over every "
+        "test. A folder whose subfolders are studies counts as all of them. Missing or damaged "
+        "files, and anything that could not be computed, are listed in the report, not fatal.",
     )
     p.add_argument("dirs", nargs="+", metavar="DIR", help="study folder(s)")
     p.add_argument(

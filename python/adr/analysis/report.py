@@ -1,9 +1,13 @@
 """The study report: ``report.html`` (self-contained), ``tallies.csv``, ``per_target.csv``,
-``summary.json`` and the figures as PNG files, from one or more study directories.
+``effort_by_twist.csv``, ``tests.csv``, ``summary.json`` and the figures as PNG files, from one or
+more study directories.
 
-:func:`analyze` is the whole job: find the studies, read them, compute the metrics, draw the
-figures and write the files. Whatever could not be read or computed is listed in the report's
-"Could not compute" section and in ``summary.json``; nothing in a study's files makes it fail.
+:func:`analyze` is the whole job: find the studies, read them, compute the metrics and tests,
+run the group tests and Holm's adjustment over every test (:func:`across_participants`), draw
+the figures and write the files. The HTML opens with a plain-language summary per participant
+(:func:`plain_summary`), generated from the numbers, then the tables for researchers. Whatever
+could not be read or computed is listed in the report's "Could not compute" section and in
+``summary.json``; nothing in a study's files makes it fail.
 """
 
 from __future__ import annotations
