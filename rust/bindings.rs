@@ -12,7 +12,7 @@ use numpy::{
     IntoPyArray, PyArray4, PyArrayDyn, PyArrayMethods, PyReadonlyArray, PyReadonlyArray1,
     PyReadonlyArray2, PyReadonlyArrayDyn, PyUntypedArrayMethods,
 };
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::exceptions::{PyOverflowError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyInt, PyList};
 
@@ -21,9 +21,10 @@ use crate::guard::Fault;
 use crate::hull::P2;
 use crate::inflection::InflectionParams;
 use crate::mapping::{MapModel, Twist};
+use crate::one_euro::OneEuroParams;
 use crate::radial::Gate;
 use crate::runtime::{Context, Runtime, RuntimeParams, TickState};
-use crate::smoothing::SmoothingParams;
+use crate::smoothing::{Alpha, Filter, SmoothingParams};
 use crate::table::Lookup;
 
 /// Batches at least this long are mapped with the GIL released.
@@ -495,9 +496,17 @@ fn read_sample(u: Option<&Bound<'_, PyAny>>, cols: usize) -> PyResult<Option<[f6
     let Some(u) = u else { return Ok(None) };
     let values: Vec<f64> = match u.extract::<PyReadonlyArray1<'_, f64>>() {
         Ok(a) => a.as_array().to_vec(),
-        Err(_) => u.extract::<Vec<f64>>().map_err(|_| {
-            PyTypeError::new_err(format!("a sample must be None or {cols} numbers"))
-        })?,
+        Err(_) => match u.extract::<Vec<f64>>() {
+            Ok(v) => v,
+            // Slow path: a number too large for a float (10**400) is an infinity, which the
+            // guard treats like any non-finite value; anything else is not a sample.
+            Err(_) => u
+                .try_iter()
+                .and_then(|it| it.map(|v| v.and_then(|v| number(&v))).collect())
+                .map_err(|_| {
+                    PyTypeError::new_err(format!("a sample must be None or {cols} numbers"))
+                })?,
+        },
     };
     if values.len() != cols {
         return Err(value_error(format!(
@@ -510,6 +519,20 @@ fn read_sample(u: Option<&Bound<'_, PyAny>>, cols: usize) -> PyResult<Option<[f6
         values[1],
         if cols == 3 { values[2] } else { 0.0 },
     ]))
+}
+
+/// A Python number as f64; an integer too large for a float is ±infinity, not an error: in the
+/// control loop it is a broken reading like any other non-finite value.
+fn number(v: &Bound<'_, PyAny>) -> PyResult<f64> {
+    match v.extract::<f64>() {
+        Ok(x) => Ok(x),
+        Err(e) if e.is_instance_of::<PyOverflowError>(v.py()) => Ok(if v.gt(0)? {
+            f64::INFINITY
+        } else {
+            f64::NEG_INFINITY
+        }),
+        Err(e) => Err(e),
+    }
 }
 
 fn fault_name(f: Option<Fault>) -> Option<&'static str> {
@@ -533,30 +556,34 @@ pub struct PyRuntime {
 #[pymethods]
 impl PyRuntime {
     #[new]
-    #[pyo3(signature = (maps, names, speed_bounds, active, *, smoothing, k, f_lower, f_upper, f_rate,
-                        window, turn_deg, min_step, guard, max_hold, decay, speed_margin))]
+    #[pyo3(signature = (maps, names, speed_bounds, inflection, active, *, smoothing, smooth_window,
+                        alpha, f_lower, f_upper, cutoff, min_cutoff, beta, d_cutoff, guard,
+                        max_hold, decay, speed_margin))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         maps: Vec<PyRef<'_, MapEngine>>,
         names: Vec<String>,
         speed_bounds: Vec<f64>,
+        inflection: Vec<(f64, i64, f64, f64)>,
         active: usize,
-        smoothing: bool,
-        k: i64,
+        smoothing: Option<String>,
+        smooth_window: f64,
+        alpha: Option<f64>,
         f_lower: f64,
         f_upper: f64,
-        f_rate: f64,
-        window: i64,
-        turn_deg: f64,
-        min_step: f64,
+        cutoff: f64,
+        min_cutoff: f64,
+        beta: f64,
+        d_cutoff: f64,
         guard: bool,
         max_hold: f64,
         decay: f64,
         speed_margin: f64,
     ) -> PyResult<Self> {
-        if maps.len() != names.len() || maps.len() != speed_bounds.len() {
+        let n = maps.len();
+        if names.len() != n || speed_bounds.len() != n || inflection.len() != n {
             return Err(value_error(
-                "maps, names and speed_bounds must have the same length".into(),
+                "maps, names, speed_bounds and inflection must have the same length".into(),
             ));
         }
         let columns = maps.first().map_or(3, |m| m.columns());
@@ -565,37 +592,48 @@ impl PyRuntime {
                 "all context maps must take the same number of axes".into(),
             ));
         }
-        let contexts = maps
-            .iter()
-            .zip(names)
-            .zip(speed_bounds)
-            .map(|((m, name), speed_bound)| Context {
+        let mut contexts = Vec::with_capacity(n);
+        for (((m, name), speed_bound), (f_rate, window, turn_deg, min_step)) in
+            maps.iter().zip(names).zip(speed_bounds).zip(inflection)
+        {
+            let window = usize::try_from(window).map_err(|_| {
+                value_error(format!("window must be at least 1 step, got {window}"))
+            })?;
+            contexts.push(Context {
                 name,
                 map: m.model.clone(),
                 speed_bound,
-            })
-            .collect();
-        let ticks = |name: &str, v: i64| {
-            usize::try_from(v)
-                .ok()
-                .filter(|&n| n >= 1)
-                .ok_or_else(|| value_error(format!("{name} must be at least 1, got {v}")))
+                inflection: InflectionParams {
+                    f_rate,
+                    window,
+                    turn_deg,
+                    min_step,
+                },
+            });
+        }
+        let filter = match smoothing.as_deref().unwrap_or("moving_average") {
+            "moving_average" => Filter::MovingAverage,
+            "one_euro" => Filter::OneEuro(OneEuroParams {
+                min_cutoff,
+                beta,
+                d_cutoff,
+            }),
+            "lowpass" => Filter::Lowpass(cutoff),
+            other => {
+                return Err(value_error(format!(
+                    "unknown smoothing {other:?}; choose \"moving_average\", \"one_euro\" or \"lowpass\""
+                )))
+            }
         };
         // Checked even when smoothing is off, so a typo does not wait for the day it is turned on.
         let smoothing_params = SmoothingParams {
-            k: ticks("k", k)?,
-            f_lower,
-            f_upper,
+            filter,
+            alpha: alpha.map_or(Alpha::Inflection { f_lower, f_upper }, Alpha::Fixed),
+            window: smooth_window,
         };
         smoothing_params.validate().map_err(value_error)?;
         let p = RuntimeParams {
-            smoothing: smoothing.then_some(smoothing_params),
-            inflection: InflectionParams {
-                f_rate,
-                window: ticks("window", window)?,
-                turn_deg,
-                min_step,
-            },
+            smoothing: smoothing.is_some().then_some(smoothing_params),
             guard_enabled: guard,
             max_hold,
             decay,
@@ -611,9 +649,10 @@ impl PyRuntime {
         &mut self,
         py: Python<'py>,
         u: Option<&Bound<'py, PyAny>>,
-        t: f64,
+        t: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let sample = read_sample(u, self.columns)?;
+        let t = number(t).map_err(|_| PyTypeError::new_err("t must be a number of seconds"))?;
         let v = self.inner.step(sample, t);
         Ok(Array1::from_vec(v[..self.columns].to_vec())
             .into_pyarray(py)
@@ -678,7 +717,7 @@ impl PyRuntime {
         d.set_item("fault_reason", fault_name(s.fault))?;
         d.set_item("interlocked", s.interlocked)?;
         d.set_item("context", self.inner.contexts()[s.context].name.clone())?;
-        d.set_item("blend", s.fade)?;
+        d.set_item("crossfade", s.fade)?;
         Ok(d)
     }
 

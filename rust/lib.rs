@@ -4,13 +4,16 @@
 //! validation, omission, the bias profile, the reach model per twist bin and assembly, one
 //! submodule each), `hull`, `star` and `radial` (the reach geometry), `mapping`
 //! and `table` (the map φ and its lookups); at run time `runtime` chains `guard`, the map and
-//! `smoothing` (ADR_s) each tick. Only `bindings` knows about Python.
+//! `smoothing` (ADR_s: `moving_average`, or `one_euro`, `lowpass`) each tick. Only `bindings` knows about Python.
 
 pub mod build;
 pub mod guard;
 pub mod hull;
 pub mod inflection;
+pub mod lowpass;
 pub mod mapping;
+pub mod moving_average;
+pub mod one_euro;
 pub mod radial;
 pub mod runtime;
 pub mod smoothing;

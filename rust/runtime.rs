@@ -8,24 +8,25 @@ use std::sync::Arc;
 use crate::guard::{Fault, Guard, GuardParams, Verdict};
 use crate::inflection::{InflectionCounter, InflectionParams};
 use crate::mapping::MapModel;
-use crate::smoothing::{MovingAverage, SmoothingParams};
+use crate::smoothing::{Smoother, SmoothingParams};
 
 /// The stick counts as centred for the interlock within at least this distance.
 pub const MIN_NEUTRAL_RADIUS: f64 = 0.05;
 
-/// One named map and the speed bound of the person it was built for.
+/// One named map, with the speed bound of the person it was built for and its own definition
+/// of the inflection frequency (the omission options it was built with, unless overridden).
 #[derive(Clone, Debug)]
 pub struct Context {
     pub name: String,
     pub map: Arc<MapModel>,
     pub speed_bound: f64,
+    pub inflection: InflectionParams,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RuntimeParams {
-    /// None: ADR (no smoothing); Some: ADR_s.
+    /// None: ADR (no smoothing); Some: ADR_s or another filter.
     pub smoothing: Option<SmoothingParams>,
-    pub inflection: InflectionParams,
     pub guard_enabled: bool,
     pub max_hold: f64,
     pub decay: f64,
@@ -45,7 +46,6 @@ impl RuntimeParams {
         if let Some(s) = self.smoothing {
             s.validate()?;
         }
-        self.inflection.validate()?;
         positive("max_hold", self.max_hold)?;
         positive("decay", self.decay)?;
         positive("speed_margin", self.speed_margin)
@@ -109,7 +109,7 @@ pub struct TickState {
     pub raw: [f64; 3],
     /// φ of the sample (the crossfaded mix of maps); NaN on a fault.
     pub mapped: [f64; 3],
-    /// The moving average of mapped commands (ADR_s); equal to `mapped` for ADR.
+    /// The filtered command ũ (ADR_s: the moving average); equal to `mapped` for ADR.
     pub smoothed: [f64; 3],
     pub output: [f64; 3],
     pub alpha: f64,
@@ -127,8 +127,9 @@ pub struct Runtime {
     contexts: Vec<Context>,
     fade: Crossfade,
     guard: Guard,
-    counter: InflectionCounter,
-    average: MovingAverage,
+    /// One inflection counter per context (each its own definition), all fed every tick.
+    counters: Vec<InflectionCounter>,
+    smoother: Option<Smoother>,
     state: TickState,
 }
 
@@ -141,15 +142,24 @@ impl Runtime {
         if active >= contexts.len() {
             return Err(format!("context index {active} out of range"));
         }
+        for c in &contexts {
+            c.inflection
+                .validate()
+                .map_err(|e| format!("context {:?}: {e}", c.name))?;
+        }
         let guard = Guard::new(Self::guard_params(&p, &contexts[active]));
         let n = contexts.len();
+        let counters = contexts
+            .iter()
+            .map(|c| InflectionCounter::new(c.inflection))
+            .collect();
         let mut rt = Runtime {
             p,
             contexts,
             fade: Crossfade::settled(n, active),
             guard,
-            counter: InflectionCounter::new(p.inflection),
-            average: MovingAverage::new(p.smoothing.map_or(1, |s| s.k)),
+            counters,
+            smoother: p.smoothing.map(Smoother::new),
             state: Self::idle_state(active),
         };
         rt.state.interlocked = rt.guard.interlocked();
@@ -201,10 +211,28 @@ impl Runtime {
         let target = self.fade.target;
         self.fade = Crossfade::settled(self.contexts.len(), target);
         self.guard = Guard::new(Self::guard_params(&self.p, &self.contexts[target]));
-        self.counter.reset();
-        self.average.clear();
+        self.forget();
         self.state = Self::idle_state(target);
         self.state.interlocked = self.guard.interlocked();
+    }
+
+    /// Empties the inflection and smoothing histories.
+    fn forget(&mut self) {
+        self.counters.iter_mut().for_each(InflectionCounter::reset);
+        if let Some(s) = &mut self.smoother {
+            s.clear();
+        }
+    }
+
+    /// The inflection frequency by the target context's definition, after feeding the sample
+    /// (when there is one) to every context's counter.
+    fn frequency(&mut self, t: f64, xy: Option<[f64; 2]>) -> f64 {
+        if let Some(xy) = xy {
+            for c in &mut self.counters {
+                c.push(t, xy);
+            }
+        }
+        self.counters[self.fade.target].frequency()
     }
 
     /// Crossfades to context `index` over `seconds` (0: at once) from the current mix.
@@ -258,15 +286,14 @@ impl Runtime {
             } => {
                 if neutral {
                     // The signal is gone: start afresh when it comes back.
-                    self.counter.reset();
-                    self.average.clear();
+                    self.forget();
                 }
                 st.fault = Some(fault);
                 st.output = output;
-                st.frequency = self.counter.frequency();
+                st.frequency = self.frequency(t, None);
             }
             Verdict::Interlocked(c) => {
-                st.frequency = self.counter.push(t, [c[0], c[1]]);
+                st.frequency = self.frequency(t, Some([c[0], c[1]]));
                 st.output = [0.0; 3];
             }
             Verdict::Good(c) | Verdict::Released(c) => {
@@ -275,26 +302,26 @@ impl Runtime {
                     // and the histories go on as if the tick had not happened.
                     st.mapped = [0.0; 3];
                     st.smoothed = [0.0; 3];
-                    st.frequency = self.counter.frequency();
+                    st.frequency = self.frequency(t, None);
                     self.state = st;
                     return st.output;
                 }
-                if matches!(verdict, Verdict::Released(_)) {
-                    // A released stick: the smoothing lets go of the old deflection at once.
-                    self.average.clear();
-                }
                 let mapped = self.mapped(c);
-                st.frequency = self.counter.push(t, [c[0], c[1]]);
+                st.frequency = self.frequency(t, Some([c[0], c[1]]));
                 st.mapped = mapped;
                 st.smoothed = mapped;
                 st.output = mapped;
-                if let Some(s) = self.p.smoothing {
-                    let mean = self.average.push(mapped);
-                    let a = s.alpha(st.frequency);
-                    st.smoothed = mean;
+                if let Some(s) = &mut self.smoother {
+                    if matches!(verdict, Verdict::Released(_)) {
+                        // A released stick: the smoothing lets go of the old deflection at once.
+                        s.clear();
+                    }
+                    let filtered = s.push(t, mapped);
+                    let a = s.params().alpha(st.frequency);
+                    st.smoothed = filtered;
                     st.alpha = a;
                     for k in 0..3 {
-                        st.output[k] = (1.0 - a) * mapped[k] + a * mean[k];
+                        st.output[k] = (1.0 - a) * mapped[k] + a * filtered[k];
                     }
                 }
                 self.guard.accept(t, c, st.output);
@@ -324,6 +351,7 @@ impl Runtime {
 mod tests {
     use super::*;
     use crate::build::{build, Options, Samples};
+    use crate::smoothing::{Alpha, Filter};
     use crate::table::Lookup;
 
     /// A map of a person reaching half way in every direction, twist ±0.5.
@@ -347,11 +375,13 @@ mod tests {
     fn params(smoothing: bool) -> RuntimeParams {
         RuntimeParams {
             smoothing: smoothing.then_some(SmoothingParams {
-                k: 20,
-                f_lower: 8.0,
-                f_upper: 20.0,
+                filter: Filter::MovingAverage,
+                alpha: Alpha::Inflection {
+                    f_lower: 8.0,
+                    f_upper: 20.0,
+                },
+                window: 1.0 / 3.0,
             }),
-            inflection: InflectionParams::default(),
             guard_enabled: true,
             max_hold: 0.3,
             decay: 0.1,
@@ -364,6 +394,7 @@ mod tests {
             name: "home".into(),
             map: half_reach_map(),
             speed_bound: 5.0,
+            inflection: InflectionParams::default(),
         };
         Runtime::new(params(smoothing), vec![ctx], 0).unwrap()
     }
@@ -419,11 +450,13 @@ mod tests {
                 name: "home".into(),
                 map: a.clone(),
                 speed_bound: 5.0,
+                inflection: InflectionParams::default(),
             },
             Context {
                 name: "street".into(),
                 map: a,
                 speed_bound: 5.0,
+                inflection: InflectionParams::default(),
             },
         ];
         let mut rt = Runtime::new(

@@ -30,7 +30,7 @@ def ticks(r, t0, n, u=U):
     out, blend = [], []
     for ti in t:
         out.append(r.step(u, ti))
-        blend.append(r.state.blend)
+        blend.append(r.state.crossfade)
     return t, np.array(out), np.array(blend)
 
 
@@ -137,7 +137,7 @@ def test_switch_with_zero_seconds_is_immediate():
     r = remapper()
     ticks(r, 0.0, 5)
     r.switch("street", seconds=0)
-    assert r.state.context == "street" and r.state.blend == 1.0
+    assert r.state.context == "street" and r.state.crossfade == 1.0
     np.testing.assert_array_equal(r.step(U, 0.05), b)
 
 

@@ -251,7 +251,10 @@ def times(dts):
 
 
 @settings(max_examples=150, deadline=None)
-@given(st.lists(st.tuples(samples, steps), max_size=120), st.booleans())
+@given(
+    st.lists(st.tuples(samples, steps), max_size=120),
+    st.sampled_from([False, True, "one_euro", "lowpass"]),
+)
 def test_any_sequence_of_samples_and_times_gives_finite_output_inside_u(ticks, smoothing):
     r = adr.Remapper(person_map(), smoothing=smoothing)
     for (u, _), t in zip(ticks, times([dt for _, dt in ticks])):
@@ -263,7 +266,10 @@ def test_any_sequence_of_samples_and_times_gives_finite_output_inside_u(ticks, s
 
 # Without the guard, broken times reach the frequency counter directly.
 @settings(max_examples=100, deadline=None)
-@given(st.lists(st.tuples(samples, steps), max_size=120), st.booleans())
+@given(
+    st.lists(st.tuples(samples, steps), max_size=120),
+    st.sampled_from([False, True, "one_euro", "lowpass"]),
+)
 def test_any_sequence_without_guard_gives_finite_output_inside_u(ticks, smoothing):
     r = adr.Remapper(person_map(), smoothing=smoothing, guard=False)
     for (u, _), t in zip(ticks, times([dt for _, dt in ticks])):

@@ -83,9 +83,12 @@ def test_alpha_follows_the_frequency_ramp(f_lower, f_upper):
 
 @pytest.mark.parametrize("k, f_lower, f_upper", [(20, 8.0, 20.0), (7, 5.0, 15.0)])
 def test_adr_s_output_is_the_alpha_blend_of_the_map_and_its_moving_average(k, f_lower, f_upper):
+    # At a steady 60 Hz, a window of k / 60 s is the paper's mean of the last k ticks.
     m = person_map()
     xyz, t = tremor_signal(60.0, noise=3e-4)
-    r = adr.Remapper(m, smoothing=True, guard=False, k=k, f_lower=f_lower, f_upper=f_upper)
+    r = adr.Remapper(
+        m, smoothing=True, guard=False, smooth_window=k / 60.0, f_lower=f_lower, f_upper=f_upper
+    )
     out, _, _ = stepped(r, xyz, t)
     phi = m(xyz)
     mean = np.array([phi[max(0, i - k + 1) : i + 1].mean(axis=0) for i in range(len(phi))])

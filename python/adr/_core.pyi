@@ -50,29 +50,31 @@ class MapEngine:
 
 @final
 class Runtime:
-    """The per-tick runtime: guard, map with context crossfade, ADR_s."""
+    """The per-tick runtime: guard, map with context crossfade, smoothing."""
 
     def __new__(
         cls,
         maps: list[MapEngine],
         names: list[str],
         speed_bounds: list[float],
+        inflection: list[tuple[float, int, float, float]],
         active: int,
         *,
-        smoothing: bool,
-        k: int,
+        smoothing: str | None,
+        smooth_window: float,
+        alpha: float | None,
         f_lower: float,
         f_upper: float,
-        f_rate: float,
-        window: int,
-        turn_deg: float,
-        min_step: float,
+        cutoff: float,
+        min_cutoff: float,
+        beta: float,
+        d_cutoff: float,
         guard: bool,
         max_hold: float,
         decay: float,
         speed_margin: float,
     ) -> Runtime: ...
-    def step(self, u: Any, t: float) -> NDArray[np.float64]: ...
+    def step(self, u: Any, t: Any) -> NDArray[np.float64]: ...
     def run(self, xyz: NDArray[np.float64], t: NDArray[np.float64]) -> NDArray[np.float64]: ...
     def switch(self, index: int, seconds: float) -> None: ...
     def reset(self) -> None: ...

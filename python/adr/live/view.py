@@ -323,8 +323,8 @@ def view_model(
     else:
         status.append(StatusLine("guard    ok"))
     ctx = f"context  {state.context}"
-    if state.blend < 1.0:
-        ctx += f"  (crossfading, {state.blend:.0%})"
+    if state.crossfade < 1.0:
+        ctx += f"  (crossfading, {state.crossfade:.0%})"
     status.append(StatusLine(ctx))
     status.append(StatusLine("Esc closes", "dim"))
 
