@@ -1,17 +1,15 @@
 """Simulated participants: person models that play the task through the joystick interface.
 
-See :mod:`adr.sim.participant` for the model and :mod:`adr.sim.presets` for named people.
+See :mod:`adr.sim.participant` for the model, :mod:`adr.sim.presets` for named people and
+:mod:`adr.sim.population` for people drawn at random.
 """
 
-from adr.sim.participant import (
-    ParticipantParams,
-    ParticipantState,
-    ReachRegion,
-    SimulatedParticipant,
-)
-from adr.sim.presets import PRESETS, make_participant, preset_names
+from adr.sim.body import ReachRegion
+from adr.sim.participant import ParticipantParams, ParticipantState, SimulatedParticipant
+from adr.sim.presets import PAPER_PRESETS, PRESETS, make_participant, preset_names, preset_table
 
 __all__ = [
+    "PAPER_PRESETS",
     "PRESETS",
     "ParticipantParams",
     "ParticipantState",
@@ -19,4 +17,5 @@ __all__ = [
     "SimulatedParticipant",
     "make_participant",
     "preset_names",
+    "preset_table",
 ]

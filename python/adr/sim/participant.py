@@ -1,25 +1,40 @@
 """A simulated participant: a person model that plays the task through the joystick interface.
 
-The model has two halves.
+It sees only what a person sees: the displayed dot (position and size), the target, and when a
+break screen is up. It never sees the map. Its parts:
 
-- **The body** (:class:`ReachRegion`): where the stick can physically be put. The x–y reach is a
-  radius per direction, ``r(θ) = r0 + Σ_k (a_k cos kθ + b_k sin kθ)``, optionally cut by a
-  notch (a Gaussian dip, which makes the region non-convex), shrinking as the twist nears its
-  limit, and never beyond the stick's gate. The twist is limited to ``[-Z-, Z+]``.
-- **The controller** (:class:`SimulatedParticipant`): a visual-feedback loop. It sees only the
-  displayed dot and the target, as they were ``delay`` seconds ago, and moves the stick with a
-  velocity proportional to the displayed error, capped by a speed limit. It keeps a running
-  estimate of how far the dot moves per unit of its own stick movement (as people adapt to a
-  new mouse speed) and divides by it, so it copes with any monotone map without knowing it.
-  On top come motor noise that grows with speed, tremor (a sinusoid) and rare spasm bursts.
-  Without a target it lets go, and the stick's spring brings it back to neutral.
+- **The body** (:class:`adr.sim.body.ReachRegion`): where the stick can be put on purpose.
+- **Reaching by submovements.** When it sees the target (after its reaction time) it plans a
+  submovement: a minimum-jerk stroke of the stick (Flash & Hogan 1985, J Neurosci 5:1688) from
+  where it is to where it believes the target will be, given its internal model of the
+  display's gain. The stroke's duration follows a Fitts-like law in the displayed distance and
+  the width it aims at, ``MT = a + b log2(1 + D / W)`` (Fitts 1954), and its endpoint scatters
+  with a standard deviation proportional to the stroke's mean speed (Schmidt et al. 1979,
+  Psychol Rev 86:415), larger along the movement than across it (Gordon, Ghilardi & Ghez 1994,
+  Exp Brain Res 99:97), plus a floor. When the stroke has ended and the dot has settled, it
+  looks again and corrects with a new submovement if the dot is not on target (Meyer et al.
+  1988, Psychol Rev 95:340). Because the stroke's time is set by the displayed distance and its
+  scatter by its speed, a higher gain is not free speed: the floor is magnified with the gain,
+  and a gain it has not learned makes it overshoot or fall short.
+- **An internal model of the gain** (:class:`adr.sim.internal_model.GainModel`), learned only
+  from its own voluntary motion: after a stroke, with the dot at rest, it compares where the
+  dot settled with where it meant the stick to be. It learns only while engaged with a target,
+  not during a spasm or just after one, not while the dot is still moving (a smoothing runtime
+  lags, a guard decays), not with the dot pinned at the edge of the screen. The runtime's
+  interlock and resets act while no target is shown, so they teach nothing either.
+- **Practice and fatigue.** Aim scatter starts larger and shrinks exponentially with the trials
+  done (Heathcote, Brown & Mewhort 2000, Psychon Bull Rev 7:185). Fatigue rises while engaged
+  with a target and recovers between trials and at breaks; it slows the strokes and shrinks the
+  reach.
+- **Involuntary motion** (:mod:`adr.sim.disturbance`): narrow-band tremor and spasm bursts,
+  added to the stick after the voluntary command and bounded only by the gate.
 
-Everything random is drawn from one ``numpy.random.Generator`` seeded at construction, in the
-same order every tick, so the same seed and the same observations give the same samples.
+Everything random is drawn from generators seeded at construction; the same seed and the same
+observations give the same samples.
 
-The task drives it through the input interface of :mod:`adr.input` plus one hook: every tick it
-calls ``observe(t, target, shown)`` and then ``read()``. ``shown`` is the command currently on
-screen, which the task computed from the previous ``read()``.
+The task drives it through the input interface of :mod:`adr.input` plus two hooks: every tick
+it calls ``observe(t, target, shown)`` and then ``read()``; at every break screen it calls
+``rest()``. ``shown`` is the command on screen, computed from the previous ``read()``.
 """
 
 from __future__ import annotations
@@ -33,199 +48,104 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from adr.input import _ContextSource
+from adr.sim.body import GATES, ReachRegion
+from adr.sim.disturbance import NarrowBandTremor, Spasms, Sway
+from adr.sim.internal_model import GainModel
 
-__all__ = ["ParticipantParams", "ParticipantState", "ReachRegion", "SimulatedParticipant"]
+__all__ = ["GATES", "ParticipantParams", "ParticipantState", "ReachRegion", "SimulatedParticipant"]
 
-GATES = ("square", "circle")
-
-# Gain estimates outside this range mean the estimate is confused (e.g. the runtime's guard held
-# the dot while the stick moved), not that the map has such a gain.
-_GAIN_RANGE = (0.25, 6.0)
-# Span (s) over which dot motion is compared with stick motion to learn the display gain.
-_GAIN_SPAN = 0.5
-
-
-@dataclass(frozen=True)
-class ReachRegion:
-    """Where a person can physically put the stick.
-
-    Attributes:
-        radius: Fourier coefficients of the x–y reach radius ``(r0, a1, b1, a2, b2, …)``:
-            ``r(θ) = r0 + Σ_k a_k cos kθ + b_k sin kθ``, θ measured from +x toward +y. An ``a1``
-            above 0 reaches further right than left, a ``b1`` below 0 less forward than back.
-            Values beyond the gate are cut by the gate (r0 ≥ √2 covers a square gate fully).
-        notch_deg: direction of a notch in the reach (degrees).
-        notch_width_deg: its angular width (standard deviation of the Gaussian dip); 0 = none.
-        notch_depth: fraction of the radius missing at the notch's centre, in [0, 1).
-        twist_minus, twist_plus: the twist reach Z- and Z+ (the stick's z stays in [-Z-, Z+]).
-        twist_shrink: fraction of the x–y radius lost at full twist, growing with (z / Z)².
-        gate: the stick's mechanical limit in x–y, "square" or "circle".
-
-    The scalar methods (:meth:`limit`, :meth:`project_point`) are what the simulation runs on
-    every tick; the array methods apply them row by row, so there is one definition of reach.
-    """
-
-    radius: tuple[float, ...] = (1.5,)
-    notch_deg: float = 0.0
-    notch_width_deg: float = 0.0
-    notch_depth: float = 0.0
-    twist_minus: float = 1.0
-    twist_plus: float = 1.0
-    twist_shrink: float = 0.0
-    gate: str = "square"
-
-    def __post_init__(self) -> None:
-        coeffs = tuple(float(c) for c in self.radius)
-        object.__setattr__(self, "radius", coeffs)
-        if len(coeffs) % 2 != 1:
-            raise ValueError(
-                f"radius must be (r0, a1, b1, a2, b2, ...), an odd number of coefficients; "
-                f"got {len(coeffs)}"
-            )
-        if self.gate not in GATES:
-            raise ValueError(f"gate must be one of {GATES}, got {self.gate!r}")
-        for name in ("twist_minus", "twist_plus"):
-            v = getattr(self, name)
-            if not 0.0 <= v <= 1.0:
-                raise ValueError(f"{name} must be in [0, 1], got {v}")
-        if not 0.0 <= self.twist_shrink < 1.0:
-            raise ValueError(f"twist_shrink must be in [0, 1), got {self.twist_shrink}")
-        if not 0.0 <= self.notch_depth < 1.0:
-            raise ValueError(f"notch_depth must be in [0, 1), got {self.notch_depth}")
-        if self.notch_width_deg < 0.0:
-            raise ValueError(f"notch_width_deg must be >= 0, got {self.notch_width_deg}")
-        notch = math.radians(self.notch_deg)
-        object.__setattr__(self, "_notch", (math.cos(notch), math.sin(notch)))
-        for deg in range(0, 360):
-            th = math.radians(deg)
-            r = self._fourier(math.cos(th), math.sin(th))
-            if r <= 0.0:
-                raise ValueError(
-                    f"radius coefficients {coeffs} give a reach of {r:.3f} <= 0 at {deg} "
-                    f"degrees; raise r0 or lower the harmonics"
-                )
-
-    def _fourier(self, c: float, s: float) -> float:
-        coeffs = self.radius
-        r = coeffs[0]
-        ck, sk = c, s  # cos kθ, sin kθ by the angle-addition recurrence
-        for k in range(1, (len(coeffs) - 1) // 2 + 1):
-            r += coeffs[2 * k - 1] * ck + coeffs[2 * k] * sk
-            ck, sk = ck * c - sk * s, sk * c + ck * s
-        return r
-
-    def limit(self, c: float, s: float, z: float) -> float:
-        """The furthest x–y deflection along the unit direction ``(c, s)`` at twist ``z``."""
-        r = self._fourier(c, s)
-        if self.notch_width_deg > 0.0 and self.notch_depth > 0.0:
-            nc, ns = self._notch  # type: ignore[attr-defined]
-            off = math.atan2(s * nc - c * ns, c * nc + s * ns)
-            r *= 1.0 - self.notch_depth * math.exp(
-                -0.5 * (off / math.radians(self.notch_width_deg)) ** 2
-            )
-        side = self.twist_plus if z >= 0.0 else self.twist_minus
-        if side > 0.0 and self.twist_shrink > 0.0:
-            frac = min(abs(z) / side, 1.0)
-            r *= 1.0 - self.twist_shrink * frac * frac
-        gate = 1.0 if self.gate == "circle" else 1.0 / max(abs(c), abs(s))
-        return min(r, gate)
-
-    def project_point(self, x: float, y: float, z: float) -> tuple[float, float, float]:
-        """The nearest reachable stick position along the ray through ``(x, y, z)``.
-
-        Twist is clipped to ``[-Z-, Z+]`` first, then x–y is pulled in radially to the reach at
-        that twist. The region is star-shaped about neutral, so the result is inside it.
-        """
-        z = min(max(z, -self.twist_minus), self.twist_plus)
-        rho = math.hypot(x, y)
-        if rho > 0.0:
-            lim = self.limit(x / rho, y / rho, z)
-            if rho > lim:
-                x, y = x * lim / rho, y * lim / rho
-        # The gate cut can round a hair past ±1.
-        return min(max(x, -1.0), 1.0), min(max(y, -1.0), 1.0), z
-
-    def radius_at(self, theta: ArrayLike, z: ArrayLike = 0.0) -> NDArray[np.float64]:
-        """:meth:`limit` in direction ``theta`` (radians), over broadcast arrays."""
-        th, zz = np.broadcast_arrays(
-            np.asarray(theta, dtype=np.float64), np.asarray(z, dtype=np.float64)
-        )
-        out = np.array(
-            [self.limit(math.cos(a), math.sin(a), b) for a, b in zip(th.ravel(), zz.ravel())]
-        )
-        return out.reshape(th.shape)
-
-    def project(self, u: ArrayLike) -> NDArray[np.float64]:
-        """:meth:`project_point` on a (3,) or (n, 3) array."""
-        a = np.asarray(u, dtype=np.float64)
-        rows = [self.project_point(*row) for row in a.reshape(-1, 3).tolist()]
-        return np.array(rows, dtype=np.float64).reshape(a.shape)
-
-    def contains(self, u: ArrayLike, tol: float = 1e-9) -> NDArray[np.bool_]:
-        """Whether each stick position ((3,) or (n, 3)) is within reach, up to ``tol``."""
-        a = np.asarray(u, dtype=np.float64)
-        flat = a.reshape(-1, 3)
-        theta = np.arctan2(flat[:, 1], flat[:, 0])
-        limit = self.radius_at(theta, flat[:, 2])
-        ok = (
-            (flat[:, 2] >= -self.twist_minus - tol)
-            & (flat[:, 2] <= self.twist_plus + tol)
-            & (np.hypot(flat[:, 0], flat[:, 1]) <= limit + tol)
-        )
-        return ok.reshape(a.shape[:-1])
-
-    def coverage(self, z: float = 0.0, n: int = 720) -> float:
-        """Reach area at twist ``z`` as a fraction of the gate's area."""
-        theta = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
-        gate_area = 4.0 if self.gate == "square" else math.pi
-        return float(math.pi * np.mean(self.radius_at(theta, z) ** 2) / gate_area)
+# Perception: the dot's position is taken as its mean over this span (s), which a person's eye
+# does for a shaking dot; steadiness is judged over this lag between two such means.
+_PERCEIVE = 0.25
+_STEADY_LAG = 0.15
+# Looking again after a stroke: at least this long after its end (s) ...
+_DWELL = 0.1
+# ... and at most this long waiting for the dot to settle (a shaking dot never settles).
+_MAX_WAIT = 0.4
+# No learning within this time (s) after a spasm, nor from a hand this close to neutral.
+_AFTER_SPASM = 0.5
+_MIN_LEARN_XY = 0.12
+_MIN_LEARN_Z = 0.1
+# The dot counts as pinned against the edge of the screen beyond this fraction of the gate.
+_EDGE = 0.97
 
 
 @dataclass(frozen=True)
 class ParticipantParams:
-    """Everything that makes one simulated person.
+    """Everything that makes one simulated person, in physical units.
 
     Attributes:
         name: a label (the preset's name, or your own).
-        reach: the body's limits (:class:`ReachRegion`).
-        gain: x–y feedback gain (1/s): stick speed per unit of displayed error, after dividing by
-            the learned display gain. ``twist_gain`` the same for twist.
-        delay: visual reaction delay (s): the controller acts on what it saw this long ago.
-        aim: how close to the target is close enough (display units, x–y and twist alike): the
-            controller corrects only the error beyond it, so it holds still on the target
-            instead of chasing its own delayed corrections (people aim at a target, not its
-            exact centre).
-        max_speed: x–y stick speed limit (units/s); ``max_twist_speed`` for twist.
-        adaptation: time constant (s) of the learned display gain; None keeps it at 1 (a
-            participant who does not adapt to a map's gain).
-        motor_noise: velocity noise, as a fraction of the commanded speed (signal-dependent).
-        noise_floor: velocity noise present at any speed (units/s, per axis).
-        tremor_hz, tremor_amplitude: tremor frequency (Hz) and x–y amplitude (units);
-            ``tremor_twist`` its amplitude on twist. 0 = none.
-        rest_tremor: fraction of the tremor left while at rest (no target): action tremor is
-            larger than rest tremor.
-        spasm_rate: mean spasm bursts per second (0 = none); ``spasm_duration`` their mean length
-            (s); ``spasm_amplitude`` the size of the random jerks (units); ``spasm_jerk_hz`` how
-            often a burst jerks the stick to a new offset.
-        release_time: time constant (s) of the stick's spring bringing it back to neutral once
-            the participant lets go.
+        reach: the body's voluntary limits (:class:`ReachRegion`).
+        reaction_time: visual feedback delay (s): it acts on what it saw this long ago.
+        mt_intercept, mt_slope: the Fitts-like stroke duration ``a + b log2(1 + D / W)``,
+            ``a`` in s and ``b`` in s per bit, D the displayed distance and W = 2 * aim.
+        max_speed: peak x–y stick speed (units/s); ``max_twist_speed`` for twist. A stroke is
+            lengthened until its minimum-jerk peak speed (1.875 × mean) stays within it.
+        aim: how close to the target's centre is close enough (display units, x–y and twist):
+            within it the person holds still.
+        endpoint_noise: endpoint standard deviation along the stroke per unit of its mean
+            speed (s); across the stroke it is half of this.
+        noise_floor: endpoint standard deviation at any speed (stick units).
+        sway: standard deviation of the hand's slow postural drift (stick units, every axis),
+            which it does not mean and corrects only when it sees the dot drift off;
+            ``sway_time`` its correlation time (s).
+        learn_rate: fraction of its log-gain error the global gain corrects per observation;
+            ``direction_rate`` the same for the direction- and twist-specific part; 0 and 0
+            make a person who never adapts to a map.
+        direction_width_deg: spread (sd, degrees) of one observation over directions;
+            ``twist_width`` over twist positions (stick units).
+        gain_perception: standard deviation of the multiplicative error in seeing a gain.
+        practice_boost: extra aim scatter on the first trial, as a fraction (1 = twice);
+            ``practice_trials`` the number of trials over which it falls by e.
+        fatigue_time: seconds engaged with targets over which fatigue rises by 1 - 1/e of
+            what is left; ``recovery_time`` the time constant of recovery at rest;
+            ``break_seconds`` how long the person rests at a break screen.
+        fatigue_speed: fraction of speed lost at full fatigue; ``fatigue_reach`` of reach.
+        tremor_hz: tremor centre frequency (Hz), 0 = none; ``tremor_jitter_hz`` the sd of its
+            instantaneous frequency, ``tremor_jitter_time`` that wander's correlation time (s).
+        tremor_amplitude: mean x–y tremor amplitude (stick units); ``tremor_twist`` on twist.
+        tremor_modulation: sd of the log amplitude; ``tremor_modulation_time`` its
+            correlation time (s).
+        rest_tremor: fraction of the tremor left at rest (no target): action tremor is larger.
+        spasm_rate: mean spasm bursts per second (0 = none); ``spasm_duration`` their mean
+            length (s); ``spasm_amplitude`` the size of the jerks (stick units);
+            ``spasm_jerk_hz`` how often a burst jerks the stick to a new offset.
+        release_time: time constant (s) of the stick's spring when the person lets go.
         rate: tick rate (Hz) assumed when ``read()`` is called without ``observe()``.
     """
 
     name: str = "custom"
     reach: ReachRegion = field(default_factory=ReachRegion)
-    gain: float = 4.0
-    twist_gain: float = 4.0
-    delay: float = 0.15
+    reaction_time: float = 0.22
+    mt_intercept: float = 0.15
+    mt_slope: float = 0.12
+    max_speed: float = 2.0
+    max_twist_speed: float = 2.0
     aim: float = 0.03
-    max_speed: float = 1.6
-    max_twist_speed: float = 1.6
-    adaptation: float | None = 0.5
-    motor_noise: float = 0.15
-    noise_floor: float = 0.02
+    endpoint_noise: float = 0.04
+    noise_floor: float = 0.004
+    sway: float = 0.006
+    sway_time: float = 0.6
+    learn_rate: float = 0.3
+    direction_rate: float = 0.15
+    direction_width_deg: float = 30.0
+    twist_width: float = 0.3
+    gain_perception: float = 0.05
+    practice_boost: float = 1.0
+    practice_trials: float = 8.0
+    fatigue_time: float = 1800.0
+    recovery_time: float = 120.0
+    break_seconds: float = 60.0
+    fatigue_speed: float = 0.3
+    fatigue_reach: float = 0.05
     tremor_hz: float = 0.0
+    tremor_jitter_hz: float = 0.3
+    tremor_jitter_time: float = 1.0
     tremor_amplitude: float = 0.0
     tremor_twist: float = 0.0
+    tremor_modulation: float = 0.3
+    tremor_modulation_time: float = 2.0
     rest_tremor: float = 0.2
     spasm_rate: float = 0.0
     spasm_duration: float = 0.3
@@ -236,35 +156,55 @@ class ParticipantParams:
 
     def __post_init__(self) -> None:
         positive = (
-            "gain",
-            "twist_gain",
+            "mt_slope",
             "max_speed",
             "max_twist_speed",
+            "direction_width_deg",
+            "twist_width",
+            "practice_trials",
+            "fatigue_time",
+            "recovery_time",
+            "sway_time",
+            "tremor_jitter_time",
+            "tremor_modulation_time",
             "spasm_duration",
             "spasm_jerk_hz",
             "release_time",
             "rate",
         )
         for name in positive:
-            if not getattr(self, name) > 0.0:
-                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0.0):
+                raise ValueError(f"{name} must be > 0, got {v!r}")
         nonneg = (
-            "delay",
+            "reaction_time",
+            "mt_intercept",
             "aim",
-            "motor_noise",
+            "endpoint_noise",
             "noise_floor",
+            "sway",
+            "learn_rate",
+            "direction_rate",
+            "gain_perception",
+            "practice_boost",
+            "break_seconds",
             "tremor_hz",
+            "tremor_jitter_hz",
             "tremor_amplitude",
             "tremor_twist",
+            "tremor_modulation",
             "rest_tremor",
             "spasm_rate",
             "spasm_amplitude",
         )
         for name in nonneg:
-            if not getattr(self, name) >= 0.0:
-                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
-        if self.adaptation is not None and not self.adaptation > 0.0:
-            raise ValueError(f"adaptation must be > 0 seconds or None, got {self.adaptation}")
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0.0):
+                raise ValueError(f"{name} must be >= 0, got {v!r}")
+        for name in ("learn_rate", "direction_rate", "fatigue_speed", "fatigue_reach"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and 0.0 <= v < 1.0):
+                raise ValueError(f"{name} must be in [0, 1), got {v!r}")
         if not isinstance(self.reach, ReachRegion):
             raise ValueError(f"reach must be a ReachRegion, got {type(self.reach).__name__}")
 
@@ -289,9 +229,21 @@ class ParticipantParams:
             reach = replace(reach, **reach_changes)
         return replace(self, reach=reach, **mine)
 
+    def as_dict(self) -> dict[str, Any]:
+        """The parameters as plain JSON data (the reach as a nested dict)."""
+        out: dict[str, Any] = {f.name: getattr(self, f.name) for f in fields(self)}
+        out["reach"] = {f.name: getattr(self.reach, f.name) for f in fields(ReachRegion)}
+        out["reach"]["radius"] = list(self.reach.radius)
+        return out
+
 
 class ParticipantState(NamedTuple):
-    """What the participant is doing, for inspection (a snapshot)."""
+    """What the participant is doing, for inspection (a snapshot).
+
+    ``display_gain`` is what it believes the x–y and twist gains are, in the direction and at
+    the twist of its hand now; ``trials`` counts the targets it has seen, ``strokes`` the
+    submovements it has made.
+    """
 
     t: float | None
     stick: NDArray[np.float64]
@@ -299,20 +251,23 @@ class ParticipantState(NamedTuple):
     display_gain: tuple[float, float]
     engaged: bool
     in_spasm: bool
+    fatigue: float
+    trials: int
+    strokes: int
 
 
 class _Seen(NamedTuple):
     t: float
     target: tuple[float, float, float] | None
     shown: tuple[float, float, float]
-    stick: tuple[float, float, float]  # the stick sample the shown command was made from
+    intended: tuple[float, float, float]  # what it meant the stick to be when shown was made
 
 
-# Random numbers are drawn in blocks (one generator call per block, not per tick); each tick
-# takes one row, used or not, so the stream never shifts with what happens.
-_BLOCK = 1024
-_NORMALS = 6  # motor noise x, y, z; spasm direction x, y, z
-_UNIFORMS = 3  # spasm onset, duration, size
+class _Stroke(NamedTuple):
+    t0: float
+    duration: float
+    start: tuple[float, float, float]
+    end: tuple[float, float, float]
 
 
 class SimulatedParticipant(_ContextSource):
@@ -320,15 +275,15 @@ class SimulatedParticipant(_ContextSource):
 
     Args:
         params: who it is (see :class:`ParticipantParams` and :mod:`adr.sim.presets`).
-        seed: seeds every random draw (noise, tremor phase, spasms).
+        seed: seeds every random draw (tremor, spasms, aim scatter, perception).
 
     Each tick, ``observe(t, target, shown)`` tells it what is on screen and ``read()`` returns
     ``(t, u)``: ``t`` the time of the latest observation (or the previous ``t`` plus
     ``1 / params.rate`` when nothing was observed since the last read) and ``u`` the stick,
-    shape (3,), always within :attr:`ParticipantParams.reach`. Observing the same ``t`` again
-    replaces that view and ``read()`` returns the same sample. A ``t`` earlier than the last one
-    is a new clock (the task starts each phase's clock at 0): the person carries on from where
-    they were, one tick later.
+    shape (3,), always within the gate. Observing the same ``t`` again replaces that view and
+    ``read()`` returns the same sample. A ``t`` earlier than the last one is a new clock (the
+    task starts each phase's clock at 0): the person carries on from where they were, one tick
+    later.
     """
 
     def __init__(self, params: ParticipantParams, seed: int = 0) -> None:
@@ -347,12 +302,29 @@ class SimulatedParticipant(_ContextSource):
         return self._seed
 
     def reset(self) -> None:
-        """Back to the start: stick at neutral, nothing seen, the random stream re-seeded."""
-        self._rng = np.random.default_rng(self._seed)
-        self._tremor_phase = tuple(self._rng.uniform(0.0, 2.0 * math.pi, size=3).tolist())
-        self._normals: list[list[float]] = []
-        self._uniforms: list[list[float]] = []
-        self._draw = _BLOCK
+        """Back to the start: stick at neutral, nothing seen or learned, streams re-seeded."""
+        p = self._params
+        tremor_seq, spasm_seq, motor_seq, sway_seq = np.random.SeedSequence(self._seed).spawn(4)
+        self._tremor = NarrowBandTremor(
+            np.random.default_rng(tremor_seq),
+            hz=p.tremor_hz,
+            jitter_hz=p.tremor_jitter_hz,
+            jitter_time=p.tremor_jitter_time,
+            amplitude=p.tremor_amplitude,
+            twist=p.tremor_twist,
+            modulation=p.tremor_modulation,
+            modulation_time=p.tremor_modulation_time,
+        )
+        self._spasms = Spasms(
+            np.random.default_rng(spasm_seq),
+            rate=p.spasm_rate,
+            duration=p.spasm_duration,
+            amplitude=p.spasm_amplitude,
+            jerk_hz=p.spasm_jerk_hz,
+        )
+        self._motor = np.random.default_rng(motor_seq)
+        self._sway = Sway(np.random.default_rng(sway_seq), sd=p.sway, time=p.sway_time)
+        self.model = GainModel(p.learn_rate, p.direction_rate, p.direction_width_deg, p.twist_width)
         # Internal time runs on across clock restarts: caller's t + _offset.
         self._t: float | None = None
         self._offset = 0.0
@@ -362,27 +334,33 @@ class SimulatedParticipant(_ContextSource):
         self._closed = False
         self._intended = (0.0, 0.0, 0.0)
         self._stick = (0.0, 0.0, 0.0)
-        self._seen: deque[_Seen] = deque()
-        self._past: deque[_Seen] = deque()  # views already acted on, for learning the gain
-        # Running sums for the display gain (dot motion per stick motion), x–y and twist.
-        self._gain_num = [0.0, 0.0]
-        self._gain_den = [0.0, 0.0]
-        self._gain = [1.0, 1.0]
+        self._seen: deque[_Seen] = deque()  # views not yet visible (within the reaction time)
+        self._recent: deque[_Seen] = deque()  # visible views within _PERCEIVE
+        self._sums = [0.0] * 6  # shown x, y, z and meant x, y, z over _recent
+        self._perceived: deque[tuple[float, tuple[float, float, float]]] = deque()
+        self._target: tuple[float, float, float] | None = None
+        self._stroke: _Stroke | None = None
+        self._last_end = -math.inf
+        self._ready_since: float | None = None
+        self._learn_pending = False
         self._engaged = False
-        self._at_edge = False  # the intended position is pressed against the reach's edge
-        self._spasm_left = 0.0
-        self._spasm_next_jerk = 0.0
-        self._spasm_offset = (0.0, 0.0, 0.0)
+        self._fatigue = 0.0
+        self._trials = 0
+        self._strokes = 0
 
     @property
     def state(self) -> ParticipantState:
+        ix, iy, iz = self._intended
         return ParticipantState(
             t=self._t,
             stick=np.array(self._stick),
             intended=np.array(self._intended),
-            display_gain=(self._gain[0], self._gain[1]),
+            display_gain=(self.model.xy(math.atan2(iy, ix), iz), self.model.twist(iz)),
             engaged=self._engaged,
-            in_spasm=self._spasm_left > 0.0,
+            in_spasm=self._spasms.active,
+            fatigue=self._fatigue,
+            trials=self._trials,
+            strokes=self._strokes,
         )
 
     def observe(self, t: float, target: ArrayLike | None, shown: ArrayLike) -> None:
@@ -401,9 +379,16 @@ class SimulatedParticipant(_ContextSource):
             tgt = None
         if self._seen and tt <= self._seen[-1].t:
             self._seen.pop()  # a repeated time replaces the earlier view of it
-        self._seen.append(_Seen(tt, tgt, dot, self._stick))
+        self._seen.append(_Seen(tt, tgt, dot, self._intended))
         self._pending_t = tt
         self._pending_caller_t = float(t)
+
+    def rest(self) -> None:
+        """A break screen: the person lets go and rests for ``params.break_seconds``."""
+        p = self._params
+        self._fatigue *= math.exp(-p.break_seconds / p.recovery_time)
+        self._stroke = None
+        self._intended = (0.0, 0.0, 0.0)
 
     def read(self) -> tuple[float, NDArray[np.float64] | None]:
         """Advance the body to the latest observed time and return ``(t, u)``."""
@@ -422,32 +407,33 @@ class SimulatedParticipant(_ContextSource):
             return self._caller_t, np.array(self._stick)
         self._t, self._caller_t = t, caller_t
 
-        seen = self._catch_up(t - p.delay)
-        if self._draw == _BLOCK:
-            self._normals = self._rng.standard_normal((_BLOCK, _NORMALS)).tolist()
-            self._uniforms = self._rng.random((_BLOCK, _UNIFORMS)).tolist()
-            self._draw = 0
-        normals, uniforms = self._normals[self._draw], self._uniforms[self._draw]
-        self._draw += 1
-
-        ix, iy, iz = self._intended
-        if seen is None or seen.target is None:
+        horizon = t - p.reaction_time
+        self._catch_up(horizon)
+        target = self._recent[-1].target if self._recent else None
+        if target is None:
             self._engaged = False
+            self._target = None
+            self._stroke = None
+            self._fatigue *= math.exp(-dt / p.recovery_time)
             k = math.exp(-dt / p.release_time)
-            ix, iy, iz = ix * k, iy * k, iz * k
-            self._at_edge = False
+            ix, iy, iz = self._intended
+            self._intended = (ix * k, iy * k, iz * k)
         else:
             self._engaged = True
-            vx, vy, vz = self._velocity(seen, normals)
-            nx, ny = ix + vx * dt, iy + vy * dt
-            ix, iy, iz = p.reach.project_point(nx, ny, iz + vz * dt)
-            self._at_edge = ix != nx or iy != ny
-        self._intended = (ix, iy, iz)
+            self._fatigue += (1.0 - self._fatigue) * -math.expm1(-dt / p.fatigue_time)
+            if target != self._target:
+                self._new_target(target)
+            self._control(t, horizon)
 
-        self._spasm(dt, uniforms, normals)
-        tx, ty, tz = self._tremor(t)
-        ox, oy, oz = self._spasm_offset
-        self._stick = p.reach.project_point(ix + tx + ox, iy + ty + oy, iz + tz + oz)
+        spasm = self._spasms.step(dt)
+        tremor = self._tremor.step(dt, 1.0 if self._engaged else p.rest_tremor)
+        sway = self._sway.step(dt, 1.0 if self._engaged else 0.0)
+        ix, iy, iz = self._intended
+        self._stick = p.reach.gate_point(
+            ix + tremor[0] + spasm[0] + sway[0],
+            iy + tremor[1] + spasm[1] + sway[1],
+            iz + tremor[2] + spasm[2] + sway[2],
+        )
         return caller_t, np.array(self._stick)
 
     def close(self) -> None:
@@ -457,119 +443,184 @@ class SimulatedParticipant(_ContextSource):
     def __repr__(self) -> str:
         return f"SimulatedParticipant({self._params.name!r}, seed={self._seed})"
 
+    # -- perception ----------------------------------------------------------------------
+
+    def _catch_up(self, horizon: float) -> None:
+        """Make the views up to ``horizon`` visible; keep the perceived dot (their mean over
+        the last :data:`_PERCEIVE` s), the mean meant stick over the same views, and the
+        perceived dot's recent history."""
+        seen, recent, sums = self._seen, self._recent, self._sums
+        moved = False
+        while seen and seen[0].t <= horizon + 1e-12:
+            v = seen.popleft()
+            recent.append(v)
+            for i in (0, 1, 2):
+                sums[i] += v.shown[i]
+                sums[i + 3] += v.intended[i]
+            moved = True
+        if not moved:
+            return
+        while len(recent) > 1 and recent[0].t <= horizon - _PERCEIVE:
+            old = recent.popleft()
+            for i in (0, 1, 2):
+                sums[i] -= old.shown[i]
+                sums[i + 3] -= old.intended[i]
+        n = len(recent)
+        self._perceived.append((horizon, (sums[0] / n, sums[1] / n, sums[2] / n)))
+        while len(self._perceived) > 1 and self._perceived[1][0] <= horizon - _STEADY_LAG:
+            self._perceived.popleft()
+
+    def _dot(self, latest: bool = False) -> tuple[float, float, float]:
+        """Where the person expects the dot to be now: what it saw, moved on by what its hand
+        has done since, through its believed gain (a forward model: the view is old).
+
+        What it saw is the perceived dot (the mean over the last views, which steadies a
+        shaking dot), or with ``latest`` the last view alone: right after the target appears
+        the dot has just been moving back to the centre, and the last view is what counts.
+        """
+        if latest:
+            v = self._recent[-1]
+            (dx, dy, dz), (ax, ay, az) = v.shown, v.intended
+        else:
+            n = len(self._recent)
+            sums = self._sums
+            dx, dy, dz = sums[0] / n, sums[1] / n, sums[2] / n
+            ax, ay, az = sums[3] / n, sums[4] / n, sums[5] / n
+        ix, iy, iz = self._intended
+        mx, my, mz = ix - ax, iy - ay, iz - az
+        if mx == 0.0 and my == 0.0 and mz == 0.0:
+            return dx, dy, dz
+        g = self.model.xy(math.atan2(iy, ix), iz)
+        return dx + g * mx, dy + g * my, dz + self.model.twist(iz) * mz
+
+    def _steady(self, horizon: float) -> bool:
+        """Whether the perceived dot has stayed put over the last :data:`_STEADY_LAG` s."""
+        (t0, a), (_, b) = self._perceived[0], self._perceived[-1]
+        if t0 > horizon - _STEADY_LAG + 1e-9:
+            return False
+        tol = 0.5 * self._params.aim
+        return math.hypot(b[0] - a[0], b[1] - a[1]) <= tol and abs(b[2] - a[2]) <= tol
+
     # -- the controller ------------------------------------------------------------------
 
-    def _catch_up(self, horizon: float) -> _Seen | None:
-        """The latest view at or before ``horizon``; each view that becomes visible teaches the
-        display gain."""
-        seen = self._seen
-        while len(seen) >= 2 and seen[1].t <= horizon + 1e-12:
-            self._past.append(seen.popleft())
-            self._learn_gain(seen[0])
-        if seen and seen[0].t <= horizon + 1e-12:
-            return seen[0]
-        return None
+    def _new_target(self, target: tuple[float, float, float]) -> None:
+        self._target = target
+        self._trials += 1
+        self._stroke = None
+        self._last_end = -math.inf
+        self._ready_since = None
+        self._learn_pending = False
 
-    def _learn_gain(self, b: _Seen) -> None:
-        tau = self._params.adaptation
-        if tau is None:
-            return
-        # Compare motion over a span longer than any display lag (a smoothing runtime delays
-        # the dot): over single ticks a lagging dot looks like a weak gain, and a controller
-        # believing that would push harder and oscillate.
-        past = self._past
-        while len(past) >= 2 and b.t - past[1].t >= _GAIN_SPAN:
-            past.popleft()
-        a = past[0]
-        if b.t - a.t < _GAIN_SPAN - 1e-9:
-            return
-        dt = b.t - self._past[-1].t
-        (sx0, sy0, sz0), (sx1, sy1, sz1) = a.shown, b.shown
-        (ux0, uy0, uz0), (ux1, uy1, uz1) = a.stick, b.stick
-        dsx, dsy, dsz = sx1 - sx0, sy1 - sy0, sz1 - sz0
-        dux, duy, duz = ux1 - ux0, uy1 - uy0, uz1 - uz0
-        lam = min(1.0, dt / tau)
-        # A least-squares slope of dot motion on stick motion with exponential forgetting: when
-        # the stick is still both sums shrink together and the estimate keeps its value.
-        num = (dsx * dux + dsy * duy, dsz * duz)
-        den = (dux * dux + duy * duy, duz * duz)
-        lo, hi = _GAIN_RANGE
-        for i in (0, 1):
-            self._gain_num[i] = (1.0 - lam) * self._gain_num[i] + lam * num[i]
-            self._gain_den[i] = (1.0 - lam) * self._gain_den[i] + lam * den[i]
-            if self._gain_den[i] > 1e-12:
-                self._gain[i] = min(max(self._gain_num[i] / self._gain_den[i], lo), hi)
-
-    def _velocity(self, seen: _Seen, normals: list[float]) -> tuple[float, float, float]:
-        """Stick velocity: proportional to the displayed error, speed-limited, noisy."""
+    def _control(self, t: float, horizon: float) -> None:
         p = self._params
-        assert seen.target is not None
-        (tx, ty, tz), (sx, sy, sz) = seen.target, seen.shown
-        ex, ey, ez = tx - sx, ty - sy, tz - sz
+        stroke = self._stroke
+        if stroke is not None:
+            s = (t - stroke.t0) / stroke.duration
+            if s >= 1.0:
+                pos = stroke.end
+                self._stroke = None
+                self._last_end = stroke.t0 + stroke.duration
+                self._ready_since = None
+                self._learn_pending = True
+            else:
+                k = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)  # minimum jerk
+                a, b = stroke.start, stroke.end
+                pos = (a[0] + (b[0] - a[0]) * k, a[1] + (b[1] - a[1]) * k, a[2] + (b[2] - a[2]) * k)
+            self._intended = p.reach.project_point(*pos, self._reach_scale())
+            return
+        if self._fatigue > 0.0 and p.fatigue_reach > 0.0:  # a tiring arm sinks back
+            self._intended = p.reach.project_point(*self._intended, self._reach_scale())
+        if horizon < self._last_end + _DWELL or not self._perceived:
+            return
+        if self._ready_since is None:
+            self._ready_since = t
+        if self._last_end == -math.inf:
+            self._plan(t, latest=True)  # the target has just appeared: go at once
+            return
+        steady = self._steady(horizon)
+        if not steady and t - self._ready_since < _MAX_WAIT:
+            return
+        if self._learn_pending:
+            self._learn_pending = False
+            if steady:
+                self._learn(horizon)
+        self._plan(t)
+
+    def _learn(self, horizon: float) -> None:
+        """One observation of the gain from the settled dot against the meant stick."""
+        if self._spasms.active or self._spasms.since < _AFTER_SPASM + self._params.reaction_time:
+            return
+        views = [v for v in self._recent if v.t > self._last_end]
+        if len(views) < 3 or any(v.target != self._target for v in views):
+            return
+        meant = views[-1].intended
+        if any(max(abs(v.intended[i] - meant[i]) for i in (0, 1, 2)) > 1e-3 for v in views):
+            return  # not held still on purpose over the whole span
+        n = len(views)
+        dot = tuple(sum(v.shown[i] for v in views) / n for i in (0, 1, 2))
+        mx, my, mz = meant
+        sd = self._params.gain_perception
+        r2 = mx * mx + my * my
+        if r2 >= _MIN_LEARN_XY**2 and not self._at_edge(dot[0], dot[1]):
+            ratio = (dot[0] * mx + dot[1] * my) / r2
+            noise = math.exp(sd * float(self._motor.standard_normal()))
+            self.model.learn_xy(math.atan2(my, mx), mz, ratio * noise)
+        if abs(mz) >= _MIN_LEARN_Z and abs(dot[2]) < _EDGE:
+            noise = math.exp(sd * float(self._motor.standard_normal()))
+            self.model.learn_twist(mz, dot[2] / mz * noise)
+
+    def _at_edge(self, x: float, y: float) -> bool:
+        if self._params.reach.gate == "circle":
+            return math.hypot(x, y) >= _EDGE
+        return max(abs(x), abs(y)) >= _EDGE
+
+    def _plan(self, t: float, latest: bool = False) -> None:
+        """A new stroke if the dot is off target, aimed by the internal model."""
+        p = self._params
+        assert self._target is not None
+        tx, ty, tz = self._target
+        dx, dy, dz = self._dot(latest)
+        ex, ey, ez = tx - dx, ty - dy, tz - dz
         exy = math.hypot(ex, ey)
-        shrink = max(exy - p.aim, 0.0) / exy if exy > 0.0 else 0.0
-        ex, ey = ex * shrink, ey * shrink
-        ez = math.copysign(max(abs(ez) - p.aim, 0.0), ez)
-        vx = p.gain * ex / self._gain[0]
-        vy = p.gain * ey / self._gain[0]
-        vz = p.twist_gain * ez / self._gain[1]
-        speed = math.hypot(vx, vy)
-        if speed > p.max_speed:
-            vx, vy = vx * p.max_speed / speed, vy * p.max_speed / speed
-        vz = min(max(vz, -p.max_twist_speed), p.max_twist_speed)
-        # Noise grows with the motion actually made: pushing against the edge of one's reach
-        # is effort, not movement, so the outward part of the velocity there does not count.
-        mx, my = self._moving_part(vx, vy)
-        sxy = p.motor_noise * math.hypot(mx, my) + p.noise_floor
-        sz = p.motor_noise * abs(vz) + p.noise_floor
-        return vx + sxy * normals[0], vy + sxy * normals[1], vz + sz * normals[2]
-
-    def _moving_part(self, vx: float, vy: float) -> tuple[float, float]:
-        if not self._at_edge:
-            return vx, vy
-        ix, iy, _ = self._intended
-        rho = math.hypot(ix, iy)
-        if rho == 0.0:
-            return vx, vy
-        cx, cy = ix / rho, iy / rho
-        out = vx * cx + vy * cy
-        if out <= 0.0:
-            return vx, vy
-        return vx - out * cx, vy - out * cy
-
-    def _tremor(self, t: float) -> tuple[float, float, float]:
-        p = self._params
-        if p.tremor_amplitude == 0.0 and p.tremor_twist == 0.0:
-            return 0.0, 0.0, 0.0
-        level = 1.0 if self._engaged else p.rest_tremor
-        w = 2.0 * math.pi * p.tremor_hz * t
-        a, az = level * p.tremor_amplitude, level * p.tremor_twist
-        px, py, pz = self._tremor_phase
-        return a * math.sin(w + px), a * math.sin(w + py), az * math.sin(w + pz)
-
-    def _spasm(self, dt: float, uniforms: list[float], normals: list[float]) -> None:
-        """Rare bursts (a Poisson process) of large random jerks that push the stick around."""
-        p = self._params
-        if self._spasm_left > 0.0:
-            self._spasm_left -= dt
-            self._spasm_next_jerk -= dt
-            if self._spasm_left <= 0.0:
-                self._spasm_offset = (0.0, 0.0, 0.0)
-                return
-        elif p.spasm_rate > 0.0 and uniforms[0] < -math.expm1(-p.spasm_rate * dt):
-            self._spasm_left = p.spasm_duration * (0.5 + uniforms[1])
-            self._spasm_next_jerk = 0.0
-        else:
+        move_xy, move_z = exy > p.aim, abs(ez) > p.aim
+        if not (move_xy or move_z):
             return
-        if self._spasm_next_jerk <= 0.0:
-            self._spasm_next_jerk = 1.0 / p.spasm_jerk_hz
-            dx, dy, dz = normals[3], normals[4], normals[5]
-            size = (
-                p.spasm_amplitude
-                * (0.5 + 0.5 * uniforms[2])
-                / max(math.sqrt(dx * dx + dy * dy + dz * dz), 1e-12)
-            )
-            self._spasm_offset = (dx * size, dy * size, dz * size)
+        ix, iy, iz = self._intended
+        uz = 0.0
+        if move_z:
+            uz = ez / self.model.twist(iz + ez)
+        ux = uy = 0.0
+        if move_xy:
+            # The map keeps directions, so the hand ends in the target's direction.
+            theta = math.atan2(ty, tx) if math.hypot(tx, ty) > 0.05 else math.atan2(ey, ex)
+            g = self.model.xy(theta, iz + uz)
+            ux, uy = ex / g, ey / g
+        amp, amp_z = math.hypot(ux, uy), abs(uz)
+        speed = 1.0 - p.fatigue_speed * self._fatigue
+        bits = math.log2(
+            1.0 + max(exy if move_xy else 0.0, abs(ez) if move_z else 0.0) / (2 * p.aim)
+        )
+        duration = max(
+            (p.mt_intercept + p.mt_slope * bits) / speed,
+            1.875 * amp / (p.max_speed * speed),
+            1.875 * amp_z / (p.max_twist_speed * speed),
+            1.0 / p.rate,
+        )
+        scatter = 1.0 + p.practice_boost * math.exp(-(self._trials - 1) / p.practice_trials)
+        n = self._motor.standard_normal(3).tolist()
+        along = scatter * (p.endpoint_noise * amp / duration + p.noise_floor)
+        if amp > 0.0:
+            cx, cy = ux / amp, uy / amp
+            ux += along * n[0] * cx - 0.5 * along * n[1] * cy
+            uy += along * n[0] * cy + 0.5 * along * n[1] * cx
+        if move_z:
+            uz += scatter * (p.endpoint_noise * amp_z / duration + p.noise_floor) * n[2]
+        end = (ix + ux, iy + uy, iz + uz)
+        self._stroke = _Stroke(t, duration, self._intended, end)
+        self._strokes += 1
+
+    def _reach_scale(self) -> float:
+        return 1.0 - self._params.fatigue_reach * self._fatigue
 
 
 def _triple(v: ArrayLike) -> tuple[float, float, float]:

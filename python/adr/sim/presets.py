@@ -1,57 +1,113 @@
-"""Named simulated participants spanning the paper's population, and :func:`make_participant`.
+"""Named simulated participants, each a table of physical parameters, and :func:`make_participant`.
 
-The paper's six participants fell into a few kinds: near-full reach with little to gain (S1–S3),
-reach limited unevenly across directions (S6), twist stronger to one side than the other (S4),
-and movement disturbed by tremor or spasms (what ADR_s's smoothing is for). Each preset is one
-of those kinds; none is fitted to a real person. "severe" goes past the paper's population
-(about a third of the targets within reach), "nonconvex" past its method (a reach with a dent,
-which a convex hull fills in).
+The paper's six participants (3 after stroke, 3 after spinal cord injury) all completed at least
+88 % of the targets without remapping: three near-full reach (S1–S3), one with twist stronger to
+one side (S4), one near-full whose map was hurt by omission (S5), one with reach limited unevenly
+(S6). The first six presets are people of those kinds; none is fitted to a real person. Each was
+calibrated on the baseline only (¬ADR completion ≥ 88 %, checked by the tests); nothing was tuned
+to a remapped result. "severe" is a seventh person outside the paper's range (about half the
+targets within reach), as the participant the paper could not include.
 
-| preset         | x–y reach                          | twist (Z-, Z+) | disturbance              |
-|----------------|------------------------------------|----------------|--------------------------|
-| "full"         | the whole square gate              | 0.95, 0.95     | mild noise               |
-| "limited"      | 0.8–1.2, uneven, shrinks w/ twist  | 0.85, 0.90     | noise                    |
-| "severe"       | 0.65–0.9, uneven, shrinks w/ twist | 0.75, 0.80     | noise, slow              |
-| "twist_biased" | near full                          | 0.60, 0.90     | noise                    |
-| "tremor"       | near full                          | 0.85, 0.85     | 5 Hz tremor              |
-| "nonconvex"    | 0.8–0.95, a notch up-left to 0.4   | 0.80, 0.80     | noise                    |
-| "spasm"        | 0.8–1.0                            | 0.75, 0.75     | spasm bursts every ~15 s |
+:func:`preset_table` renders the parameters as the Markdown tables in the README and
+``docs/simulation.md``.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from adr.sim.participant import ParticipantParams, ReachRegion, SimulatedParticipant
+from adr.sim.body import ReachRegion
+from adr.sim.participant import ParticipantParams, SimulatedParticipant
 
-__all__ = ["PRESETS", "make_participant", "preset_names"]
+__all__ = ["PAPER_PRESETS", "PRESETS", "make_participant", "preset_names", "preset_table"]
 
 PRESETS: dict[str, ParticipantParams] = {
+    # S1–S3: reach the whole gate, quick.
     "full": ParticipantParams(
         name="full",
         reach=ReachRegion(radius=(1.6,), twist_minus=0.95, twist_plus=0.95, twist_shrink=0.1),
-        gain=4.5,
-        twist_gain=4.5,
-        delay=0.14,
+        reaction_time=0.22,
+        mt_slope=0.12,
         max_speed=2.0,
         max_twist_speed=2.0,
-        motor_noise=0.1,
     ),
+    # S6: reach limited unevenly (less forward-left than back-right), slower.
     "limited": ParticipantParams(
         name="limited",
         reach=ReachRegion(
-            radius=(1.0, 0.12, -0.1, 0.04, 0.0),
+            radius=(1.12, 0.1, -0.08, 0.05, 0.0),
             twist_minus=0.85,
             twist_plus=0.9,
-            twist_shrink=0.15,
+            twist_shrink=0.12,
         ),
-        gain=3.2,
-        twist_gain=3.2,
-        delay=0.18,
-        max_speed=1.1,
-        max_twist_speed=1.1,
-        motor_noise=0.2,
+        reaction_time=0.28,
+        mt_slope=0.18,
+        max_speed=1.2,
+        max_twist_speed=1.2,
+        fatigue_time=1200.0,
     ),
+    # S4: twist much weaker to one side (Z- < Z+); reach shrinks at strong twist.
+    "twist_biased": ParticipantParams(
+        name="twist_biased",
+        reach=ReachRegion(
+            radius=(1.3, 0.04, 0.0),
+            twist_minus=0.76,
+            twist_plus=0.95,
+            twist_shrink=0.2,
+        ),
+        reaction_time=0.26,
+        mt_slope=0.15,
+        max_speed=1.5,
+        max_twist_speed=1.0,
+    ),
+    # S5-like near-full reach, with an essential-tremor-like 5.5 Hz action tremor.
+    "tremor": ParticipantParams(
+        name="tremor",
+        reach=ReachRegion(radius=(1.4,), twist_minus=0.88, twist_plus=0.88, twist_shrink=0.1),
+        reaction_time=0.25,
+        mt_slope=0.15,
+        max_speed=1.6,
+        max_twist_speed=1.6,
+        tremor_hz=5.5,
+        tremor_amplitude=0.03,
+        tremor_twist=0.02,
+        rest_tremor=0.15,
+    ),
+    # Near-full reach with a dent up-left: a region a convex hull fills in.
+    "nonconvex": ParticipantParams(
+        name="nonconvex",
+        reach=ReachRegion(
+            radius=(1.3, 0.0, 0.05),
+            notch_deg=135.0,
+            notch_width_deg=14.0,
+            notch_depth=0.4,
+            twist_minus=0.85,
+            twist_plus=0.85,
+            twist_shrink=0.1,
+        ),
+        reaction_time=0.25,
+        mt_slope=0.15,
+        max_speed=1.5,
+        max_twist_speed=1.5,
+    ),
+    # Reach a little limited, with spasm bursts every ~15 s that throw the stick past it.
+    "spasm": ParticipantParams(
+        name="spasm",
+        reach=ReachRegion(
+            radius=(1.15, -0.05, 0.03),
+            twist_minus=0.82,
+            twist_plus=0.82,
+            twist_shrink=0.12,
+        ),
+        reaction_time=0.28,
+        mt_slope=0.17,
+        max_speed=1.3,
+        max_twist_speed=1.3,
+        spasm_rate=1.0 / 15.0,
+        spasm_duration=0.35,
+        spasm_amplitude=0.45,
+    ),
+    # Outside the paper's range: about half the targets within reach, slow, tires fast.
     "severe": ParticipantParams(
         name="severe",
         reach=ReachRegion(
@@ -60,79 +116,18 @@ PRESETS: dict[str, ParticipantParams] = {
             twist_plus=0.8,
             twist_shrink=0.25,
         ),
-        gain=3.0,
-        twist_gain=3.0,
-        delay=0.2,
+        reaction_time=0.32,
+        mt_slope=0.2,
         max_speed=0.9,
         max_twist_speed=0.9,
-        motor_noise=0.2,
-    ),
-    "twist_biased": ParticipantParams(
-        name="twist_biased",
-        reach=ReachRegion(
-            radius=(1.15, 0.05, 0.0),
-            twist_minus=0.6,
-            twist_plus=0.9,
-            twist_shrink=0.4,
-        ),
-        gain=3.5,
-        twist_gain=3.0,
-        delay=0.18,
-        max_speed=1.4,
-        max_twist_speed=1.0,
-        motor_noise=0.15,
-    ),
-    "tremor": ParticipantParams(
-        name="tremor",
-        reach=ReachRegion(radius=(1.25,), twist_minus=0.85, twist_plus=0.85, twist_shrink=0.15),
-        gain=3.5,
-        twist_gain=3.5,
-        delay=0.16,
-        max_speed=1.5,
-        max_twist_speed=1.5,
-        motor_noise=0.15,
-        tremor_hz=5.0,
-        tremor_amplitude=0.035,
-        tremor_twist=0.02,
-        rest_tremor=0.15,
-    ),
-    "nonconvex": ParticipantParams(
-        name="nonconvex",
-        reach=ReachRegion(
-            radius=(0.85, 0.0, 0.08),
-            notch_deg=135.0,
-            notch_width_deg=18.0,
-            notch_depth=0.55,
-            twist_minus=0.8,
-            twist_plus=0.8,
-            twist_shrink=0.2,
-        ),
-        gain=3.5,
-        twist_gain=3.5,
-        delay=0.17,
-        max_speed=1.3,
-        max_twist_speed=1.3,
-        motor_noise=0.15,
-    ),
-    "spasm": ParticipantParams(
-        name="spasm",
-        reach=ReachRegion(
-            radius=(0.9, -0.08, 0.04),
-            twist_minus=0.75,
-            twist_plus=0.75,
-            twist_shrink=0.25,
-        ),
-        gain=3.2,
-        twist_gain=3.2,
-        delay=0.18,
-        max_speed=1.1,
-        max_twist_speed=1.1,
-        motor_noise=0.2,
-        spasm_rate=1.0 / 15.0,
-        spasm_duration=0.35,
-        spasm_amplitude=0.45,
+        fatigue_time=900.0,
+        fatigue_speed=0.4,
+        fatigue_reach=0.1,
     ),
 }
+
+#: The six presets of the kinds in the paper's population (each completes ≥ 88 % of ¬ADR).
+PAPER_PRESETS: tuple[str, ...] = ("full", "limited", "twist_biased", "tremor", "nonconvex", "spasm")
 
 
 def preset_names() -> list[str]:
@@ -148,9 +143,9 @@ def make_participant(
     Args:
         preset: a name from :data:`PRESETS` or a :class:`ParticipantParams`.
         seed: seeds all of its randomness.
-        overrides: :class:`ParticipantParams` fields (``delay=0.3``) or :class:`ReachRegion`
-            fields (``twist_plus=0.4``), e.g. ``make_participant("full", 1, tremor_hz=6,
-            tremor_amplitude=0.05)``.
+        overrides: :class:`ParticipantParams` fields (``reaction_time=0.3``) or
+            :class:`ReachRegion` fields (``twist_plus=0.4``), e.g.
+            ``make_participant("full", 1, tremor_hz=6, tremor_amplitude=0.05)``.
 
     Raises:
         ValueError: an unknown preset (the message lists them) or parameter, or a bad value.
@@ -167,3 +162,118 @@ def make_participant(
     if overrides:
         params = params.with_overrides(**overrides)
     return SimulatedParticipant(params, seed=seed)
+
+
+# -- the tables ------------------------------------------------------------------------------
+
+_REACH_ROWS: tuple[tuple[str, str], ...] = (
+    ("reach +x (right)", "reach_px"),
+    ("reach +y (forward)", "reach_py"),
+    ("reach −x (left)", "reach_nx"),
+    ("reach −y (back)", "reach_ny"),
+    ("reach, least / most (direction)", "reach_range"),
+    ("notch: direction, width, depth", "notch"),
+    ("twist Z− / Z+", "twist"),
+    ("x–y reach lost at full twist", "twist_shrink"),
+)
+
+_ROWS: tuple[tuple[str, str, str], ...] = (
+    ("reaction time", "reaction_time", "s"),
+    ("stroke time a + b·bits: a", "mt_intercept", "s"),
+    ("stroke time: b", "mt_slope", "s/bit"),
+    ("peak speed x–y / twist", "speeds", "units/s"),
+    ("aim (holds still within)", "aim", "units"),
+    ("endpoint scatter per mean speed", "endpoint_noise", "s"),
+    ("endpoint scatter floor", "noise_floor", "units"),
+    ("gain learning: global / per direction", "rates", "per look"),
+    ("direction generalisation (sd)", "direction_width_deg", "°"),
+    ("extra aim scatter at first trial", "practice_boost", "×"),
+    ("practice time constant", "practice_trials", "trials"),
+    ("fatigue time constant (engaged)", "fatigue_time", "s"),
+    ("recovery time constant / break", "recovery", "s"),
+    ("speed / reach lost at full fatigue", "fatigue_loss", "fraction"),
+    ("tremor centre ± jitter", "tremor_band", "Hz"),
+    ("tremor amplitude x–y / twist", "tremor_amp", "units"),
+    ("tremor amplitude modulation (sd of log)", "tremor_modulation", ""),
+    ("spasms: every / length / size", "spasms", "s, s, units"),
+)
+
+
+def _g(v: float) -> str:
+    return f"{v:.3g}"
+
+
+def _cell(p: ParticipantParams, key: str) -> str:
+    import math
+
+    r = p.reach
+    if key.startswith("reach_p") or key.startswith("reach_n"):
+        sign = 1.0 if key[6] == "p" else -1.0
+        c, s = (sign, 0.0) if key[7] == "x" else (0.0, sign)
+        return _g(r.limit(c, s, 0.0))
+    if key == "reach_range":
+        deg = range(0, 360, 5)
+        vals = [
+            (
+                r.limit(math.cos(math.radians(d)), math.sin(math.radians(d)), 0.0)
+                / (
+                    1.0 / max(abs(math.cos(math.radians(d))), abs(math.sin(math.radians(d))))
+                    if r.gate == "square"
+                    else 1.0
+                ),
+                d,
+            )
+            for d in deg
+        ]
+        lo, hi = min(vals), max(vals)
+        return f"{lo[0]:.0%} ({lo[1]}°) / {hi[0]:.0%} ({hi[1]}°) of the gate"
+    if key == "notch":
+        if r.notch_depth == 0.0 or r.notch_width_deg == 0.0:
+            return "none"
+        return f"{r.notch_deg:g}°, {r.notch_width_deg:g}°, {r.notch_depth:.0%}"
+    if key == "twist":
+        return f"{r.twist_minus:g} / {r.twist_plus:g}"
+    if key == "twist_shrink":
+        return f"{r.twist_shrink:.0%}"
+    if key == "speeds":
+        return f"{_g(p.max_speed)} / {_g(p.max_twist_speed)}"
+    if key == "rates":
+        return f"{_g(p.learn_rate)} / {_g(p.direction_rate)}"
+    if key == "recovery":
+        return f"{_g(p.recovery_time)} / {_g(p.break_seconds)}"
+    if key == "fatigue_loss":
+        return f"{p.fatigue_speed:.0%} / {p.fatigue_reach:.0%}"
+    if key == "tremor_band":
+        return (
+            "none" if p.tremor_amplitude == 0.0 else f"{_g(p.tremor_hz)} ± {_g(p.tremor_jitter_hz)}"
+        )
+    if key == "tremor_amp":
+        return (
+            "—" if p.tremor_amplitude == 0.0 else f"{_g(p.tremor_amplitude)} / {_g(p.tremor_twist)}"
+        )
+    if key == "tremor_modulation":
+        return "—" if p.tremor_amplitude == 0.0 else _g(p.tremor_modulation)
+    if key == "spasms":
+        if p.spasm_rate == 0.0:
+            return "none"
+        return f"{_g(1.0 / p.spasm_rate)} / {_g(p.spasm_duration)} / {_g(p.spasm_amplitude)}"
+    return _g(getattr(p, key))
+
+
+def preset_table(presets: dict[str, ParticipantParams] | None = None) -> str:
+    """The presets' parameters as a Markdown table, one column per preset."""
+    presets = PRESETS if presets is None else presets
+    names = list(presets)
+    head = "| parameter | unit | " + " | ".join(f"`{n}`" for n in names) + " |"
+    sep = "|---|---|" + "---:|" * len(names)
+    lines = [head, sep]
+    for label, key in _REACH_ROWS:
+        unit = "units" if key.startswith("reach_p") or key.startswith("reach_n") else ""
+        lines.append(
+            f"| {label} | {unit} | " + " | ".join(_cell(presets[n], key) for n in names) + " |"
+        )
+    for label, key, unit in _ROWS:
+        lines.append(
+            f"| {label} | {unit} | " + " | ".join(_cell(presets[n], key) for n in names) + " |"
+        )
+    return "\n".join(lines)

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 from collections.abc import Callable, Mapping, Sequence
 
-from adr.sim.presets import PRESETS, make_participant
+from adr.sim.presets import PAPER_PRESETS, PRESETS, make_participant
 from adr.task.targets import CONDITION_ORDERS
 
 __all__ = [
@@ -34,8 +34,8 @@ __all__ = [
     "simulate_one",
 ]
 
-#: The demo's six participants: one of each kind in the paper's population and past it.
-DEMO_PRESETS: tuple[str, ...] = ("full", "limited", "twist_biased", "tremor", "nonconvex", "spasm")
+#: The demo's participants: the six of the paper's population, and "severe" past it.
+DEMO_PRESETS: tuple[str, ...] = (*PAPER_PRESETS, "severe")
 
 
 @dataclass(frozen=True)

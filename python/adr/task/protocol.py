@@ -154,9 +154,16 @@ class PhaseRunner:
     # -- control ---------------------------------------------------------------------------
 
     def resume(self) -> None:
-        """Leave a break screen and start the next trial."""
+        """Leave a break screen and start the next trial.
+
+        A source with a ``rest()`` method (a simulated participant) is told that the break
+        screen was up, as a person sees it.
+        """
         if self.status != "break":
             return
+        rest = getattr(self.source, "rest", None)
+        if callable(rest):
+            rest()
         self.status = "running"
         self._message = None
         self._begin_trial()
