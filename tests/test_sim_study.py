@@ -6,7 +6,8 @@ import pytest
 
 from adr.analysis.load import load_study
 from adr.sim.cli import main
-from adr.sim.presets import PRESETS
+from adr.sim import PRESETS, ParticipantParams
+from adr.sim.population import draw_population
 from adr.sim.study import DEMO_PRESETS, demo, plan, simulate
 from adr.task.targets import CONDITION_ORDERS
 
@@ -59,10 +60,10 @@ def test_parallel_participants_each_run_the_whole_protocol(tmp_path):
     assert lines and "100%" in lines[-1] and "2/2 participants" in lines[-1]
 
 
-def test_demo_simulates_six_and_reports(tmp_path):
+def test_demo_simulates_the_seven_presets_and_reports(tmp_path):
     d = demo(tmp_path, jobs=2, options=TINY)
     assert [r.planned.preset for r in d.results] == list(DEMO_PRESETS)
-    assert len(set(DEMO_PRESETS)) == 6
+    assert set(DEMO_PRESETS) == set(PRESETS)
     assert d.report.html.is_file()
     assert {pa.participant for pa in d.report.analyses} == set(DEMO_PRESETS)
 
@@ -106,3 +107,40 @@ def test_simulate_command_lists_presets_for_a_wrong_name(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["simulate", "--participants", "nobody", "--out", str(tmp_path)])
     assert "choose from full" in capsys.readouterr().err
+
+
+def test_population_is_drawn_the_same_for_the_same_seed_and_varies():
+    a, b, c = draw_population(40, seed=3), draw_population(40, seed=3), draw_population(40, seed=4)
+    assert a == b and a != c
+    assert [p.name for p in a[:2]] == ["P001", "P002"]
+    assert all(isinstance(p, ParticipantParams) for p in a)
+    cover = [p.reach.coverage() for p in a]
+    assert min(cover) < 0.85 < max(cover)  # limited and near-full reach both drawn
+    assert 0 < sum(p.tremor_amplitude > 0 for p in a) < 40
+    assert len({p.reaction_time for p in a}) == 40
+    with pytest.raises(ValueError, match="whole number"):
+        draw_population(0)
+
+
+def test_simulate_population_command_runs_drawn_people_and_records_them(tmp_path, capsys):
+    import json
+
+    args = ["simulate", "--population", "2", "--seed", "5", "--out", str(tmp_path)]
+    code = main(
+        [*args, "--jobs", "2", "--targets", "2", "--training-targets", "1", "--timeout", "4"]
+    )
+    assert code == 0
+    assert "P001" in capsys.readouterr().out
+    for p in draw_population(2, seed=5):
+        session = json.loads((tmp_path / p.name / "session.json").read_text())
+        assert session["runs"][-1]["participant_params"]["reaction_time"] == p.reaction_time
+        assert load_study(tmp_path / p.name).n_trials == 6  # 2 targets x 3 phases
+
+
+def test_simulate_takes_presets_or_a_population_not_both(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        main(["simulate", "--population", "2", "--participants", "full", "--out", str(tmp_path)])
+    assert "not allowed with" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["simulate", "--population", "0", "--out", str(tmp_path)])
+    assert "whole number >= 1" in capsys.readouterr().err

@@ -29,6 +29,18 @@ def _presets(text: str) -> list[str]:
     return names
 
 
+def _population(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(
+            f"population size must be a whole number >= 1, got {text!r}"
+        )
+    return n
+
+
 def _task_rules(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("task rules (default: the task's own)")
     g.add_argument("--targets", type=int, help="targets per main phase (default all 125)")
@@ -67,18 +79,26 @@ def add_commands(subparsers: Any) -> tuple[argparse.ArgumentParser, argparse.Arg
     sim = subparsers.add_parser(
         "simulate",
         help="run simulated participants through the whole study protocol",
-        description="Each participant (a preset person model) plays training, baseline, the "
+        description="Each participant (a preset person model, or a person drawn at random "
+        "from the population's distributions) plays training, baseline, the "
         "map build, ADR and ADR_s in the counterbalanced order, headless and "
         "faster than real time, in its own folder DIR/ID and its own process. "
         f"Presets: {', '.join(PRESETS)}. Analyse with: adr analyze DIR --out "
         "REPORT.",
     )
-    sim.add_argument(
+    who = sim.add_mutually_exclusive_group(required=True)
+    who.add_argument(
         "--participants",
         type=_presets,
-        required=True,
         metavar="PRESET[,PRESET...]",
         help="one participant per preset; a repeated preset gives ID preset-2, ...",
+    )
+    who.add_argument(
+        "--population",
+        type=_population,
+        metavar="N",
+        help="N participants P001, P002, ... drawn at random (seeded by --seed) from "
+        "distributions over the physical parameters",
     )
     sim.add_argument("--out", required=True, metavar="DIR", help="folder for the studies")
     sim.add_argument(
@@ -91,15 +111,17 @@ def add_commands(subparsers: Any) -> tuple[argparse.ArgumentParser, argparse.Arg
         "--seed",
         type=int,
         default=0,
-        help="seed of the first participant; the i-th gets seed + i (default 0)",
+        help="seed of the first participant; the i-th gets seed + i; with --population "
+        "it also draws the people (default 0)",
     )
     _task_rules(sim)
     sim.set_defaults(run=run_simulate)
 
     demo = subparsers.add_parser(
         "demo",
-        help="simulate six participants, analyse them, print the tally table",
-        description="Simulate six participants spanning the presets through the whole "
+        help="simulate the seven presets, analyse them, print the tally table",
+        description="Simulate one participant per preset (the six of the paper's population "
+        "and 'severe', past it) through the whole "
         "protocol, write the study report, print its tally table and path.",
     )
     demo.add_argument(
@@ -132,8 +154,14 @@ def run_simulate(args: argparse.Namespace) -> int:
     from adr.sim.study import simulate
 
     start = time.perf_counter()
+    if args.population is not None:
+        from adr.sim.population import draw_population
+
+        who: list[Any] = list(draw_population(args.population, seed=args.seed))
+    else:
+        who = args.participants
     results = simulate(
-        args.participants,
+        who,
         args.out,
         jobs=args.jobs,
         seed=args.seed,

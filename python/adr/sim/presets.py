@@ -166,7 +166,27 @@ def make_participant(
 
 # -- the tables ------------------------------------------------------------------------------
 
+_DIRECTIONS = (
+    ("+x", 0),
+    ("+x +y", 45),
+    ("+y", 90),
+    ("−x +y", 135),
+    ("−x", 180),
+    ("−x −y", 225),
+    ("−y", 270),
+    ("+x −y", 315),
+)
 _REACH_ROWS: tuple[tuple[str, str], ...] = (
+    *(
+        (f"x–y reach toward {label} ({deg}°), of the gate", f"reach_{deg}")
+        for label, deg in _DIRECTIONS
+    ),
+    ("notch: direction, width, depth", "notch"),
+    ("twist Z− / Z+", "twist"),
+    ("x–y reach lost at full twist", "twist_shrink"),
+)
+
+_ROWS: tuple[tuple[str, str], ...] = (
     ("reach +x (right)", "reach_px"),
     ("reach +y (forward)", "reach_py"),
     ("reach −x (left)", "reach_nx"),
@@ -200,33 +220,18 @@ _ROWS: tuple[tuple[str, str, str], ...] = (
 
 
 def _g(v: float) -> str:
-    return f"{v:.3g}"
+    return f"{v:.4g}"
 
 
 def _cell(p: ParticipantParams, key: str) -> str:
     import math
 
     r = p.reach
-    if key.startswith("reach_p") or key.startswith("reach_n"):
-        sign = 1.0 if key[6] == "p" else -1.0
-        c, s = (sign, 0.0) if key[7] == "x" else (0.0, sign)
-        return _g(r.limit(c, s, 0.0))
-    if key == "reach_range":
-        deg = range(0, 360, 5)
-        vals = [
-            (
-                r.limit(math.cos(math.radians(d)), math.sin(math.radians(d)), 0.0)
-                / (
-                    1.0 / max(abs(math.cos(math.radians(d))), abs(math.sin(math.radians(d))))
-                    if r.gate == "square"
-                    else 1.0
-                ),
-                d,
-            )
-            for d in deg
-        ]
-        lo, hi = min(vals), max(vals)
-        return f"{lo[0]:.0%} ({lo[1]}°) / {hi[0]:.0%} ({hi[1]}°) of the gate"
+    if key.startswith("reach_"):
+        th = math.radians(float(key[6:]))
+        c, sn = math.cos(th), math.sin(th)
+        gate = 1.0 / max(abs(c), abs(sn)) if r.gate == "square" else 1.0
+        return f"{r.limit(c, sn, 0.0) / gate:.0%}"
     if key == "notch":
         if r.notch_depth == 0.0 or r.notch_width_deg == 0.0:
             return "none"
@@ -268,10 +273,7 @@ def preset_table(presets: dict[str, ParticipantParams] | None = None) -> str:
     sep = "|---|---|" + "---:|" * len(names)
     lines = [head, sep]
     for label, key in _REACH_ROWS:
-        unit = "units" if key.startswith("reach_p") or key.startswith("reach_n") else ""
-        lines.append(
-            f"| {label} | {unit} | " + " | ".join(_cell(presets[n], key) for n in names) + " |"
-        )
+        lines.append(f"| {label} | | " + " | ".join(_cell(presets[n], key) for n in names) + " |")
     for label, key, unit in _ROWS:
         lines.append(
             f"| {label} | {unit} | " + " | ".join(_cell(presets[n], key) for n in names) + " |"

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 from collections.abc import Callable, Mapping, Sequence
 
+from adr.sim.participant import ParticipantParams
 from adr.sim.presets import PAPER_PRESETS, PRESETS, make_participant
 from adr.task.targets import CONDITION_ORDERS
 
@@ -41,7 +42,11 @@ DEMO_PRESETS: tuple[str, ...] = (*PAPER_PRESETS, "severe")
 @dataclass(frozen=True)
 class Planned:
     """One simulated participant to run: who, from which preset, with which seed, where, and
-    the order of the remapped phases (with the rule that chose it)."""
+    the order of the remapped phases (with the rule that chose it).
+
+    ``params`` is the person when it is not a preset (drawn from a population); ``preset`` is
+    then its name.
+    """
 
     participant: str
     preset: str
@@ -49,6 +54,7 @@ class Planned:
     folder: Path
     order: tuple[str, str] = ("ADR", "ADR_s")
     order_rule: str = ""
+    params: ParticipantParams | None = None
 
 
 @dataclass(frozen=True)
@@ -61,18 +67,21 @@ class SimResult:
     error: str | None = None
 
 
-def plan(presets: Sequence[str], out: str | os.PathLike[str], *, seed: int = 0) -> list[Planned]:
-    """Participants for ``presets``: the preset's name as ID (``name-2``, ``name-3`` … for
-    repeats), seed ``seed + i`` for the i-th, folder ``out/ID``, and the remapped order
-    alternating with the position (the 1st, 3rd, … ADR first; the 2nd, 4th, … ADR_s first), so
-    half start with each whatever the presets.
+def plan(
+    presets: Sequence[str | ParticipantParams], out: str | os.PathLike[str], *, seed: int = 0
+) -> list[Planned]:
+    """Participants for ``presets`` (names, or :class:`ParticipantParams` of people drawn with
+    :func:`adr.sim.population.draw_population`): the preset's name as ID (``name-2``,
+    ``name-3`` … for repeats), seed ``seed + i`` for the i-th, folder ``out/ID``, and the
+    remapped order alternating with the position (the 1st, 3rd, … ADR first; the 2nd, 4th, …
+    ADR_s first), so half start with each whatever the presets.
 
     Raises:
         ValueError: an unknown preset (the message lists them), or no presets.
     """
     if not presets:
         raise ValueError(f"no participants given; choose presets from {', '.join(PRESETS)}")
-    unknown = [p for p in presets if p not in PRESETS]
+    unknown = [p for p in presets if not isinstance(p, ParticipantParams) and p not in PRESETS]
     if unknown:
         raise ValueError(
             f"unknown participant preset(s) {', '.join(map(repr, unknown))}; "
@@ -81,7 +90,9 @@ def plan(presets: Sequence[str], out: str | os.PathLike[str], *, seed: int = 0) 
     seen: dict[str, int] = {}
     out_dir = Path(out)
     planned = []
-    for i, preset in enumerate(presets):
+    for i, who in enumerate(presets):
+        params = who if isinstance(who, ParticipantParams) else None
+        preset = who.name if isinstance(who, ParticipantParams) else who
         seen[preset] = seen.get(preset, 0) + 1
         pid = preset if seen[preset] == 1 else f"{preset}-{seen[preset]}"
         order = CONDITION_ORDERS[i % 2]
@@ -89,7 +100,7 @@ def plan(presets: Sequence[str], out: str | os.PathLike[str], *, seed: int = 0) 
             f"alternating by position in the simulated study: participant {i + 1} of "
             f"{len(presets)} ({'odd' if i % 2 == 0 else 'even'} positions start with {order[0]})"
         )
-        planned.append(Planned(pid, preset, seed + i, out_dir / pid, order, rule))
+        planned.append(Planned(pid, preset, seed + i, out_dir / pid, order, rule, params))
     return planned
 
 
@@ -104,8 +115,10 @@ def simulate_one(p: Planned, options: Mapping[str, Any] | None = None) -> SimRes
     from adr.task import run_protocol
 
     start = time.perf_counter()
-    source = make_participant(p.preset, seed=p.seed)
-    run = {"input": "simulated", "preset": p.preset, "participant_seed": p.seed}
+    source = make_participant(p.params or p.preset, seed=p.seed)
+    run: dict[str, Any] = {"input": "simulated", "preset": p.preset, "participant_seed": p.seed}
+    if p.params is not None:
+        run.update(preset=None, participant_params=p.params.as_dict())
     try:
         phases = run_protocol(
             p.folder,
@@ -165,7 +178,7 @@ class _Progress:
 
 
 def simulate(
-    presets: Sequence[str],
+    presets: Sequence[str | ParticipantParams],
     out: str | os.PathLike[str],
     *,
     jobs: int = 1,
@@ -176,8 +189,9 @@ def simulate(
     """Simulate a study: one participant per preset, each through the whole protocol.
 
     Args:
-        presets: preset names (see :data:`adr.sim.PRESETS`); a name given twice makes two
-            participants.
+        presets: preset names (see :data:`adr.sim.PRESETS`), or people as
+            :class:`ParticipantParams` (e.g. :func:`adr.sim.population.draw_population`); a
+            name given twice makes two participants.
         out: the folder for the participants' study folders (``out/ID``).
         jobs: participants run at the same time, each in its own process.
         seed: the first participant's seed (the i-th gets ``seed + i``): it seeds both the
