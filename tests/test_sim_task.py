@@ -2,7 +2,10 @@
 participant model and the task's own code (trials, map build, adr.Remapper), nothing tuned here.
 
 Shortened protocols keep this quick: 40 targets per phase (each phase's own random subset, so
-conditions are compared by their completion rates) and an 8 s trial limit.
+conditions are compared by their completion rates) and an 8 s trial limit, except where the
+claim is about the map a whole baseline builds (a 40-target baseline leaves each twist bin's
+hull with a handful of targets, and the gain between them changes sharply: a cost the
+participant model is meant to feel).
 """
 
 from __future__ import annotations
@@ -18,13 +21,13 @@ from adr.sim import make_participant
 TARGETS = 40
 
 
-def run_study(folder, preset, seed, *, targets=TARGETS, training=5):
+def run_study(folder, preset, seed, *, targets=TARGETS, training=5, timeout=8.0):
     options = task.TaskOptions(
         participant=f"{preset}-{seed}",
         seed=seed,
         targets=targets,
         training_targets=training,
-        timeout=8.0,
+        timeout=timeout,
         order=("ADR", "ADR_s"),  # not counterbalanced against the sibling test folders
     )
     status = task.run_protocol(folder, options, make_participant(preset, seed=seed), headless=True)
@@ -32,13 +35,13 @@ def run_study(folder, preset, seed, *, targets=TARGETS, training=5):
     return folder
 
 
-def completion(folder):
+def completion(folder, n=TARGETS):
     study = load_study(folder)
     assert not [p for p in study.problems if p.what in ("trials.csv", "session.json")]
     rates = {}
     for cond in ("noADR", "ADR", "ADR_s"):
         done = study.trials["completed"][study.trials["condition"] == cond]
-        assert done.size == TARGETS
+        assert done.size == n
         rates[cond] = float(done.mean())
     return rates
 
@@ -51,7 +54,9 @@ def limited(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def full(tmp_path_factory):
-    return run_study(tmp_path_factory.mktemp("sim") / "full", "full", 3)
+    # The protocol's own phases: 25 training targets, all 125 targets, 20 s limit.
+    folder = tmp_path_factory.mktemp("sim") / "full"
+    return run_study(folder, "full", 3, targets=None, training=25, timeout=20.0)
 
 
 def test_limited_reach_completes_clearly_more_targets_with_the_map(limited):
@@ -62,7 +67,7 @@ def test_limited_reach_completes_clearly_more_targets_with_the_map(limited):
 
 
 def test_near_full_reach_changes_little(full):
-    rates = completion(full)
+    rates = completion(full, 125)
     assert rates["noADR"] >= 0.9
     assert abs(rates["ADR"] - rates["noADR"]) <= 0.1
     assert abs(rates["ADR_s"] - rates["noADR"]) <= 0.1
