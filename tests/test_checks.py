@@ -73,6 +73,14 @@ def test_omission_dropping_most_samples_warns_with_counts_and_a_threshold():
     assert "higher f_omit" in " ".join(prof.warnings())
 
 
+def test_threshold_suggestion_takes_a_maps_build_options():
+    # The task passes its map options (e.g. --paper's twist="keep", max_gain=None, lookup) on;
+    # the options that only shape the map are not the profile's and must not break the search.
+    xyz, t = _wander(tremor_hz=5.0)
+    paper = {"twist": "keep", "max_gain": None, "lookup": "nearest", "blend": 0.0, "z_bins": 5}
+    assert suggest_f_omit(xyz, t, paper) == suggest_f_omit(xyz, t, {"z_bins": 5})
+
+
 def test_fallback_bins_are_named():
     xyz, t = _wander(n=3000)
     prof = adr.bias_profile(xyz, t, z_bins=8, min_bin_samples=600)

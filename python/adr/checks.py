@@ -41,7 +41,11 @@ def suggest_f_omit(
     than half the samples, or None when none does."""
     import adr
 
-    opts = dict(options or {})
+    import inspect
+
+    # Map options may hold build-only keys (twist, max_gain, lookup ...): keep the profile's.
+    accepted = inspect.signature(adr.bias_profile).parameters
+    opts = {k: v for k, v in (options or {}).items() if k in accepted}
     current = float(opts.get("f_omit", 8.0))
     a = np.asarray(xyz, dtype=np.float64)
     for f in F_OMIT_TRIES:
