@@ -16,7 +16,8 @@ use pyo3::exceptions::{PyOverflowError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyInt, PyList};
 
-use crate::build::{self, Options, Profile, ReachModel, Samples};
+use crate::build::{self, Omission, Options, Profile, ReachModel, Samples};
+use crate::coverage::{self, PolarCoverage};
 use crate::guard::Fault;
 use crate::hull::P2;
 use crate::inflection::InflectionParams;
@@ -737,6 +738,113 @@ impl PyRuntime {
     }
 }
 
+/// The reach ratio R_H/R_U of a hull (k, 2) at 360 angles, as in a profile's `reach`.
+#[pyfunction]
+#[pyo3(signature = (hull, gate))]
+fn hull_reach<'py>(
+    py: Python<'py>,
+    hull: PyReadonlyArray2<'py, f64>,
+    gate: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let gate = Gate::parse(gate).map_err(value_error)?;
+    let pts = points_from_array(&hull, "hull")?;
+    if pts.len() < 3 {
+        return Err(value_error(format!(
+            "hull needs at least 3 vertices, got {}",
+            pts.len()
+        )));
+    }
+    Ok(build::reach_ratios(&pts, gate).into_pyarray(py).into_any())
+}
+
+/// The inflection frequency (Hz) of every sample, as omission computes it.
+#[pyfunction]
+#[pyo3(signature = (xyz, t, options))]
+fn inflection_frequency<'py>(
+    py: Python<'py>,
+    xyz: PyReadonlyArray2<'py, f64>,
+    t: Option<PyReadonlyArray1<'py, f64>>,
+    options: &Bound<'py, PyDict>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let o = options_from_dict(options)?;
+    o.validate().map_err(value_error)?;
+    let s = samples(&xyz, t.as_ref(), o.sample_rate)?;
+    let f = py.detach(|| Omission::new(&s, &o).frequency);
+    Ok(f.into_pyarray(py).into_any())
+}
+
+/// The live polar coverage of a recording being made (see rust/coverage.rs).
+#[pyclass(module = "adr._core", name = "PolarCoverage")]
+pub struct PyPolarCoverage {
+    inner: PolarCoverage,
+}
+
+#[pymethods]
+impl PyPolarCoverage {
+    #[new]
+    fn new() -> Self {
+        PyPolarCoverage {
+            inner: PolarCoverage::new(),
+        }
+    }
+
+    /// Adds samples: one (3,) sample or (n, 3) rows; non-finite rows are ignored.
+    fn add(&mut self, u: PyReadonlyArrayDyn<'_, f64>) -> PyResult<()> {
+        let v = u.as_array();
+        let cols = *v.shape().last().unwrap_or(&0);
+        if !(v.ndim() == 1 || v.ndim() == 2) || cols != 3 {
+            return Err(value_error(format!(
+                "samples must have shape (3,) or (n, 3), got {:?}",
+                v.shape()
+            )));
+        }
+        let flat: Vec<f64> = v.iter().copied().collect();
+        for row in flat.chunks_exact(3) {
+            self.inner.add([row[0], row[1], row[2]]);
+        }
+        Ok(())
+    }
+
+    #[getter]
+    fn samples(&self) -> usize {
+        self.inner.samples()
+    }
+
+    #[getter]
+    fn sectors(&self) -> usize {
+        coverage::SECTORS
+    }
+
+    /// (min, max) twist seen, None before the first sample.
+    #[getter]
+    fn z_range(&self) -> Option<(f64, f64)> {
+        self.inner.z_range()
+    }
+
+    /// (z_bins, sectors) reach ratios per twist bin and direction sector.
+    fn bins<'py>(&self, py: Python<'py>, z_bins: usize, gate: &str) -> PyResult<Bound<'py, PyAny>> {
+        let gate = Gate::parse(gate).map_err(value_error)?;
+        if z_bins == 0 {
+            return Err(value_error("z_bins must be at least 1".to_string()));
+        }
+        let rows = self.inner.bins(z_bins, gate);
+        let flat: Vec<f64> = rows.iter().flatten().copied().collect();
+        Ok(Array2::from_shape_vec((z_bins, coverage::SECTORS), flat)
+            .expect("bins x sectors")
+            .into_pyarray(py)
+            .into_any())
+    }
+
+    /// Per twist bin, the outline's area as a fraction of the gate's.
+    fn coverage(&self, z_bins: usize, gate: &str) -> PyResult<Vec<f64>> {
+        let gate = Gate::parse(gate).map_err(value_error)?;
+        if z_bins == 0 {
+            return Err(value_error("z_bins must be at least 1".to_string()));
+        }
+        Ok(self.inner.coverage(z_bins, gate))
+    }
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<MapEngine>()?;
@@ -744,5 +852,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(default_options, m)?)?;
     m.add_function(wrap_pyfunction!(bias_profile, m)?)?;
     m.add_function(wrap_pyfunction!(build_map, m)?)?;
+    m.add_function(wrap_pyfunction!(hull_reach, m)?)?;
+    m.add_function(wrap_pyfunction!(inflection_frequency, m)?)?;
+    m.add_class::<PyPolarCoverage>()?;
     Ok(())
 }

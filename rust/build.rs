@@ -12,7 +12,9 @@ mod samples;
 pub use assembly::map_from_hulls;
 pub use omission::Omission;
 pub use options::{Options, MAX_RESOLUTION, MAX_TABLE_CELLS, MAX_Z_BINS};
-pub use profile::{checked_speed_bound, vertex_support, Profile, REACH_ANGLES, SPEED_QUANTILE};
+pub use profile::{
+    checked_speed_bound, reach_ratios, vertex_support, Profile, REACH_ANGLES, SPEED_QUANTILE,
+};
 pub use reach::{
     bin_reach, reach_hulls, robust_hull, split_by_bin, split_tracks, support, BinReach, ReachModel,
     MIN_HULL_AREA, ROBUST_MIN_SUPPORT, VERTEX_SUPPORT_RADIUS,

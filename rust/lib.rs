@@ -7,6 +7,7 @@
 //! `smoothing` (ADR_s: `moving_average`, or `one_euro`, `lowpass`) each tick. Only `bindings` knows about Python.
 
 pub mod build;
+pub mod coverage;
 pub mod guard;
 pub mod hull;
 pub mod inflection;
@@ -16,6 +17,7 @@ pub mod moving_average;
 pub mod one_euro;
 pub mod radial;
 pub mod runtime;
+pub mod saturation;
 pub mod smoothing;
 pub mod star;
 pub mod stats;

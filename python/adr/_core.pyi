@@ -5,7 +5,16 @@ from typing import Any, final
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["MapEngine", "Runtime", "bias_profile", "build_map", "default_options"]
+__all__ = [
+    "MapEngine",
+    "PolarCoverage",
+    "Runtime",
+    "bias_profile",
+    "build_map",
+    "default_options",
+    "hull_reach",
+    "inflection_frequency",
+]
 
 def default_options() -> dict[str, Any]:
     """The defaults of every build option."""
@@ -19,6 +28,29 @@ def build_map(
     xyz: NDArray[np.float64], t: NDArray[np.float64] | None, options: dict[str, Any]
 ) -> tuple[MapEngine, dict[str, Any]]:
     """Builds a map: (engine, profile dict)."""
+
+def hull_reach(hull: NDArray[np.float64], gate: str) -> NDArray[np.float64]:
+    """The reach ratio R_H/R_U of a hull (k, 2) at 360 angles, as in a profile's `reach`."""
+
+def inflection_frequency(
+    xyz: NDArray[np.float64], t: NDArray[np.float64] | None, options: dict[str, Any]
+) -> NDArray[np.float64]:
+    """The inflection frequency (Hz) of every sample, as omission computes it."""
+
+@final
+class PolarCoverage:
+    """The live polar coverage of a recording being made."""
+
+    def __new__(cls) -> PolarCoverage: ...
+    def add(self, u: NDArray[np.float64]) -> None: ...
+    @property
+    def samples(self) -> int: ...
+    @property
+    def sectors(self) -> int: ...
+    @property
+    def z_range(self) -> tuple[float, float] | None: ...
+    def bins(self, z_bins: int, gate: str) -> NDArray[np.float64]: ...
+    def coverage(self, z_bins: int, gate: str) -> list[float]: ...
 
 @final
 class MapEngine:

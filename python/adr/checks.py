@@ -3,6 +3,8 @@
 - Omission dropped more than half the samples: the map then rests on a minority of the data
   (say how many, and which ``f_omit`` would keep more than half).
 - A twist bin fell back to the pooled hull (too few samples, or no area).
+- No twist in the recording (or to one side), too few kept samples, a reach that covers
+  almost none of the gate: a recording that did not ask for everything.
 - A bin's hull stops at the task's target range rather than at the person's reach: the task's
   farthest targets are at 0.8, so a person who can reach the gate never needs to go past
   0.8 + the position tolerance in the baseline, and the map stretches that range as if it were
@@ -26,6 +28,11 @@ __all__ = [
     "task_bounded_share",
 ]
 
+#: Twist reach below which a side counts as not twisted; kept samples (10 s at 60 Hz) below
+#: which a recording is short; coverage below which the stick was probably not moved everywhere.
+NO_TWIST = 0.05
+FEW_SAMPLES = 600
+LOW_COVERAGE = 0.05
 #: Omission thresholds (Hz) :func:`suggest_f_omit` tries, in order.
 F_OMIT_TRIES: tuple[float, ...] = (12.0, 16.0, 20.0, 25.0, 30.0, 40.0)
 #: A hull extent this far past the target range (plus the tolerance) still counts as set by it.
@@ -124,6 +131,25 @@ def profile_warnings(
         out.append(
             f"twist bin(s) {', '.join(map(str, fallback))} had too few samples (or a hull "
             "without area) and use the pooled hull of all kept samples"
+        )
+    z_minus, z_plus = (float(v) for v in profile.z_reach)
+    if len(profile.bin_hulls) > 1 and max(z_minus, z_plus) < NO_TWIST:
+        out.append(
+            f"no twist in the recording (Z- {z_minus:.2f}, Z+ {z_plus:.2f}): the map leaves "
+            "twist as it is; twist both ways while recording"
+        )
+    elif len(profile.bin_hulls) > 1:
+        for name, v in (("-", z_minus), ("+", z_plus)):
+            if v < NO_TWIST:
+                out.append(f"no twist to the {name} side (Z{name} {v:.2f})")
+    if int(profile.n_kept) < FEW_SAMPLES:
+        out.append(
+            f"only {int(profile.n_kept)} samples kept: a longer recording gives a steadier map"
+        )
+    if float(profile.coverage) < LOW_COVERAGE:
+        out.append(
+            f"the reach covers only {float(profile.coverage):.0%} of the gate: was the stick "
+            "pushed in every direction?"
         )
     if target_range is not None:
         edges = np.asarray(profile.bin_edges, dtype=np.float64)

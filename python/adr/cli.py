@@ -97,6 +97,7 @@ def _add_build(sub: argparse._SubParsersAction) -> None:
 def parser() -> argparse.ArgumentParser:
     from adr import live
     from adr.drive import cli as drive_cli
+    from adr import record
     from adr.analysis import cli as analysis_cli
     from adr.sim import cli as sim_cli
     from adr.task import cli as task_cli
@@ -105,6 +106,7 @@ def parser() -> argparse.ArgumentParser:
         prog="adr", description="Fit a joystick to the person who uses it."
     )
     sub = ap.add_subparsers(dest="command", required=True)
+    record.add_command(sub)
     _add_build(sub)
     live.add_command(sub)
     drive_cli.add_command(sub)

@@ -49,7 +49,7 @@ pub struct Profile {
 }
 
 /// R_H(θ) / R_U(θ) of a polygon at REACH_ANGLES evenly spaced angles.
-fn reach_ratios(poly: &[P2], gate: Gate) -> Vec<f64> {
+pub fn reach_ratios(poly: &[P2], gate: Gate) -> Vec<f64> {
     let reach = Reach::from_hull(poly);
     (0..REACH_ANGLES)
         .map(|k| {

@@ -1,0 +1,257 @@
+//! A cheap running statistic of how often the stick sits at the edge of the person's recorded
+//! reach, per direction sector: the rebuild hint.
+//!
+//! Each good sample that is moving (at least `moving` of the way to the reach edge of its twist
+//! bin) adds its time step to its sector's *active* time; if it is at the edge (s ≥ `edge`, with
+//! s = |u| / R_H(d) of the active bin) to the *at edge* time, and if clearly beyond the reach
+//! the map was built from (s ≥ `beyond`) to the *beyond* time. All three decay with time constant
+//! `tau` seconds, so the shares describe the last few minutes. Under the recording the map was
+//! built from no kept sample lies beyond the hull, so a sector whose stick spends a good share of
+//! its time beyond it means the person now reaches further there (or the stick's centre moved):
+//! the map clips what they can do, and a new recording would fit better. Nothing here changes
+//! the output: the runtime only reports it.
+
+use crate::coverage::sector_of;
+use crate::mapping::MapModel;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SaturationParams {
+    pub sectors: usize,
+    /// Time constant of the running shares (s).
+    pub tau: f64,
+    /// Samples with s below this are resting or passing through, not counted.
+    pub moving: f64,
+    /// s at or above this is at the edge.
+    pub edge: f64,
+    /// s at or above this is beyond the recorded reach.
+    pub beyond: f64,
+    /// A longer gap between samples counts as this long (a stalled loop is not time at the edge).
+    pub max_dt: f64,
+    /// A sector needs at least this much (decayed) active time before it can suggest a rebuild.
+    pub min_active: f64,
+    /// Share of a sector's active time beyond the reach that suggests a rebuild.
+    pub drift_share: f64,
+}
+
+impl Default for SaturationParams {
+    fn default() -> Self {
+        SaturationParams {
+            sectors: 8,
+            tau: 120.0,
+            moving: 0.25,
+            edge: 0.95,
+            beyond: 1.1,
+            max_dt: 0.1,
+            min_active: 10.0,
+            drift_share: 0.2,
+        }
+    }
+}
+
+/// The running per-sector times (seconds, decayed).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Saturation {
+    p: SaturationParams,
+    active: Vec<f64>,
+    at_edge: Vec<f64>,
+    beyond: Vec<f64>,
+    last_t: Option<f64>,
+}
+
+impl Saturation {
+    pub fn new(p: SaturationParams) -> Self {
+        let n = p.sectors.max(1);
+        Saturation {
+            p,
+            active: vec![0.0; n],
+            at_edge: vec![0.0; n],
+            beyond: vec![0.0; n],
+            last_t: None,
+        }
+    }
+
+    /// Forgets everything (a new map, a reset).
+    pub fn reset(&mut self) {
+        *self = Saturation::new(self.p);
+    }
+
+    /// Adds one good sample `u` (raw, in [-1, 1]) at time `t`, measured against `map`'s reach.
+    pub fn update(&mut self, map: &MapModel, u: [f64; 3], t: f64) {
+        if !t.is_finite() || !u.iter().all(|v| v.is_finite()) {
+            return;
+        }
+        let dt = match self.last_t {
+            Some(last) => (t - last).clamp(0.0, self.p.max_dt),
+            None => 0.0,
+        };
+        self.last_t = Some(t);
+        if dt > 0.0 {
+            let keep = (-dt / self.p.tau).exp();
+            for v in self
+                .active
+                .iter_mut()
+                .chain(&mut self.at_edge)
+                .chain(&mut self.beyond)
+            {
+                *v *= keep;
+            }
+        }
+        let r = u[0].hypot(u[1]);
+        if r == 0.0 || dt == 0.0 {
+            return;
+        }
+        let d = [u[0] / r, u[1] / r];
+        let bin = if map.two_axis {
+            0
+        } else {
+            map.bins.index(u[2])
+        };
+        let reach = map.reach(bin).distance(d);
+        let s = if reach > 0.0 {
+            r / reach
+        } else {
+            f64::INFINITY
+        };
+        if s < self.p.moving {
+            return;
+        }
+        let k = sector_of(d[0], d[1], self.active.len());
+        self.active[k] += dt;
+        if s >= self.p.edge {
+            self.at_edge[k] += dt;
+        }
+        if s >= self.p.beyond {
+            self.beyond[k] += dt;
+        }
+    }
+
+    pub fn active(&self) -> &[f64] {
+        &self.active
+    }
+
+    fn share(part: &[f64], whole: &[f64]) -> Vec<f64> {
+        part.iter()
+            .zip(whole)
+            .map(|(p, w)| if *w > 0.0 { p / w } else { 0.0 })
+            .collect()
+    }
+
+    /// Per sector: the share of active time at the edge of the reach.
+    pub fn edge_share(&self) -> Vec<f64> {
+        Self::share(&self.at_edge, &self.active)
+    }
+
+    /// Per sector: the share of active time beyond the recorded reach.
+    pub fn beyond_share(&self) -> Vec<f64> {
+        Self::share(&self.beyond, &self.active)
+    }
+
+    /// The sectors whose reach has drifted enough to suggest a new recording.
+    pub fn drifted(&self) -> Vec<usize> {
+        let beyond = self.beyond_share();
+        (0..self.active.len())
+            .filter(|&k| self.active[k] >= self.p.min_active && beyond[k] >= self.p.drift_share)
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mapping::{Bins, Curve, Twist, TwistMap};
+    use crate::radial::Gate;
+    use crate::table::Lookup;
+
+    /// A one-bin map whose reach is the square [-0.5, 0.5]^2.
+    fn half_square() -> MapModel {
+        let hull = vec![[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]];
+        MapModel::new(
+            vec![hull],
+            Curve {
+                gate: Gate::Square,
+                deadzone: 0.0,
+                max_gain: None,
+                gamma: 1.0,
+                anti_deadzone: 0.0,
+            },
+            TwistMap::new(Twist::Keep, 1.0, 1.0, None, 0.0),
+            Bins {
+                count: 1,
+                z_lo: -1.0,
+                z_hi: 1.0,
+                blend: 0.0,
+            },
+            Lookup::Exact,
+            2,
+            false,
+        )
+    }
+
+    fn feed(s: &mut Saturation, map: &MapModel, u: [f64; 3], seconds: f64, t0: f64) -> f64 {
+        let n = (seconds * 60.0) as usize;
+        for i in 0..n {
+            s.update(map, u, t0 + i as f64 / 60.0);
+        }
+        t0 + n as f64 / 60.0
+    }
+
+    #[test]
+    fn pushing_past_the_recorded_reach_in_one_direction_flags_that_sector() {
+        let map = half_square();
+        let mut s = Saturation::new(SaturationParams::default());
+        // 30 s to the right at 0.7 (beyond the reach of 0.5), 30 s forward at 0.4 (inside).
+        let t = feed(&mut s, &map, [0.7, 0.0, 0.0], 30.0, 0.0);
+        feed(&mut s, &map, [0.0, 0.4, 0.0], 30.0, t);
+        assert_eq!(s.drifted(), vec![0]);
+        assert!(s.beyond_share()[0] > 0.99);
+        assert_eq!(s.beyond_share()[2], 0.0);
+        assert_eq!(s.edge_share()[2], 0.0);
+        // Accrued while there (tau (1 - e^(-30/tau))), then decayed for the 30 s away.
+        let decay = (-30.0f64 / 120.0).exp();
+        let want = 120.0 * (1.0 - decay) * decay;
+        assert!((s.active()[0] - want).abs() < 0.1, "{}", s.active()[0]);
+    }
+
+    #[test]
+    fn staying_inside_the_reach_never_flags() {
+        let map = half_square();
+        let mut s = Saturation::new(SaturationParams::default());
+        let mut t = 0.0;
+        for k in 0..8 {
+            let a = (k as f64 + 0.5) * std::f64::consts::FRAC_PI_4;
+            // Up to the edge (s = 1) but not beyond.
+            let r = 0.5 / a.cos().abs().max(a.sin().abs());
+            t = feed(&mut s, &map, [r * a.cos(), r * a.sin(), 0.0], 20.0, t);
+        }
+        assert!(s.drifted().is_empty());
+        assert!(
+            s.edge_share().iter().all(|&e| e > 0.99),
+            "{:?}",
+            s.edge_share()
+        );
+    }
+
+    #[test]
+    fn too_little_time_in_a_sector_does_not_flag_and_resting_does_not_count() {
+        let map = half_square();
+        let mut s = Saturation::new(SaturationParams::default());
+        let t = feed(&mut s, &map, [0.7, 0.0, 0.0], 5.0, 0.0);
+        feed(&mut s, &map, [0.05, 0.0, 0.0], 60.0, t);
+        assert!(s.drifted().is_empty());
+        assert!(s.active()[0] < 5.0);
+    }
+
+    #[test]
+    fn a_stalled_loop_counts_at_most_max_dt_and_bad_samples_are_ignored() {
+        let map = half_square();
+        let mut s = Saturation::new(SaturationParams::default());
+        s.update(&map, [0.7, 0.0, 0.0], 0.0);
+        s.update(&map, [0.7, 0.0, 0.0], 100.0);
+        assert!((s.active()[0] - 0.1).abs() < 1e-12);
+        s.update(&map, [f64::NAN, 0.0, 0.0], 100.1);
+        s.update(&map, [0.7, 0.0, 0.0], f64::NAN);
+        assert!((s.active()[0] - 0.1).abs() < 1e-12);
+        s.reset();
+        assert_eq!(s.active()[0], 0.0);
+    }
+}
