@@ -19,7 +19,7 @@ from adr.recorded import read_samples
 from adr.recording import read_recording, write_recording
 from adr.task import read_ticks
 from adr.task.cli import add_command as add_task
-from adr.task.protocol import baseline_samples
+from adr.task.session import baseline_samples
 from conftest import center_out_recording
 
 QUICK = ["--training-targets", "2", "--targets", "6", "--hold", "0.3", "--timeout", "2"]

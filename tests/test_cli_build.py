@@ -151,7 +151,11 @@ def test_building_again_replaces_the_map(tmp_path, monkeypatch, capsys):
     assert build_in_process("a.csv", "-o", "out", "--resolution", 12, **run)[0] == 0
     assert build_in_process("a.csv", "-o", "out", "--resolution", 8, **run)[0] == 0
     assert adr.RemapSet.load(tmp_path / "out" / "map.npz") == adr.build_map(xyz, t, resolution=8)
-    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["map.npz", "profile.json"]
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [
+        "build.json",
+        "map.npz",
+        "profile.json",
+    ]
 
 
 BAD_LOGS = {

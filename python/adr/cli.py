@@ -17,6 +17,7 @@ def _build(args: argparse.Namespace) -> int:
     import adr
     from adr.example import example_path
     from adr.recorded import read_samples
+    from adr.recording import now_iso
 
     recorded = read_samples(args.log if args.log else example_path())
     xyz, t = recorded.xyz, recorded.t
@@ -39,6 +40,18 @@ def _build(args: argparse.Namespace) -> int:
     with atomic_open(out / "profile.json", "w", encoding="utf-8") as f:
         json.dump(remap.profile.to_dict(), f, indent=1)
         f.write("\n")
+    # Where the samples came from and when they were recorded: `adr compare` dates the map by
+    # it and, while the samples are still there, bootstraps them.
+    with atomic_open(out / "build.json", "w", encoding="utf-8") as f:
+        built = now_iso()
+        record = {
+            "source": str(Path(recorded.path).resolve()),
+            "kind": recorded.kind,
+            "date": recorded.date or built,
+            "built": built,
+        }
+        json.dump(record, f, indent=1)
+        f.write("\n")
     if args.log:
         print(f"read            {recorded.describe()}")
     else:
@@ -57,7 +70,7 @@ def _build(args: argparse.Namespace) -> int:
         f"map             {remap.table.shape[0]} twist bins x {args.resolution}x{args.resolution} cells, "
         f"built in {elapsed * 1e3:.1f} ms"
     )
-    print(f"wrote           {out / 'map.npz'}, {out / 'profile.json'}")
+    print(f"wrote           {out / 'map.npz'}, {out / 'profile.json'}, {out / 'build.json'}")
     return 0
 
 
@@ -99,6 +112,7 @@ def parser() -> argparse.ArgumentParser:
     from adr.drive import cli as drive_cli
     from adr import record
     from adr.analysis import cli as analysis_cli
+    from adr.compare import cli as compare_cli
     from adr.sim import cli as sim_cli
     from adr.task import cli as task_cli
 
@@ -113,6 +127,7 @@ def parser() -> argparse.ArgumentParser:
     task_cli.add_command(sub)
     analysis_cli.add_command(sub)
     sim_cli.add_commands(sub)
+    compare_cli.add_command(sub)
     return ap
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["DIRECTIONS", "compass_sectors", "direction_name"]
+__all__ = ["DIRECTIONS", "TOWARD", "compass_sectors", "direction_name"]
 
 #: The eight 45° sectors, counter-clockwise from +x, each centred on its direction
 #: (x right, y forward: "forward" is up on screen).
@@ -18,6 +18,11 @@ DIRECTIONS: tuple[str, ...] = (
     "lower left",
     "back",
     "lower right",
+)
+
+#: The same, as the end of "reach ...": "reach forward", "reach toward the lower left".
+TOWARD: tuple[str, ...] = tuple(
+    d if d in ("forward", "back") else f"toward the {d}" for d in DIRECTIONS
 )
 
 

@@ -72,7 +72,7 @@ def is_ticks_file(path: str | os.PathLike[str]) -> bool:
 def _read_ticks(path: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     # The task's readers; imported here so a recording does not load the task package.
     from adr.task.logs import read_ticks
-    from adr.task.protocol import baseline_samples
+    from adr.task.session import baseline_samples
 
     xyz, t = baseline_samples(read_ticks(path))
     if len(t) == 0:

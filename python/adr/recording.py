@@ -23,6 +23,7 @@ so the CSV stays exactly the format above.
 
 from __future__ import annotations
 
+import datetime as _dt
 import json
 import os
 from pathlib import Path
@@ -37,6 +38,7 @@ __all__ = [
     "HEADER_2D",
     "HEADER_3D",
     "SIDECAR_FORMAT",
+    "now_iso",
     "read_recording",
     "read_sidecar",
     "sidecar_path",
@@ -222,3 +224,8 @@ def read_sidecar(path: PathLike) -> dict[str, Any]:
     if not isinstance(meta, dict) or meta.get("format") != SIDECAR_FORMAT:
         raise ValueError(f"{name}: not a recording's sidecar (no format {SIDECAR_FORMAT!r})")
     return meta
+
+
+def now_iso() -> str:
+    """The local date and time, ISO 8601 to the second with its UTC offset (for file dates)."""
+    return _dt.datetime.now(_dt.UTC).astimezone().isoformat(timespec="seconds")

@@ -8,7 +8,6 @@ the ``t,x,y,z`` CSV and its JSON sidecar, and with ``--build DIR`` builds the ma
 from __future__ import annotations
 
 import argparse
-import datetime as _dt
 import sys
 import time
 from collections.abc import Callable
@@ -18,15 +17,11 @@ from typing import Any
 import numpy as np
 
 from adr.input import InputSource
-from adr.recording import sidecar_path, write_recording, write_sidecar
+from adr.recording import now_iso, sidecar_path, write_recording, write_sidecar
 
 from .calibration import Calibration
 
 __all__ = ["add_command", "record_headless", "summary_lines"]
-
-
-def _now() -> str:
-    return _dt.datetime.now(_dt.UTC).astimezone().isoformat(timespec="seconds")
 
 
 def summary_lines(xyz: np.ndarray, t: np.ndarray, options: dict[str, Any]) -> list[str]:
@@ -120,7 +115,7 @@ def _run(args: argparse.Namespace) -> int:
             "adr record: without a joystick, use --source mouse or --source replay", file=sys.stderr
         )
         return 1
-    started = _now()
+    started = now_iso()
     finished_by = "time"
     try:
         if args.seconds is not None:
