@@ -93,6 +93,8 @@ def main() -> None:
     maps = {lookup: adr.build_map(xyz, t, lookup=lookup) for lookup in ("nearest", "exact")}
     configs = [
         ("ADR_s + guard", dict(smoothing=True, guard=True)),
+        ("1€ + guard", dict(smoothing="one_euro", guard=True)),
+        ("low-pass + guard", dict(smoothing="lowpass", guard=True)),
         ("ADR + guard", dict(smoothing=False, guard=True)),
         ("ADR, no guard", dict(smoothing=False, guard=False)),
     ]

@@ -26,8 +26,8 @@ fn weight(cutoff: f64, dt: f64) -> f64 {
 #[derive(Clone, Debug)]
 pub struct OneEuro {
     p: OneEuroParams,
-    /// Filtered position and filtered velocity; None until the first sample.
-    state: Option<([f64; 3], [f64; 3])>,
+    /// Filtered position, filtered velocity and the previous raw sample; None until the first.
+    state: Option<([f64; 3], [f64; 3], [f64; 3])>,
 }
 
 impl OneEuro {
@@ -41,7 +41,7 @@ impl OneEuro {
 
     /// Sets the components in `which` to exactly `value`, at rest.
     pub fn settle(&mut self, which: [bool; 3], value: [f64; 3]) {
-        if let Some((x, dx)) = &mut self.state {
+        if let Some((x, dx, _)) = &mut self.state {
             for k in 0..3 {
                 if which[k] {
                     x[k] = value[k];
@@ -53,14 +53,17 @@ impl OneEuro {
 
     /// Filters the sample `v` that arrived `dt` seconds after the previous one.
     pub fn push(&mut self, dt: f64, v: [f64; 3]) -> [f64; 3] {
-        let Some((x, dx)) = &mut self.state else {
-            self.state = Some((v, [0.0; 3]));
+        let Some((x, dx, prev)) = &mut self.state else {
+            self.state = Some((v, [0.0; 3], v));
             return v;
         };
+        // The velocity from consecutive raw samples: the same speed at any tick rate (taking
+        // it against the filtered position instead would grow with the rate).
         let wd = weight(self.p.d_cutoff, dt);
         for k in 0..3 {
-            dx[k] += wd * ((v[k] - x[k]) / dt - dx[k]);
+            dx[k] += wd * ((v[k] - prev[k]) / dt - dx[k]);
         }
+        *prev = v;
         let speed_xy = (dx[0] * dx[0] + dx[1] * dx[1]).sqrt();
         let w_xy = weight(self.p.min_cutoff + self.p.beta * speed_xy, dt);
         let w_z = weight(self.p.min_cutoff + self.p.beta * dx[2].abs(), dt);

@@ -85,8 +85,8 @@ def test_irregular_ticks_are_weighted_by_their_length():
 
 
 def one_euro_reference(v, t, min_cutoff, beta, d_cutoff):
-    """The 1€ filter as Casiez et al. define it, with x–y sharing the norm of their filtered
-    velocity and the twist on its own."""
+    """The 1€ filter as Casiez et al. define it (velocity from consecutive raw samples), with x–y
+    sharing the norm of their filtered velocity and the twist on its own."""
 
     def a(fc, dt):
         tau = 1.0 / (2 * np.pi * fc)
@@ -96,7 +96,7 @@ def one_euro_reference(v, t, min_cutoff, beta, d_cutoff):
     out = [x.copy()]
     for i in range(1, len(t)):
         dt = t[i] - t[i - 1]
-        dx = dx + a(d_cutoff, dt) * ((v[i] - x) / dt - dx)
+        dx = dx + a(d_cutoff, dt) * ((v[i] - v[i - 1]) / dt - dx)
         speed = np.array([np.hypot(dx[0], dx[1])] * 2 + [abs(dx[2])])
         x = x + a(min_cutoff + beta * speed, dt) * (v[i] - x)
         out.append(x.copy())
