@@ -7,6 +7,8 @@
 
 use std::f64::consts::{PI, SQRT_2};
 
+use crate::smoothing::settle;
+
 #[derive(Clone, Debug)]
 pub struct Lowpass {
     omega: f64,
@@ -29,12 +31,7 @@ impl Lowpass {
     /// Sets the components in `which` to exactly `value`, at rest.
     pub fn settle(&mut self, which: [bool; 3], value: [f64; 3]) {
         if let Some((y, dy)) = &mut self.state {
-            for k in 0..3 {
-                if which[k] {
-                    y[k] = value[k];
-                    dy[k] = 0.0;
-                }
-            }
+            settle(y, dy, which, value);
         }
     }
 

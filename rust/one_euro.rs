@@ -6,6 +6,8 @@
 
 use std::f64::consts::PI;
 
+use crate::smoothing::settle;
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OneEuroParams {
     /// Cutoff (Hz) at rest.
@@ -42,12 +44,7 @@ impl OneEuro {
     /// Sets the components in `which` to exactly `value`, at rest.
     pub fn settle(&mut self, which: [bool; 3], value: [f64; 3]) {
         if let Some((x, dx, _)) = &mut self.state {
-            for k in 0..3 {
-                if which[k] {
-                    x[k] = value[k];
-                    dx[k] = 0.0;
-                }
-            }
+            settle(x, dx, which, value);
         }
     }
 

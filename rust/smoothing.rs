@@ -118,6 +118,16 @@ impl SmoothingParams {
     }
 }
 
+/// Puts the components in `which` of a filter's value and rate of change at rest on `value`.
+pub(crate) fn settle(y: &mut [f64; 3], dy: &mut [f64; 3], which: [bool; 3], value: [f64; 3]) {
+    for k in 0..3 {
+        if which[k] {
+            y[k] = value[k];
+            dy[k] = 0.0;
+        }
+    }
+}
+
 #[derive(Clone, Debug)]
 enum State {
     MovingAverage(MovingAverage),
