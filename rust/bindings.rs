@@ -722,6 +722,19 @@ impl PyRuntime {
         Ok(d)
     }
 
+    /// The rebuild hint's statistic: per direction sector (45°, counter-clockwise from +x), the
+    /// decayed active seconds, the shares at the edge and beyond the reach, and the drifted
+    /// sectors.
+    fn saturation<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let s = self.inner.saturation();
+        let d = PyDict::new(py);
+        d.set_item("active", s.active().to_vec())?;
+        d.set_item("edge", s.edge_share())?;
+        d.set_item("beyond", s.beyond_share())?;
+        d.set_item("drifted", s.drifted())?;
+        Ok(d)
+    }
+
     /// Context names in index order.
     #[getter]
     fn names(&self) -> Vec<String> {

@@ -8,6 +8,7 @@ use std::sync::Arc;
 use crate::guard::{Fault, Guard, GuardParams, Verdict};
 use crate::inflection::{InflectionCounter, InflectionParams};
 use crate::mapping::MapModel;
+use crate::saturation::{Saturation, SaturationParams};
 use crate::smoothing::{Smoother, SmoothingParams};
 
 /// The stick counts as centred for the interlock within at least this distance.
@@ -131,6 +132,8 @@ pub struct Runtime {
     counters: Vec<InflectionCounter>,
     smoother: Option<Smoother>,
     state: TickState,
+    /// The rebuild hint's statistic (reported only; it never changes the output).
+    saturation: Saturation,
 }
 
 impl Runtime {
@@ -161,6 +164,7 @@ impl Runtime {
             counters,
             smoother: p.smoothing.map(Smoother::new),
             state: Self::idle_state(active),
+            saturation: Saturation::new(SaturationParams::default()),
         };
         rt.state.interlocked = rt.guard.interlocked();
         Ok(rt)
@@ -206,12 +210,18 @@ impl Runtime {
         &self.state
     }
 
+    /// How often the stick sits at or beyond the active map's reach, per direction sector.
+    pub fn saturation(&self) -> &Saturation {
+        &self.saturation
+    }
+
     /// Back to the state after construction (interlocked, empty histories), same context.
     pub fn reset(&mut self) {
         let target = self.fade.target;
         self.fade = Crossfade::settled(self.contexts.len(), target);
         self.guard = Guard::new(Self::guard_params(&self.p, &self.contexts[target]));
         self.forget();
+        self.saturation.reset();
         self.state = Self::idle_state(target);
         self.state.interlocked = self.guard.interlocked();
     }
@@ -246,6 +256,7 @@ impl Runtime {
             ));
         }
         self.fade.switch(index, seconds);
+        self.saturation.reset(); // measured against another map's reach from now on
         self.guard
             .retarget(Self::guard_params(&self.p, &self.contexts[index]));
         self.state.context = index;
@@ -307,6 +318,8 @@ impl Runtime {
                     return st.output;
                 }
                 let mapped = self.mapped(c);
+                self.saturation
+                    .update(&self.contexts[self.fade.target].map, c, t);
                 st.frequency = self.frequency(t, Some([c[0], c[1]]));
                 st.mapped = mapped;
                 st.smoothed = mapped;

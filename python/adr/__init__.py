@@ -8,7 +8,7 @@ from typing import Any
 
 from adr.profile import BiasProfile, bias_profile
 from adr.remap import RemapSet, build_map
-from adr.runtime import Remapper, RemapperState
+from adr.runtime import Remapper, RemapperState, Saturation
 
 __version__ = "0.1.0"
 
@@ -17,6 +17,7 @@ __all__ = [
     "RemapSet",
     "Remapper",
     "RemapperState",
+    "Saturation",
     "bias_profile",
     "build_map",
     "reference",

@@ -86,6 +86,36 @@ def _is_bool(v: object) -> bool:
     return isinstance(v, (bool, np.bool_))
 
 
+@dataclass(frozen=True)
+class Saturation:
+    """How often the stick sits at the edge of the active map's reach, per 45° sector
+    (counter-clockwise from +x: right, upper right, forward, ...), over the last few minutes.
+
+    Attributes:
+        active: decayed seconds the stick moved in each sector (time constant 120 s).
+        edge: share of that time at the edge of the recorded reach (s ≥ 0.95).
+        beyond: share of that time clearly beyond it (s ≥ 1.1), which the recording the map was
+            built from never shows.
+        drifted: sectors with at least 10 s of activity and a fifth of it beyond the reach.
+    """
+
+    active: tuple[float, ...]
+    edge: tuple[float, ...]
+    beyond: tuple[float, ...]
+    drifted: tuple[int, ...]
+
+    @property
+    def hint(self) -> str | None:
+        """A suggestion to record again when the reach has drifted, else None."""
+        if not self.drifted:
+            return None
+        from adr.directions import TOWARD
+
+        where = ", ".join(TOWARD[k] for k in self.drifted)
+        worst = max(self.beyond[k] for k in self.drifted)
+        return f"reach {where} grew (past the recorded reach {worst:.0%} of the time): record again"
+
+
 class Remapper:
     """ADR or ADR_s (or another filter) with a signal guard and named context maps.
 
@@ -263,6 +293,14 @@ class Remapper:
             if isinstance(v, np.ndarray):
                 v.setflags(write=False)
         return RemapperState(**d)
+
+    @property
+    def saturation(self) -> Saturation:
+        """The rebuild hint's running statistic (it never changes the output or the map)."""
+        d = self._rt.saturation()
+        return Saturation(
+            tuple(d["active"]), tuple(d["edge"]), tuple(d["beyond"]), tuple(d["drifted"])
+        )
 
     @property
     def contexts(self) -> dict[str, RemapSet]:

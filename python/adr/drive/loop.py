@@ -127,8 +127,11 @@ class DriveStats:
     seconds: float = 0.0
 
 
-def status_line(rate: float, state: RemapperState, sink_errors: int = 0) -> str:
-    """One line: tick rate, fault, interlock, α, context and the command."""
+def status_line(
+    rate: float, state: RemapperState, sink_errors: int = 0, hint: str | None = None
+) -> str:
+    """One line: tick rate, fault, interlock, α, context and the command, and the rebuild hint
+    (:attr:`adr.runtime.Saturation.hint`) when there is one."""
     if state.fault:
         guard = f"FAULT {state.fault_reason}"
     elif state.interlocked:
@@ -137,10 +140,12 @@ def status_line(rate: float, state: RemapperState, sink_errors: int = 0) -> str:
         guard = "ok"
     out = np.asarray(state.output, dtype=np.float64)
     cmd = " ".join(f"{v:+.2f}" if math.isfinite(v) else "  -  " for v in out)
-    ctx = state.context + ("" if state.blend >= 1.0 else f" ({state.blend:.0%})")
+    ctx = state.context + ("" if state.crossfade >= 1.0 else f" ({state.crossfade:.0%})")
     errors = f"  send errors {sink_errors}" if sink_errors else ""
+    rebuild = f"  | {hint}" if hint else ""
     return (
-        f"{rate:6.1f} Hz  guard {guard}  alpha {state.alpha:.2f}  context {ctx}  out {cmd}{errors}"
+        f"{rate:6.1f} Hz  guard {guard}  alpha {state.alpha:.2f}  context {ctx}  out {cmd}"
+        f"{errors}{rebuild}"
     )
 
 
@@ -243,7 +248,8 @@ class Driver:
                 if self.status is not None and now - window_start >= self.status_every:
                     rate = window_ticks / (now - window_start)
                     errors = getattr(self.sink, "errors", 0)
-                    self.status(status_line(rate, self.remapper.state, errors))
+                    hint = self.remapper.saturation.hint
+                    self.status(status_line(rate, self.remapper.state, errors, hint))
                     window_start, window_ticks = now, 0
         finally:
             self.stats.late = self.pace.late

@@ -9,6 +9,7 @@ window. :class:`LiveSession` is the per-frame logic: read the source, step the
 from __future__ import annotations
 
 import math
+import textwrap
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -400,4 +401,12 @@ class LiveSession:
         notes = self.notes
         if getattr(self.source, "finished", False):
             notes = notes + (StatusLine("source   the recording has ended", "warn"),)
+        hint = self.remapper.saturation.hint
+        if hint is not None:
+            # The rebuild hint: said, never acted on (the map stays as it is).
+            lines = textwrap.wrap(hint, 44)
+            notes = notes + tuple(
+                StatusLine(("rebuild  " if i == 0 else "         ") + line, "warn")
+                for i, line in enumerate(lines)
+            )
         return view_model(state, remap, self.layout, notes=notes, smoothing=self.smoothing)
