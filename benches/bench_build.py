@@ -43,6 +43,8 @@ TARGET_CALL_S = 1e-6
 #: Samples of the shape series, and the time the largest may take whatever its shape.
 SHAPE_SAMPLES = (500_000, 5_000_000)
 TARGET_SHAPE_S = 1.0
+#: A robust-hull or star build may take at most this many times the hull build.
+TARGET_REACH_RATIO = 1.5
 #: Growth exponent of build time in cells between the two largest tables that still counts as linear.
 LINEAR_EXPONENT = 1.1
 
@@ -91,6 +93,34 @@ def compare_builds(
     for key in ("rust", "core", "reference", "rust_cpu", "reference_cpu"):
         res[key + "_median"] = statistics.median(res[key]) if res[key] else None
     res["ratio"] = res["reference_median"] / res["rust_median"] if res["reference_median"] else None
+    return res
+
+
+def reach_models(xyz: np.ndarray, t: np.ndarray, rounds: int) -> dict[str, Any]:
+    """Each reach model's engine build at 160×160×5, in interleaved rounds (hull, robust hull,
+    star, hull, ...), with the oracle's build of each once for scale."""
+    models = adr.REACH_MODELS
+    opts = {m: {"resolution": 160, "z_bins": Z_BINS, "reach": m} for m in models}
+    wall: dict[str, list[float]] = {m: [] for m in models}
+    cpu: dict[str, list[float]] = {m: [] for m in models}
+    for m in models:
+        _core.build_map(xyz, t, opts[m])  # warm-up
+    gc.collect()
+    for _ in range(rounds):
+        for m in models:
+            for _ in range(5):
+                wall[m].append(timed(partial(_core.build_map, xyz, t, opts[m]), cpu[m]))
+    res: dict[str, Any] = {}
+    for m in models:
+        ref = timed(partial(reference.build_map, xyz, t, **opts[m]))
+        res[m] = {
+            "wall": statistics.median(wall[m]),
+            "cpu": statistics.median(cpu[m]),
+            "reference": ref,
+        }
+    for m in models:
+        res[m]["ratio"] = res[m]["wall"] / res["hull"]["wall"]
+        res[m]["cpu_ratio"] = res[m]["cpu"] / res["hull"]["cpu"]
     return res
 
 
@@ -203,6 +233,7 @@ def report(r: dict[str, Any]) -> str:
     )
     marginal = (top["rust_cpu_median"] - below["rust_cpu_median"]) / (top["cells"] - below["cells"])
     lk, call_a, call_l = r["lookup"], r["call_array"]["median"], r["call_list"]["median"]
+    reach = r["reach_models"]
     lines = [
         f"Machine: {r['machine']} (shared; medians, ratios from interleaved calls in one run). "
         f"Python {r['python']}, NumPy {r['numpy']}, adr {r['adr']}.",
@@ -256,6 +287,20 @@ def report(r: dict[str, Any]) -> str:
         f"\n{max(SHAPE_SAMPLES):,} samples whatever their shape ≤ {TARGET_SHAPE_S:.0f} s: "
         f"{ok(worst <= TARGET_SHAPE_S)} (slowest {ms(worst)})."
     )
+    lines += [
+        "",
+        "Reach models, 50k samples, 160×160×5 (`adr._core.build_map`; interleaved rounds):",
+        "",
+        "| reach | wall | CPU | × hull (wall; CPU) | target | met | adr.reference |",
+        "| --- | ---: | ---: | ---: | ---: | :---: | ---: |",
+    ]
+    for name, m in reach.items():
+        target = "—" if name == "hull" else f"≤ {TARGET_REACH_RATIO}× hull"
+        met = "" if name == "hull" else ok(m["cpu_ratio"] <= TARGET_REACH_RATIO)
+        lines.append(
+            f"| {name} | {ms(m['wall'])} | {ms(m['cpu'])} | {m['ratio']:.2f}×; "
+            f"{m['cpu_ratio']:.2f}× | {target} | {met} | {ms(m['reference'])} |"
+        )
     if r["skipped"]:
         lines += [
             "",
@@ -304,6 +349,7 @@ def main(argv: list[str] | None = None) -> None:
         print(progress, file=sys.stderr)
 
     xyz, t = data[50_000]
+    reach = reach_models(xyz, t, 2 if args.quick else 6)
     lookup = lookup_rates(xyz, t, lookup_n, 5 if args.quick else 15)
     remap = adr.build_map(xyz, t)
     blocks, calls = (50, 1000) if args.quick else (200, 2000)
@@ -321,6 +367,7 @@ def main(argv: list[str] | None = None) -> None:
         "builds": builds,
         "skipped": skipped,
         "lookup": lookup,
+        "reach_models": reach,
         "call_array": call_array,
         "call_list": call_list,
     }

@@ -80,8 +80,9 @@ const SPAN_SLACK: f64 = 1e-12;
 /// Whether pseudo-angle p lies on the counter-clockwise arc from `from` to `to`.
 #[inline]
 fn on_arc(p: f64, from: f64, to: f64) -> bool {
-    let span = (to - from).rem_euclid(4.0);
-    let w = (p - from).rem_euclid(4.0);
+    // All three lie in [0, 4), so one wrap brings a difference into [0, 4) (no fmod).
+    let wrap = |v: f64| if v < 0.0 { v + 4.0 } else { v };
+    let (span, w) = (wrap(to - from), wrap(p - from));
     w <= span + SPAN_SLACK || w >= 4.0 - SPAN_SLACK
 }
 

@@ -41,12 +41,6 @@ fn cross(a: P2, b: P2) -> f64 {
     a[0] * b[1] - a[1] * b[0]
 }
 
-/// Nearest ray of K to a non-zero point: round(atan2 / (2π / K)) mod K.
-fn nearest_ray(p: P2, rays: usize) -> usize {
-    let a = p[1].atan2(p[0]).rem_euclid(TAU);
-    ((a / TAU * rays as f64).round() as usize) % rays
-}
-
 /// Where ray e crosses the segment p→q: the distance along e, when p and q lie strictly on
 /// opposite sides of e's line and the crossing is on e's side of the origin.
 fn crossing(e: P2, p: P2, q: P2) -> Option<f64> {
@@ -61,17 +55,41 @@ fn crossing(e: P2, p: P2, q: P2) -> Option<f64> {
 }
 
 /// Samples of one bin in recording order; `joined[i]` says sample i - 1 → i is a movement to
-/// learn from (both kept, adjacent in the recording, in this bin).
+/// learn from (both kept, adjacent in the recording, in this bin). Each sample's length and
+/// angle (in [0, 2π)) are kept beside it, computed once for every track it is in.
 #[derive(Clone, Debug, Default)]
 pub struct Track {
     pub points: Vec<P2>,
     pub joined: Vec<bool>,
+    polar: Vec<(f64, f64)>,
+}
+
+/// Length and angle in [0, 2π) of a point in [-1, 1]² (where the squares cannot overflow).
+pub fn polar(p: P2) -> (f64, f64) {
+    (
+        (p[0] * p[0] + p[1] * p[1]).sqrt(),
+        p[1].atan2(p[0]).rem_euclid(TAU),
+    )
 }
 
 impl Track {
+    pub fn with_capacity(n: usize) -> Self {
+        Track {
+            points: Vec::with_capacity(n),
+            joined: Vec::with_capacity(n),
+            polar: Vec::with_capacity(n),
+        }
+    }
+
     pub fn push(&mut self, p: P2, joined: bool) {
+        self.push_polar(p, polar(p), joined);
+    }
+
+    /// `push` with the point's `polar(p)` already at hand.
+    pub fn push_polar(&mut self, p: P2, polar: (f64, f64), joined: bool) {
         self.joined.push(joined && !self.points.is_empty());
         self.points.push(p);
+        self.polar.push(polar);
     }
 
     pub fn len(&self) -> usize {
@@ -87,23 +105,27 @@ impl Track {
 /// joined segment.
 fn observations(track: &Track, rays: usize) -> Vec<Vec<f64>> {
     let dirs: Vec<P2> = (0..rays).map(|k| ray(k, rays)).collect();
+    let per_radian = rays as f64 / TAU;
     let mut obs: Vec<Vec<f64>> = vec![Vec::new(); rays];
-    let mut prev: Option<(P2, usize)> = None;
-    for (&p, &joined) in track.points.iter().zip(&track.joined) {
-        let r = p[0].hypot(p[1]);
-        let k = (r > REST).then(|| nearest_ray(p, rays));
-        if let Some(k) = k {
-            obs[k].push(r);
+    // The previous sample, when it is past the rest radius: point, position in rays.
+    let mut prev: Option<(P2, f64)> = None;
+    for ((&p, &joined), &(r, a)) in track.points.iter().zip(&track.joined).zip(&track.polar) {
+        if r <= REST {
+            prev = None;
+            continue;
         }
-        if let (true, Some((q, kq)), Some(kp)) = (joined, prev, k) {
-            // The rays between the two ends' nearest rays (one more each side for rounding),
-            // walked the short way round; the exact crossing test decides.
+        let f = a * per_radian; // in [0, K]
+        obs[(f.round() as usize) % rays].push(r);
+        if let (true, Some((q, fq))) = (joined, prev) {
+            // Rays strictly between the two ends, walked the short way round; the exact
+            // crossing test decides (the positions only choose which rays to test).
             let turn = cross(q, p);
-            if turn != 0.0 {
-                let (from, to) = if turn > 0.0 { (kq, kp) } else { (kp, kq) };
-                let steps = (to + rays - from) % rays + 2;
-                for s in 0..=steps.min(rays - 1) {
-                    let j = (from + rays - 1 + s) % rays;
+            let (from, to) = if turn > 0.0 { (fq, f) } else { (f, fq) };
+            let (first, last) = (from.floor() as usize, to.floor() as usize);
+            if turn != 0.0 && first != last {
+                let steps = (last + rays - first) % rays;
+                for s in 1..=steps.min(rays - 1) {
+                    let j = (first + s) % rays;
                     match crossing(dirs[j], q, p) {
                         Some(d) if d > REST => obs[j].push(d),
                         _ => {}
@@ -111,7 +133,7 @@ fn observations(track: &Track, rays: usize) -> Vec<Vec<f64>> {
                 }
             }
         }
-        prev = k.map(|k| (p, k));
+        prev = Some((p, f));
     }
     obs
 }

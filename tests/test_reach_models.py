@@ -316,3 +316,53 @@ def test_adr_simulate_reach_flag_goes_to_every_participants_map(tmp_path):
     assert _options(args) == {"map_options": {"reach": "star"}}
     args = parser.parse_args(["simulate", "--participants", "full", "--out", "x"])
     assert "map_options" not in _options(args)
+
+
+# ------------------------------------------------------------------ shown to the clinician
+
+
+def test_live_view_shows_the_model_and_the_convex_hull_beside_it():
+    from adr.live import Layout, view_model
+
+    layout = Layout.fit(1100, 700)
+    xyz, t = pushing_recording(10, seconds=24.0)
+    for reach in REACH_MODELS:
+        remap = adr.build_map(xyz, t, reach=reach, resolution=16)
+        r = adr.Remapper(remap)
+        r.step(np.array([0.0, 0.0, 0.0]), 0.0)
+        vm = view_model(r.state, remap, layout)
+        assert any(f"{reach} model" in line.text for line in vm.status)
+        b = vm.bin if vm.bin is not None else None
+        shown = remap.profile.bin_hulls[b] if b is not None else remap.profile.hull
+        np.testing.assert_allclose(vm.hull, layout.to_pixel(shown))
+        if reach == "hull":
+            assert vm.convex_hull is None
+        else:
+            convex = (
+                remap.profile.bin_convex_hulls[b] if b is not None else remap.profile.convex_hull
+            )
+            np.testing.assert_allclose(vm.convex_hull, layout.to_pixel(convex))
+
+
+def test_figures_name_the_model_and_draw_the_convex_hull(tmp_path):
+    from adr.analysis import figures
+    from adr.task.figure import save_reach_figure
+
+    xyz, t = pushing_recording(11, seconds=24.0)
+    star = adr.build_map(xyz, t, reach="star", resolution=16)
+    hull = adr.build_map(xyz, t, resolution=16)
+    fig = figures.reach_hulls_figure(star, xyz, "P")
+    assert "star reach" in fig._suptitle.get_text()
+    dotted = [p for ax in fig.axes for p in ax.patches if p.get_linestyle() == ":"]
+    assert len(dotted) == len(star.profile.bin_hulls)
+    assert not [
+        p
+        for ax in figures.reach_hulls_figure(hull, xyz, "P").axes
+        for p in ax.patches
+        if p.get_linestyle() == ":"
+    ]
+    polar = figures.reach_profile_figure(star.profile, "P")
+    labels = [line.get_label() for line in polar.axes[0].get_lines()]
+    assert "reach (star)" in labels and "convex hull" in labels
+    save_reach_figure(star.profile, tmp_path / "reach.png")
+    assert (tmp_path / "reach.png").stat().st_size > 1000

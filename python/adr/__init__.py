@@ -7,12 +7,13 @@ stretches what they can reach onto the whole control space (`build_map`), and ru
 from typing import Any
 
 from adr.profile import BiasProfile, bias_profile
-from adr.remap import RemapSet, build_map
+from adr.remap import REACH_MODELS, RemapSet, build_map
 from adr.runtime import Remapper, RemapperState, Saturation
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "REACH_MODELS",
     "BiasProfile",
     "RemapSet",
     "Remapper",

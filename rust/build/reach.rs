@@ -7,7 +7,7 @@ use super::samples::Samples;
 use crate::hull::{convex_hull_ccw, polygon_area, P2};
 use crate::mapping::Bins;
 use crate::radial::Reach;
-use crate::star::{star_polygon, Track};
+use crate::star::{polar, star_polygon, Track};
 use crate::support::SupportCounter;
 
 /// Area below which a hull counts as degenerate.
@@ -129,13 +129,19 @@ pub fn robust_hull(points: &[P2], hull: &[P2]) -> Vec<P2> {
 /// A sample is joined to the one before it when that one is kept too (and, in a bin's track,
 /// in the same bin).
 pub fn split_tracks(s: &Samples, kept: &[usize], bins: &Bins) -> Vec<Track> {
-    let mut tracks = vec![Track::default(); bins.count + 1];
+    let index: Vec<usize> = kept.iter().map(|&i| bins.index(s.z[i])).collect();
+    let mut counts = vec![0usize; bins.count + 1];
+    index.iter().for_each(|&b| counts[b] += 1);
+    counts[bins.count] = kept.len();
+    let mut tracks: Vec<Track> = counts.iter().map(|&c| Track::with_capacity(c)).collect();
     let mut prev: Option<(usize, usize)> = None;
-    for &i in kept {
-        let b = bins.index(s.z[i]);
-        let after = prev.map(|(j, _)| j + 1 == i);
-        tracks[b].push(s.xy[i], after == Some(true) && prev.map(|p| p.1) == Some(b));
-        tracks[bins.count].push(s.xy[i], after == Some(true));
+    for (&i, &b) in kept.iter().zip(&index) {
+        let after = prev.is_some_and(|(j, _)| j + 1 == i);
+        let same_bin = prev.is_some_and(|(_, c)| c == b);
+        let p = s.xy[i];
+        let at = polar(p);
+        tracks[b].push_polar(p, at, after && same_bin);
+        tracks[bins.count].push_polar(p, at, after);
         prev = Some((i, b));
     }
     tracks

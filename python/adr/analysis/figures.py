@@ -291,8 +291,9 @@ def _gate_radius(theta: NDArray[np.float64], gate: str) -> NDArray[np.float64]:
 
 
 def reach_profile_figure(profile: Any, title: str = "") -> Figure:
-    """The person's reach R_H(θ) (from ``profile.reach``, the ratio to the gate) against the
-    gate R_U(θ), in polar form."""
+    """The person's reach R_H(θ) (from ``profile.reach``, the ratio to the gate, of the chosen
+    reach model) against the gate R_U(θ), in polar form; for a model other than the convex hull,
+    the convex hull's reach too (dotted)."""
     theta = np.asarray(profile.reach_angles)
     gate = _gate_radius(theta, profile.gate)
     reach = np.asarray(profile.reach) * gate
@@ -301,7 +302,20 @@ def reach_profile_figure(profile: Any, title: str = "") -> Figure:
     ax: Any = fig.add_subplot(projection="polar")  # a PolarAxes
     ax.plot(closed, np.append(gate, gate[0]), color="black", linewidth=1, label="gate")
     ax.fill(closed, np.append(reach, reach[0]), color="#1f77b4", alpha=0.35)
-    ax.plot(closed, np.append(reach, reach[0]), color="#1f77b4", linewidth=1.5, label="reach")
+    model = getattr(profile, "reach_model", "hull")
+    ax.plot(
+        closed, np.append(reach, reach[0]), color="#1f77b4", linewidth=1.5, label=f"reach ({model})"
+    )
+    if model != "hull":  # the paper's convex hull beside the chosen model
+        convex = np.asarray(profile.convex_reach) * gate
+        ax.plot(
+            closed,
+            np.append(convex, convex[0]),
+            color="#1f77b4",
+            linewidth=0.9,
+            linestyle=":",
+            label="convex hull",
+        )
     ax.set_rmax(float(gate.max()) * 1.02)
     ax.set_rticks([0.5, 1.0])
     ax.tick_params(labelsize=9)
@@ -400,6 +414,18 @@ def reach_hulls_figure(
         ax.add_patch(
             Polygon(hull, closed=True, fill=False, edgecolor="#d62728", linewidth=1.2, zorder=4)
         )
+        if profile.reach_model != "hull" and b < len(profile.bin_convex_hulls):
+            ax.add_patch(  # where the model departs from the paper's convex hull
+                Polygon(
+                    np.asarray(profile.bin_convex_hulls[b]),
+                    closed=True,
+                    fill=False,
+                    edgecolor="#d62728",
+                    linewidth=0.8,
+                    linestyle=":",
+                    zorder=3,
+                )
+            )
         # Each ray: solid up to where the map first sends it to the gate, dotted beyond.
         solid, dotted = [], []
         for a in angles:
@@ -420,10 +446,16 @@ def reach_hulls_figure(
         _square_axes(ax, label, first=b == 0)
         ax.set_xlabel("stick x", fontsize=9)
     axes[0].set_ylabel("stick y", fontsize=9)
+    model = profile.reach_model
+    reach_label = {"hull": "hull", "robust_hull": "robust hull", "star": "star"}.get(model, model)
     handles = [
         Line2D([], [], marker="o", linestyle="", color="#777777", alpha=0.5, label="samples"),
-        Line2D([], [], color="#d62728", linewidth=1.2, label="reach hull"),
+        Line2D([], [], color="#d62728", linewidth=1.2, label=f"{reach_label} reach"),
     ]
+    if model != "hull":
+        handles.append(
+            Line2D([], [], color="#d62728", linewidth=0.8, linestyle=":", label="convex hull")
+        )
     handles += [
         Line2D([], [], color=c, linewidth=0.9, linestyle=ls, label=f"sent {lab} of the way")  # type: ignore[arg-type]
         for c, ls, lab in (
@@ -439,7 +471,9 @@ def reach_hulls_figure(
         Line2D([], [], color="black", linewidth=0.8, label="gate"),
     ]
     fig.legend(handles=handles, loc="outside lower center", ncol=5, fontsize=9, frameon=False)
-    fig.suptitle(f"{title}: reach hull and the map's level sets per twist bin", fontsize=10)
+    fig.suptitle(
+        f"{title}: {reach_label} reach and the map's level sets per twist bin", fontsize=10
+    )
     return fig
 
 

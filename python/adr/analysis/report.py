@@ -974,7 +974,14 @@ def _html(
                 + (f" ({html.escape(str(rule))})" if rule else "")
             )
         if s.profile is not None:
-            facts.append(f"reach coverage {s.profile.coverage:.0%}")
+            model = s.profile.reach_model
+            facts.append(f"reach model {html.escape(model)}, coverage {s.profile.coverage:.0%}")
+            if model != "hull":
+                convex = float(s.profile.convex_reach.mean())
+                facts.append(
+                    f"mean reach ratio {float(s.profile.reach.mean()):.2f} "
+                    f"(convex hull {convex:.2f})"
+                )
         body = "".join(_html_figure(f) for f in fig_of.get(pa.participant, []))
         people.append(
             f'<h3>{html.escape(pa.participant)}</h3><p class="note">{"; ".join(facts)}.</p>{body}'

@@ -186,6 +186,8 @@ class ViewModel:
         raw_twist, mapped_twist: the two bars.
         status: the text panel, one line each.
         fault, interlocked: the guard's flags (the square's border shows them).
+        convex_hull: for a reach model other than the convex hull, the convex hull of the same
+            bin's samples in pixels (drawn thin, to show where the model departs from it).
     """
 
     layout: Layout
@@ -205,6 +207,7 @@ class ViewModel:
     status: tuple[StatusLine, ...]
     fault: bool
     interlocked: bool
+    convex_hull: NDArray[np.float64] | None = None
 
 
 def bin_of(z: float, edges: ArrayLike) -> int:
@@ -295,6 +298,7 @@ def view_model(
     z_out = float(out[2]) if three and out.shape[0] >= 3 and math.isfinite(out[2]) else None
 
     status = list(notes)
+    status.append(StatusLine(f"reach    {profile.reach_model} model"))
     status.append(StatusLine(f"raw      {_fmt(raw)}"))
     status.append(StatusLine(f"output   {_fmt(out)}"))
     if not three:
@@ -302,7 +306,7 @@ def view_model(
     elif b is None or bin_range is None:
         status.append(StatusLine("twist bin  -  (no sample: pooled reach shown)", "dim"))
     else:
-        note = ", pooled hull" if b in profile.fallback_bins else ""
+        note = ", pooled" if b in profile.fallback_bins else ""
         status.append(
             StatusLine(
                 f"twist bin {b + 1} of {bins}  (z {bin_range[0]:+.2f} .. {bin_range[1]:+.2f}{note})"
@@ -347,6 +351,13 @@ def view_model(
         status=tuple(status),
         fault=bool(state.fault),
         interlocked=bool(state.interlocked),
+        convex_hull=(
+            None
+            if profile.reach_model == "hull"
+            else layout.to_pixel(
+                profile.bin_convex_hulls[b] if b is not None else profile.convex_hull
+            )
+        ),
     )
 
 

@@ -259,6 +259,17 @@ class LiveWindow:
                     group=self._groups[1],
                 )
             )
+        if vm.convex_hull is not None and len(vm.convex_hull) >= 2:
+            self._hull.append(
+                shapes.MultiLine(
+                    *[(float(px), float(py)) for px, py in vm.convex_hull],
+                    closed=True,
+                    thickness=1.0,
+                    color=(*DIM, 255),
+                    batch=self._batch,
+                    group=self._groups[1],
+                )
+            )
         self._hull_key = (vm.layout, vm.bin)
 
     def show(self, vm: ViewModel) -> None:

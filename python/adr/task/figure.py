@@ -18,7 +18,8 @@ def _closed(points: np.ndarray) -> np.ndarray:
 
 
 def save_reach_figure(profile: Any, path: str | os.PathLike[str]) -> None:
-    """Draw the pooled reach hull and each twist bin's hull over the gate, as a PNG.
+    """Draw the pooled reach polygon and each twist bin's over the gate, as a PNG; for a model
+    other than the convex hull, the convex hulls too (dotted), to show where they differ.
 
     Args:
         profile: an :class:`adr.BiasProfile`.
@@ -41,6 +42,8 @@ def save_reach_figure(profile: Any, path: str | os.PathLike[str]) -> None:
 
     edges = np.asarray(profile.bin_edges)
     cmap = _colormap(len(profile.bin_hulls))
+    model = profile.reach_model
+    convex = model != "hull"  # where the model departs from the paper's hull, draw both
     for b, hull in enumerate(profile.bin_hulls):
         h = _closed(hull)
         note = " (pooled: few samples)" if b in profile.fallback_bins else ""
@@ -51,9 +54,15 @@ def save_reach_figure(profile: Any, path: str | os.PathLike[str]) -> None:
             lw=1.0,
             label=f"twist {edges[b]:+.2f}..{edges[b + 1]:+.2f}{note}",
         )
+        if convex:
+            c = _closed(profile.bin_convex_hulls[b])
+            ax.plot(c[:, 0], c[:, 1], color=cmap[b], lw=0.7, ls=":")
     pooled = _closed(profile.hull)
     ax.fill(pooled[:, 0], pooled[:, 1], color="tab:orange", alpha=0.25)
     ax.plot(pooled[:, 0], pooled[:, 1], color="tab:orange", lw=2.0, label="all twist (pooled)")
+    if convex:
+        c = _closed(profile.convex_hull)
+        ax.plot(c[:, 0], c[:, 1], color="tab:orange", lw=1.2, ls="--", label="convex hull (dotted)")
     cx, cy = np.asarray(profile.centroid)
     ax.plot([cx], [cy], marker="+", color="k", ms=10, label="reach centroid")
 
@@ -65,7 +74,7 @@ def save_reach_figure(profile: Any, path: str | os.PathLike[str]) -> None:
     ax.set_xlabel("x (right)")
     ax.set_ylabel("y (forward)")
     ax.set_title(
-        f"Reach: coverage {profile.coverage:.0%}, "
+        f"Reach ({model}): coverage {profile.coverage:.0%}, "
         f"{profile.n_kept} of {profile.n_samples} samples kept"
     )
     ax.legend(loc="lower left", fontsize=9, framealpha=0.85)
