@@ -46,7 +46,7 @@ mod tests {
         let mut v = vec![4.0, 1.0, 3.0, 2.0];
         // numpy.percentile([1,2,3,4], 90) = 3.7
         assert!((quantile(&mut v, 0.9) - 3.7).abs() < 1e-12);
-        assert_eq!(quantile(&mut vec![5.0], 0.999), 5.0);
+        assert_eq!(quantile(&mut [5.0], 0.999), 5.0);
         assert_eq!(quantile(&mut [], 0.5), 0.0);
         let mut w: Vec<f64> = (0..1001).map(|i| i as f64).rev().collect();
         assert!((quantile(&mut w, 0.999) - 999.0).abs() < 1e-9);

@@ -7,6 +7,19 @@ import subprocess
 
 import pytest
 
+#: Set (to 1) by CI: there, a test that needs something from the environment (Xvfb, Chromium,
+#: mypy, a guest kernel) fails when it is missing instead of skipping, so a broken look-up
+#: cannot pass green.
+REQUIRE_ENV = "ADR_REQUIRE_ENV"
+
+
+def skip_without(what: str) -> None:
+    """Skips the running test because ``what`` is missing from the environment, or fails it
+    when ``ADR_REQUIRE_ENV`` is set (as in CI)."""
+    if os.environ.get(REQUIRE_ENV, "") not in ("", "0"):
+        pytest.fail(f"{what} ({REQUIRE_ENV} is set, so this test may not skip)", pytrace=False)
+    pytest.skip(what)
+
 
 UINPUT = "/dev/uinput"
 
@@ -36,7 +49,7 @@ def _xvfb():
     """One virtual X server (Xvfb) for the whole run; its display name, e.g. ":3"."""
     exe = shutil.which("Xvfb")
     if exe is None:
-        pytest.skip("Xvfb is not installed; window tests need a virtual display")
+        skip_without("Xvfb is not installed; window tests need a virtual display")
     read_end, write_end = os.pipe()
     proc = subprocess.Popen(
         [exe, "-displayfd", str(write_end), "-screen", "0", "1024x768x24", "-nolisten", "tcp"],
@@ -61,7 +74,7 @@ def _xvfb():
 def x_display(_xvfb, monkeypatch):
     """A virtual X display for a window test: DISPLAY names it during that test only.
 
-    Skips only when Xvfb is not installed (CI installs it).
+    Skips only when Xvfb is not installed (and fails then under ``ADR_REQUIRE_ENV``).
     """
     monkeypatch.setenv("DISPLAY", _xvfb)
     return _xvfb

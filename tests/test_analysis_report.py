@@ -15,6 +15,7 @@ import pytest
 
 from adr.analysis.report import analyze, tally_table_text
 from adr.analysis.cli import add_command, main
+from conftest import skip_without
 from test_analysis_studydir import write_study
 
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -232,17 +233,21 @@ window.addEventListener('load', function () {
 </script></body>"""
 
 
-def _chromium():
-    return shutil.which("chromium") or shutil.which("chromium-browser")
+@pytest.fixture
+def chromium():
+    """The Chromium executable; without one the test skips (fails under ADR_REQUIRE_ENV)."""
+    exe = shutil.which("chromium") or shutil.which("chromium-browser")
+    if exe is None:
+        skip_without("chromium is not installed; the report test renders the page with it")
+    return exe
 
 
-@pytest.mark.skipif(_chromium() is None, reason="chromium is not installed")
-def test_report_renders_in_headless_chromium(report, tmp_path):
+def test_report_renders_in_headless_chromium(report, tmp_path, chromium):
     page = tmp_path / "check.html"
     page.write_text(report.html.read_text().replace("</body>", _CHECK))
     done = subprocess.run(
         [
-            _chromium(),
+            chromium,
             "--headless",
             "--no-sandbox",
             "--disable-gpu",

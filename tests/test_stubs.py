@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import inspect
 import subprocess
 import sys
@@ -11,7 +12,7 @@ import pytest
 
 import adr
 from adr import _core, reference
-from conftest import random_cloud
+from conftest import random_cloud, skip_without
 
 
 def keyword_defaults(fn):
@@ -23,7 +24,8 @@ def keyword_defaults(fn):
 
 
 def test_stub_matches_the_compiled_module(tmp_path):
-    pytest.importorskip("mypy")
+    if importlib.util.find_spec("mypy") is None:
+        skip_without("mypy is not installed; it checks the stub")
     result = subprocess.run(
         [sys.executable, "-m", "mypy.stubtest", "adr._core"],
         cwd=tmp_path,

@@ -6,7 +6,6 @@ import subprocess
 import sys
 
 import numpy as np
-import pytest
 
 import adr
 from adr.recording import write_recording
@@ -28,7 +27,6 @@ def test_subcommand_is_added_with_its_runner(tmp_path):
     assert args.input == "joystick" and args.hold == 2.0 and args.targets is None
 
 
-@pytest.mark.skipif(not hasattr(adr, "Remapper"), reason="adr.Remapper is not in this build")
 def test_scripted_headless_dry_run_completes_the_protocol(tmp_path, capsys):
     args = parse(
         [

@@ -10,7 +10,6 @@ import textwrap
 import numpy as np
 import pytest
 
-import adr
 from adr.task import PHASES, TaskOptions, read_ticks, read_trials, run_protocol
 from adr.task.logs import LogWriter
 from adr.task.scripted import ScriptedSource
@@ -25,10 +24,6 @@ OPTIONS = dict(
     timeout=3.0,
     break_every=2,
     order=("ADR", "ADR_s"),
-)
-
-pytestmark = pytest.mark.skipif(
-    not hasattr(adr, "Remapper"), reason="adr.Remapper (the runtime) is not in this build"
 )
 
 

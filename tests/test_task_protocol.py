@@ -3,7 +3,6 @@
 import collections
 import json
 import time
-import types
 
 import numpy as np
 import pytest
@@ -28,26 +27,6 @@ from adr.task import (
 from adr.task.scripted import ScriptedSource
 from adr.task.targets import CONDITION_ORDERS
 
-needs_remapper = pytest.mark.skipif(
-    not hasattr(adr, "Remapper"), reason="adr.Remapper (the runtime) is not in this build"
-)
-
-
-class StandIn:
-    """A remapped condition without adr.Remapper: the map alone, no guard."""
-
-    def __init__(self, remap):
-        self.remap = remap
-        self.state = types.SimpleNamespace(fault=False)
-
-    def step(self, u, t):
-        return np.zeros(3) if u is None else self.remap(np.clip(u, -1, 1))
-
-
-def stand_in(condition, remap):
-    return StandIn(adr.task.identity_map() if condition == "noADR" else remap)
-
-
 SMALL = dict(training_targets=3, targets=6, hold=0.5, timeout=4.0, break_every=4)
 
 
@@ -60,7 +39,6 @@ def trials_by_phase(path):
     return collections.Counter(tr["phase"].tolist()), tr
 
 
-@needs_remapper
 def test_full_protocol_headless_writes_every_file(tmp_path):
     start = time.perf_counter()
     status = run_protocol(tmp_path, TaskOptions("P01"), ScriptedSource())
@@ -100,7 +78,7 @@ def test_full_protocol_headless_writes_every_file(tmp_path):
 
 def test_trials_follow_each_phases_seeded_order(tmp_path):
     opts = small()
-    run_protocol(tmp_path, opts, ScriptedSource(), controller_factory=stand_in)
+    run_protocol(tmp_path, opts, ScriptedSource())
     _, tr = trials_by_phase(tmp_path / "trials.csv")
     with Session(tmp_path, opts) as s:
         for p in PHASES:
@@ -118,7 +96,7 @@ def test_other_seed_gives_other_orders(tmp_path):
 
 
 def test_each_trial_starts_at_neutral_and_ends_on_its_last_tick(tmp_path):
-    run_protocol(tmp_path, small(), ScriptedSource(), controller_factory=stand_in)
+    run_protocol(tmp_path, small(), ScriptedSource())
     tk = read_ticks(tmp_path / "ticks.csv")
     for key in set(zip(tk["phase"].tolist(), tk["trial"].tolist())):
         sel = (tk["phase"] == key[0]) & (tk["trial"] == key[1])
@@ -227,9 +205,7 @@ def test_folder_in_use_is_refused(tmp_path):
 
 
 def test_a_phase_runs_alone_and_the_rest_later(tmp_path):
-    status = run_protocol(
-        tmp_path, small(), ScriptedSource(), phase="baseline", controller_factory=stand_in
-    )
+    status = run_protocol(tmp_path, small(), ScriptedSource(), phase="baseline")
     assert status == {
         "training": "pending",
         "baseline": "done",
@@ -237,20 +213,16 @@ def test_a_phase_runs_alone_and_the_rest_later(tmp_path):
         "ADR_s": "pending",
     }
     assert (tmp_path / "map.npz").exists() and (tmp_path / "reach.png").exists()
-    status = run_protocol(
-        tmp_path, small(), ScriptedSource(), phase="ADR_s", controller_factory=stand_in
-    )
+    status = run_protocol(tmp_path, small(), ScriptedSource(), phase="ADR_s")
     assert status["ADR_s"] == "done" and status["ADR"] == "pending"
-    assert run_protocol(tmp_path, small(), ScriptedSource(), controller_factory=stand_in) == {
-        p: "done" for p in PHASES
-    }
+    assert run_protocol(tmp_path, small(), ScriptedSource()) == {p: "done" for p in PHASES}
     counts, _ = trials_by_phase(tmp_path / "trials.csv")
     assert counts == {"training": 3, "baseline": 6, "ADR": 6, "ADR_s": 6}
 
 
 def test_remapped_phase_without_a_map_is_refused(tmp_path):
     with pytest.raises(ValueError, match="phase ADR needs a map"):
-        run_protocol(tmp_path, small(), ScriptedSource(), phase="ADR", controller_factory=stand_in)
+        run_protocol(tmp_path, small(), ScriptedSource(), phase="ADR")
 
 
 def test_a_given_map_is_copied_in_and_must_not_change(tmp_path):
@@ -262,7 +234,6 @@ def test_a_given_map_is_copied_in_and_must_not_change(tmp_path):
         ScriptedSource(),
         phase="ADR",
         map_path=given,
-        controller_factory=stand_in,
     )
     session = json.loads((tmp_path / "b" / "session.json").read_text())
     assert session["map_source"] == "file map.npz"
@@ -275,11 +246,10 @@ def test_a_given_map_is_copied_in_and_must_not_change(tmp_path):
             small(),
             ScriptedSource(),
             map_path=tmp_path / "other.npz",
-            controller_factory=stand_in,
         )
     other.save(tmp_path / "b" / "map.npz")  # swapped behind the session's back
     with pytest.raises(SessionMismatch, match="not the map this session recorded"):
-        run_protocol(tmp_path / "b", small(), ScriptedSource(), controller_factory=stand_in)
+        run_protocol(tmp_path / "b", small(), ScriptedSource())
 
 
 def test_an_exhausted_source_stops_the_phase_without_a_partial_trial(tmp_path):
@@ -298,10 +268,8 @@ def test_hidden_condition_shows_only_the_part(tmp_path):
     run_protocol(tmp_path, small(), ScriptedSource(), phase="baseline")
     with Session(tmp_path, small()) as s:
         first = s.phases[2]
-        hidden = PhaseRunner(
-            s, first, ScriptedSource(), controller_factory=stand_in, hide_condition=True
-        )
-        shown = PhaseRunner(s, first, ScriptedSource(), controller_factory=stand_in)
+        hidden = PhaseRunner(s, first, ScriptedSource(), hide_condition=True)
+        shown = PhaseRunner(s, first, ScriptedSource())
         assert hidden.view().label == "Part 3" and "ADR" not in hidden.view().message
         assert "ADR" in shown.view().label
 
@@ -315,7 +283,6 @@ def test_bad_options_are_refused():
         TaskOptions("P01", hold=30.0)
 
 
-@needs_remapper
 def test_map_from_a_limited_reach_baseline_helps_under_adr(tmp_path):
     opts = TaskOptions("P02", training_targets=2, targets=30, hold=0.5, timeout=5.0)
     run_protocol(tmp_path, opts, ScriptedSource(reach=(0.5, 0.5, 0.5)))

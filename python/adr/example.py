@@ -68,7 +68,7 @@ def synthetic_recording(
         xyz[start + k, 0] += wobble
         xyz[start + k, 1] -= 0.6 * wobble
     # Five decimals is finer than any joystick resolves and keeps the shipped file small.
-    return np.round(np.clip(xyz, -1.0, 1.0), 5), t
+    return np.round(np.clip(xyz, -1.0, 1.0), 5).astype(np.float64), t
 
 
 def example_path() -> Path:

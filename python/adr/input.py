@@ -192,9 +192,11 @@ class JoystickSource(_ContextSource):
         axes = tuple(axes)
         if len(axes) != 3:
             raise ValueError(f"axes must name 3 axes (x, y, twist), got {axes!r}")
-        for a in axes[:2]:
-            if a not in JOYSTICK_AXES:
-                raise ValueError(f"unknown axis {a!r}; expected one of {JOYSTICK_AXES}")
+        x_axis, y_axis = axes[0], axes[1]
+        if x_axis is None or x_axis not in JOYSTICK_AXES:
+            raise ValueError(f"unknown axis {x_axis!r}; expected one of {JOYSTICK_AXES}")
+        if y_axis is None or y_axis not in JOYSTICK_AXES:
+            raise ValueError(f"unknown axis {y_axis!r}; expected one of {JOYSTICK_AXES}")
         if axes[2] is not None and axes[2] not in JOYSTICK_AXES:
             raise ValueError(f"unknown twist axis {axes[2]!r}; expected one of {JOYSTICK_AXES}")
         invert = tuple(bool(v) for v in invert)
@@ -234,7 +236,7 @@ class JoystickSource(_ContextSource):
         twist = axes[2]
         if twist is not None and twist not in have:
             twist = "z" if twist == "rz" and "z" in have else None
-        self.axes: tuple[str, str, str | None] = (axes[0], axes[1], twist)
+        self.axes: tuple[str, str, str | None] = (x_axis, y_axis, twist)
         self.name: str = _device_name(js)
         self.joystick = js
 
@@ -383,8 +385,8 @@ class JoystickSource(_ContextSource):
                 self._sleep(interval)
                 take()
         else:
-            start = self._clock()
-            while self._clock() - start < seconds:
+            start, duration = self._clock(), float(seconds or 0.0)
+            while self._clock() - start < duration:
                 self._sleep(interval)
                 take()
         centre = np.median(np.array(readings), axis=0)

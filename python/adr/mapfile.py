@@ -156,7 +156,7 @@ def save_map(remap: RemapSet, path: str | PathLike[str], *, key: bytes | str | N
         body = {k: v for k, v in arrays.items() if k != "checksum"}
         arrays["signature"] = np.array(_signature(body, secret))
     with atomic_open(path, "wb") as f:
-        np.savez(f, **arrays)
+        np.savez(f, **arrays)  # type: ignore[arg-type]  # the stub reads **kwds as allow_pickle
 
 
 # ---------------------------------------------------------------------------- reading

@@ -18,7 +18,7 @@ MAX_SPEED_BOUND = 1e6
 
 
 def _frozen(a: ArrayLike, dtype: type = np.float64) -> NDArray[Any]:
-    arr = np.array(a, dtype=dtype)
+    arr: NDArray[Any] = np.array(a, dtype=dtype)
     arr.setflags(write=False)
     return arr
 
@@ -193,7 +193,7 @@ class BiasProfile:
     @property
     def reach_angles(self) -> NDArray[np.float64]:
         """The angles (radians) that `reach` is sampled at."""
-        return np.arange(self.reach.size) * (2 * math.pi / self.reach.size)
+        return np.arange(self.reach.size, dtype=np.float64) * (2 * math.pi / self.reach.size)
 
     def summary(self, **context: Any) -> str:
         """A short human summary: coverage, reach per direction, kept/omitted, and the

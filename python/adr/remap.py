@@ -24,6 +24,9 @@ class RemapSet:
     """
 
     __slots__ = ("_engine", "_profile", "_table")
+    _engine: _core.MapEngine
+    _profile: BiasProfile
+    _table: NDArray[np.float64]
 
     def __init__(self, engine: _core.MapEngine, profile: BiasProfile) -> None:
         table = engine.table()
@@ -40,7 +43,7 @@ class RemapSet:
 
     def __call__(self, u: ArrayLike) -> NDArray[np.float64]:
         try:
-            return self._engine.apply(u)
+            return self._engine.apply(u)  # type: ignore[arg-type]  # the engine checks the type
         except TypeError:
             # Lists, tuples, other dtypes: convert once, then the same path.
             refuse_non_real(u, "u")
