@@ -109,7 +109,7 @@ fn samples(n: usize) -> Samples {
     Samples::new(&xyz, 3, Some(&t), RATE).expect("valid recording")
 }
 
-/// The whole build at the DESIGN.md target size, then across table sizes and sample counts.
+/// The whole build at the target size (50k samples, 160×160×5), then across table sizes and sample counts.
 fn bench_build(c: &mut Criterion) {
     let o = Options::default();
     let mut g = c.benchmark_group("build");

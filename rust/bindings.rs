@@ -35,7 +35,7 @@ fn value_error(msg: String) -> PyErr {
     PyValueError::new_err(msg)
 }
 
-/// The option names `options_from_dict` reads, in DESIGN.md's order.
+/// The option names `options_from_dict` reads.
 const OPTION_NAMES: [&str; 20] = [
     "resolution",
     "z_bins",

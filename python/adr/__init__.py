@@ -2,6 +2,10 @@
 
 Record how someone uses a 3-axis joystick, measure their reach (`bias_profile`), build a map that
 stretches what they can reach onto the whole control space (`build_map`), and run it.
+
+The submodules that need more than NumPy (``adr.reference``, ``adr.input``, ``adr.sim``,
+``adr.analysis``, ``adr.task``, ``adr.live``) and the small helpers (``adr.example``,
+``adr.recording``) load on first use, so ``import adr`` stays light for a control loop.
 """
 
 from typing import Any
@@ -26,10 +30,13 @@ __all__ = [
 ]
 
 
+#: Submodules loaded on first use (adr.reference needs SciPy, adr.input pyglet, and so on).
+_LAZY = frozenset({"analysis", "example", "input", "live", "recording", "reference", "sim", "task"})
+
+
 def __getattr__(name: str) -> Any:
-    # adr.reference needs SciPy; load it on first use so a control loop need not.
-    if name == "reference":
+    if name in _LAZY:
         import importlib
 
-        return importlib.import_module("adr.reference")
+        return importlib.import_module(f"adr.{name}")
     raise AttributeError(f"module 'adr' has no attribute {name!r}")

@@ -200,7 +200,7 @@ def build_map(
         twist: "stretch" (by the person's twist reach) or "keep"; twist_deadzone: like deadzone.
         blend: 0 = hard switch between twist bins, 1 = linear between bin centres.
         omit_unstable, f_rate, window, f_omit, turn_deg, min_step: omission of unstable samples
-            by inflection frequency (see DESIGN.md); sample_rate: assumed rate when t is None.
+            by inflection frequency (docs/definitions.md, "Omission"); sample_rate: assumed rate when t is None.
         min_bin_samples: a bin with fewer kept samples uses the pooled reach model.
         reach: the reach model of each twist bin: "hull" (the convex hull, the paper),
             "robust_hull" (a convex hull that stray samples cannot set) or "star" (a

@@ -7,7 +7,7 @@ use crate::mapping::Twist;
 use crate::radial::Gate;
 use crate::table::Lookup;
 
-/// Every build option, with DESIGN.md's defaults.
+/// Every build option, with their defaults.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Options {
     pub resolution: usize,
