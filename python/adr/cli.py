@@ -1,4 +1,12 @@
-"""The `adr` command line."""
+"""The `adr` command line, and the one way its commands fail.
+
+Every subcommand's handler (the parser default ``run``) returns the exit status, and
+:func:`run` turns an expected failure into one line ``adr <cmd>: error: ...``: a
+:class:`UsageError` (options that cannot work together, found after parsing) and argparse's own
+usage errors exit 2; a runtime failure (``ValueError`` for bad data, ``OSError`` for files,
+``RuntimeError`` for a missing display or device) exits 1. The module entry points
+(``python -m adr.sim``, ``python -m adr.analysis``, ...) go through :func:`run` as well.
+"""
 
 from __future__ import annotations
 
@@ -6,11 +14,62 @@ import argparse
 import json
 import sys
 import time
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 from adr.atomic import atomic_open
 from adr.remap import REACH_MODELS
+
+__all__ = ["Parser", "UsageError", "main", "parser", "positive_int", "run"]
+
+
+class UsageError(ValueError):
+    """Options that cannot work (together), found after parsing: exit status 2."""
+
+
+class Parser(argparse.ArgumentParser):
+    """An ``ArgumentParser`` whose usage errors are one line (and still exit 2)."""
+
+    def error(self, message: str) -> Any:  # argparse's hook; never returns
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def positive_int(text: str) -> int:
+    """An argparse type: an integer of at least 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def _message(e: BaseException) -> str:
+    if isinstance(e, OSError) and e.strerror:
+        where = f"{e.filename}: " if e.filename else ""
+        return f"{where}{e.strerror}"
+    return str(e) or type(e).__name__
+
+
+def run(ap: argparse.ArgumentParser, argv: Sequence[str] | None = None) -> int:
+    """Parses ``argv`` with ``ap`` and runs the chosen subcommand's handler; returns the exit
+    status, with an expected failure as one line on stderr (see the module docstring)."""
+    args = ap.parse_args(None if argv is None else list(argv))
+    handler: Callable[[argparse.Namespace], int] = args.run
+    name = f"adr {args.command}"
+    try:
+        return int(handler(args))
+    except UsageError as e:
+        print(f"{name}: error: {_message(e)} (see {name} --help)", file=sys.stderr)
+        return 2
+    except (ValueError, OSError, RuntimeError) as e:
+        print(f"{name}: error: {_message(e)}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"{name}: interrupted", file=sys.stderr)
+        return 130
 
 
 def _build(args: argparse.Namespace) -> int:
@@ -88,26 +147,67 @@ def _add_build(sub: argparse._SubParsersAction) -> None:
         help="recording CSV (t,x,y,z), ticks.csv or study folder (default: the shipped example)",
     )
     p.add_argument("-o", "--out", default="adr-map", help="output folder (default: adr-map)")
-    p.add_argument("--resolution", type=int, default=160, help="table cells per axis")
-    p.add_argument("--z-bins", type=int, default=5, help="twist bins")
-    p.add_argument("--gate", choices=["square", "circle"], default="square")
-    p.add_argument("--lookup", choices=["nearest", "bilinear", "exact"], default="nearest")
+    from adr import _core
+
+    d = _core.default_options()  # the engine's defaults, so the help cannot drift from them
     p.add_argument(
-        "--max-gain", type=float, default=5.0, help="stretch cap; 0 for the paper's full stretch"
+        "--resolution",
+        type=positive_int,
+        default=d["resolution"],
+        help=f"table cells per axis of each twist bin's table (default: {d['resolution']})",
     )
-    p.add_argument("--deadzone", type=float, default=0.0)
-    p.add_argument("--blend", type=float, default=0.0)
+    p.add_argument(
+        "--z-bins",
+        type=positive_int,
+        default=d["z_bins"],
+        help=f"twist bins: each has its own reach hull and table (default: {d['z_bins']})",
+    )
+    p.add_argument(
+        "--gate",
+        choices=["square", "circle"],
+        default=d["gate"],
+        help=f"shape of the control space the reach is stretched onto (default: {d['gate']})",
+    )
+    p.add_argument(
+        "--lookup",
+        choices=["nearest", "bilinear", "exact"],
+        default=d["lookup"],
+        help="how a sample is mapped: the nearest table cell, bilinear between cells, or the "
+        f"exact map without a table (default: {d['lookup']})",
+    )
+    p.add_argument(
+        "--max-gain",
+        type=float,
+        default=d["max_gain"],
+        help="cap on how much the map may stretch a movement; 0 for the paper's full stretch "
+        f"(default: {d['max_gain']})",
+    )
+    p.add_argument(
+        "--deadzone",
+        type=float,
+        default=d["deadzone"],
+        help=f"radius around neutral that maps to neutral, in [0, 1) (default: {d['deadzone']})",
+    )
+    p.add_argument(
+        "--blend",
+        type=float,
+        default=d["blend"],
+        help="0: switch between twist bins at their edges; 1: blend linearly between bin "
+        f"centres (default: {d['blend']})",
+    )
     p.add_argument(
         "--reach",
         choices=REACH_MODELS,
-        default="hull",
+        default=d["reach"],
         help="reach model per twist bin: the convex hull (the paper), a hull stray samples "
-        "cannot set, or a star-shaped polygon that keeps a bay (default %(default)s)",
+        f"cannot set, or a star-shaped polygon that keeps a bay (default: {d['reach']})",
     )
     p.set_defaults(run=_build)
 
 
 def parser() -> argparse.ArgumentParser:
+    """The whole ``adr`` command line."""
+    import adr
     from adr import live
     from adr.drive import cli as drive_cli
     from adr import record
@@ -116,9 +216,8 @@ def parser() -> argparse.ArgumentParser:
     from adr.sim import cli as sim_cli
     from adr.task import cli as task_cli
 
-    ap = argparse.ArgumentParser(
-        prog="adr", description="Fit a joystick to the person who uses it."
-    )
+    ap = Parser(prog="adr", description="Fit a joystick to the person who uses it.")
+    ap.add_argument("--version", action="version", version=f"adr {adr.__version__}")
     sub = ap.add_subparsers(dest="command", required=True)
     record.add_command(sub)
     _add_build(sub)
@@ -131,13 +230,9 @@ def parser() -> argparse.ArgumentParser:
     return ap
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = parser().parse_args(argv)
-    try:
-        return int(args.run(args))
-    except (ValueError, OSError) as e:
-        print(f"adr {args.command}: {e}", file=sys.stderr)
-        return 2
+def main(argv: Sequence[str] | None = None) -> int:
+    """``adr``: runs the command line; returns the exit status."""
+    return run(parser(), argv)
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""``adr analyze DIR... --out REPORT``: the study report from the command line.
+"""``adr analyze DIR... [--out REPORT]``: the study report from the command line.
 
 The main ``adr`` command adds the subcommand with :func:`add_command`; its handler is stored
 as the parser default ``run`` and returns the exit status.
@@ -7,12 +7,14 @@ as the parser default ``run`` and returns the exit status.
 from __future__ import annotations
 
 import argparse
+import errno
 import sys
+from pathlib import Path
 from typing import Any
 
 from adr.analysis.metrics import OUTCOMES
 
-__all__ = ["add_command", "run_command"]
+__all__ = ["add_command", "default_out", "main", "run_command"]
 
 
 def add_command(subparsers: Any) -> argparse.ArgumentParser:
@@ -30,9 +32,9 @@ def add_command(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("dirs", nargs="+", metavar="DIR", help="study folder(s)")
     p.add_argument(
         "--out",
-        required=True,
         metavar="REPORT",
-        help="folder to write the report into (created if needed)",
+        help="folder to write the report into, created if needed (default: beside the first "
+        "study folder, named after it: DIR-report)",
     )
     p.add_argument(
         "--outcome",
@@ -47,17 +49,33 @@ def add_command(subparsers: Any) -> argparse.ArgumentParser:
     return p
 
 
+def default_out(study: str | Path) -> Path:
+    """Where the report goes without ``--out``: beside the study folder, ``<name>-report``."""
+    folder = Path(study).resolve()
+    return folder.with_name(folder.name + "-report")
+
+
 def run_command(args: argparse.Namespace) -> int:
     """Run ``adr analyze``; 0 when the report was written and has some result, 1 when no
     study gave any trial to analyse (the report still says why)."""
     from adr.analysis.report import analyze, tally_table_text
+
+    # A mistyped folder is an error, not an empty report.
+    missing = [d for d in args.dirs if not Path(d).is_dir()]
+    if missing:
+        raise FileNotFoundError(
+            errno.ENOENT,
+            "no such study folder" + ("s" if len(missing) > 1 else ""),
+            ", ".join(missing),
+        )
+    out = Path(args.out) if args.out else default_out(args.dirs[0])
 
     def progress(text: str) -> None:
         if not args.quiet:
             print(text, file=sys.stderr)
 
     report = analyze(
-        args.dirs, args.out, outcome=args.outcome, figures=not args.no_figures, progress=progress
+        args.dirs, out, outcome=args.outcome, figures=not args.no_figures, progress=progress
     )
     if not args.quiet:
         if report.analyses:
@@ -71,8 +89,10 @@ def run_command(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m adr.analysis``: the subcommand on its own."""
-    parser = argparse.ArgumentParser(prog="adr")
+    """``python -m adr.analysis analyze ...``: the subcommand on its own, through the same
+    command line as ``adr`` (one-line errors, the same exit statuses)."""
+    from adr.cli import Parser, run
+
+    parser = Parser(prog="adr")
     add_command(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(argv)
-    return int(args.run(args))
+    return run(parser, argv)

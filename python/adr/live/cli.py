@@ -9,7 +9,9 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import Any
 
+from adr.cli import UsageError, positive_int
 from adr.input import InputSource
 from adr.remap import RemapSet
 
@@ -33,13 +35,14 @@ def _run(args: argparse.Namespace) -> int:
 
     source_kind = args.source or ("replay" if args.recording else "joystick")
     if args.recording and source_kind != "replay":
-        raise ValueError(f"--recording is for --source replay, not --source {source_kind}")
+        raise UsageError(f"--recording is for --source replay, not --source {source_kind}")
     if args.output is not None:
         from adr.output import parse_output
 
-        parse_output(args.output)  # a bad spec is a usage error, before any window opens
-    if args.frames is not None and args.frames < 1:
-        raise ValueError(f"--frames must be at least 1, got {args.frames}")
+        try:
+            parse_output(args.output)  # a bad spec is a usage error, before any window opens
+        except ValueError as e:
+            raise UsageError(str(e)) from e
 
     if args.map:
         remap = RemapSet.load(args.map)
@@ -59,12 +62,9 @@ def _run(args: argparse.Namespace) -> int:
         try:
             js = JoystickSource(device)
         except NoJoystickError as e:
-            print(f"adr live: {e}", file=sys.stderr)
-            print(
-                "adr live: to try a map without a joystick, use --source mouse or --source replay",
-                file=sys.stderr,
-            )
-            return 1
+            raise NoJoystickError(
+                f"{e}; to try a map without a joystick, use --source mouse or --source replay"
+            ) from e
         source, source_note = js, f"source   joystick {js.name!r}"
     elif source_kind == "replay":
         from adr.example import example_path
@@ -106,8 +106,7 @@ def _run(args: argparse.Namespace) -> int:
             output=output,
         )
     except RuntimeError as e:
-        print(f"adr live: {e}; is there a display (DISPLAY)?", file=sys.stderr)
-        return 1
+        raise RuntimeError(f"{e}; is there a display (DISPLAY)?") from e
     finally:
         if not isinstance(source, str):
             source.close()
@@ -138,7 +137,7 @@ def _configure(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--deadman", type=int, metavar="BUTTON", help="with --output: neutral unless held"
     )
-    p.add_argument("--frames", type=int, help="close after this many frames")
+    p.add_argument("--frames", type=positive_int, help="close after this many frames")
     p.add_argument("--screenshot", help="save the last frame as a PNG")
     p.set_defaults(run=_run)
 
@@ -149,9 +148,7 @@ DESCRIPTION = (
 )
 
 
-def add_command(
-    subparsers: argparse._SubParsersAction[argparse.ArgumentParser],
-) -> argparse.ArgumentParser:
+def add_command(subparsers: Any) -> argparse.ArgumentParser:
     """Adds the ``live`` subcommand to an ``adr`` command line's subparsers."""
     p: argparse.ArgumentParser = subparsers.add_parser(
         "live", help="watch a map work live in a window", description=DESCRIPTION

@@ -12,6 +12,7 @@ import sys
 import time
 from typing import Any
 
+from adr.cli import positive_int
 from adr.remap import REACH_MODELS
 from adr.sim.presets import PRESETS
 
@@ -83,8 +84,7 @@ def add_commands(subparsers: Any) -> tuple[argparse.ArgumentParser, argparse.Arg
         "from the population's distributions) plays training, baseline, the "
         "map build, ADR and ADR_s in the counterbalanced order, headless and "
         "faster than real time, in its own folder DIR/ID and its own process. "
-        f"Presets: {', '.join(PRESETS)}. Analyse with: adr analyze DIR --out "
-        "REPORT.",
+        f"Presets: {', '.join(PRESETS)}. Analyse with: adr analyze DIR.",
     )
     who = sim.add_mutually_exclusive_group(required=True)
     who.add_argument(
@@ -103,7 +103,7 @@ def add_commands(subparsers: Any) -> tuple[argparse.ArgumentParser, argparse.Arg
     sim.add_argument("--out", required=True, metavar="DIR", help="folder for the studies")
     sim.add_argument(
         "--jobs",
-        type=int,
+        type=positive_int,
         default=os.cpu_count() or 1,
         help="participants run at once (default: the number of CPUs)",
     )
@@ -132,7 +132,7 @@ def add_commands(subparsers: Any) -> tuple[argparse.ArgumentParser, argparse.Arg
     )
     demo.add_argument(
         "--jobs",
-        type=int,
+        type=positive_int,
         default=os.cpu_count() or 1,
         help="processes (default: the number of CPUs)",
     )
@@ -176,7 +176,7 @@ def run_simulate(args: argparse.Namespace) -> int:
         )
     print(
         f"{len(results)} participants in {time.perf_counter() - start:.1f} s; "
-        f"analyse with: adr analyze {args.out} --out REPORT"
+        f"analyse with: adr analyze {args.out}"
     )
     return 1 if _failures(results) else 0
 
@@ -202,8 +202,10 @@ def run_demo(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m adr.sim simulate|demo ...``: the subcommands on their own."""
-    parser = argparse.ArgumentParser(prog="adr")
+    """``python -m adr.sim simulate|demo ...``: the subcommands on their own, through the same
+    command line as ``adr`` (one-line errors, the same exit statuses)."""
+    from adr.cli import Parser, run
+
+    parser = Parser(prog="adr")
     add_commands(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(argv)
-    return int(args.run(args))
+    return run(parser, argv)

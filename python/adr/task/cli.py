@@ -1,7 +1,7 @@
 """``adr task``: run (or resume) a participant's center-out study from the command line.
 
 The main ``adr`` command adds this subcommand with :func:`add_command`; ``python -m adr.task``
-runs it on its own.
+runs it on its own, through the same command line (``adr.cli``).
 """
 
 from __future__ import annotations
@@ -9,8 +9,10 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from typing import Any
 from collections.abc import Sequence
+from typing import Any
+
+from adr.cli import UsageError
 
 from adr.remap import REACH_MODELS
 
@@ -19,7 +21,7 @@ from .logs import PHASES
 from .protocol import SessionMismatch, TaskOptions, run_protocol
 from .trial import TrialConfig
 
-__all__ = ["add_command", "build_parser", "main", "run_command"]
+__all__ = ["add_command", "main", "run_command"]
 
 _DEFAULTS = TrialConfig()
 
@@ -206,17 +208,6 @@ def add_command(subparsers: Any) -> argparse.ArgumentParser:
     return p
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """A parser for the subcommand on its own (``python -m adr.task``)."""
-    p = argparse.ArgumentParser(
-        prog="adr task",
-        description="Run or resume a participant's center-out study (see adr task --help).",
-    )
-    _configure(p)
-    p.set_defaults(run=run_command)
-    return p
-
-
 def _options(args: argparse.Namespace) -> TaskOptions:
     return TaskOptions(
         participant=args.participant,
@@ -257,10 +248,16 @@ def _open_source(args: argparse.Namespace, window: Any) -> tuple[Any, dict[str, 
 
         return ScriptedSource(), {"input": "scripted"}
     if args.input == "mouse":
-        return adr_input.MouseKeyboardSource(window=window.window), {"input": "mouse"}
-    js = adr_input.JoystickSource(
-        args.device, axes=args.axes, calibrate_seconds=args.calibrate, window=window.window
-    )
+        mouse = adr_input.MouseKeyboardSource(window=window.window, area=window.square)
+        return mouse, {"input": "mouse"}
+    try:
+        js = adr_input.JoystickSource(
+            args.device, axes=args.axes, calibrate_seconds=args.calibrate, window=window.window
+        )
+    except adr_input.NoJoystickError as e:
+        raise adr_input.NoJoystickError(
+            f"{e}; to try the task without a joystick, use --input mouse"
+        ) from e
     return js, {
         "input": "joystick",
         "device": js.name,
@@ -270,50 +267,61 @@ def _open_source(args: argparse.Namespace, window: Any) -> tuple[Any, dict[str, 
 
 
 def run_command(args: argparse.Namespace) -> int:
-    """Run the subcommand from parsed arguments; returns the exit status."""
-    try:
-        options = _options(args)
-        if args.headless and args.input not in ("replay", "scripted"):
-            raise ValueError(
-                "--headless runs faster than real time, so it only works with "
-                "--input replay or --input scripted"
-            )
-        window = None
-        if not args.headless:
-            from .window import TaskWindow
+    """Run the subcommand from parsed arguments; returns the exit status.
 
-            window = TaskWindow(fullscreen=args.fullscreen, screen=args.screen)
+    Raises:
+        UsageError: options that cannot work together, or that differ from the session's.
+        ValueError, OSError, RuntimeError: what :func:`adr.cli.run` reports as a failure (bad
+            files, no display, no joystick).
+    """
+    options = _options(args)
+    if args.headless and args.input not in ("replay", "scripted"):
+        raise UsageError(
+            "--headless runs faster than real time, so it only works with "
+            "--input replay or --input scripted"
+        )
+    window = None
+    if not args.headless:
+        from .window import TaskWindow
+
         try:
-            source, info = _open_source(args, window)
-            try:
-                status = run_protocol(
-                    args.out,
-                    options,
-                    source,
-                    phase=args.phase,
-                    headless=args.headless,
-                    window=window,
-                    map_path=args.map,
-                    hide_condition=args.hide_condition,
-                    run={**info, "fullscreen": args.fullscreen},
-                    report=print,
-                )
-            finally:
-                source.close()
-            finished = all(status[p] == "done" for p in ([args.phase] if args.phase else PHASES))
-            if window is not None and not window.window.has_exit and finished:
-                window.wait_for_press("All done. Thank you!")
+            window = TaskWindow(fullscreen=args.fullscreen, screen=args.screen)
+        except RuntimeError as e:
+            raise RuntimeError(
+                f"{e}; is there a display (DISPLAY)? Without one, use --headless with "
+                "--input scripted or --input replay"
+            ) from e
+    try:
+        source, info = _open_source(args, window)
+        try:
+            status = run_protocol(
+                args.out,
+                options,
+                source,
+                phase=args.phase,
+                headless=args.headless,
+                window=window,
+                map_path=args.map,
+                hide_condition=args.hide_condition,
+                run={**info, "fullscreen": args.fullscreen},
+                report=print,
+            )
+        except SessionMismatch as e:  # the command differs from the session it resumes
+            raise UsageError(str(e)) from e
         finally:
-            if window is not None:
-                window.close()
-    except (SessionMismatch, ValueError, OSError, RuntimeError) as e:
-        print(f"adr task: error: {e}", file=sys.stderr)
-        return 2
+            source.close()
+        finished = all(status[p] == "done" for p in ([args.phase] if args.phase else PHASES))
+        if window is not None and not window.window.has_exit and finished:
+            window.wait_for_press("All done. Thank you!")
+    finally:
+        if window is not None:
+            window.close()
     print("status: " + ", ".join(f"{p} {s}" for p, s in status.items()))
     return 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``python -m adr.task``."""
-    args = build_parser().parse_args(argv)
-    return int(args.run(args))
+    """Entry point of ``python -m adr.task``: the same as ``adr task``."""
+    from adr.cli import main as adr_main
+
+    return adr_main(["task", *(sys.argv[1:] if argv is None else argv)])
