@@ -1,6 +1,7 @@
 """The protocol run headless end to end: files, columns, row counts, map, breaks, resume rules."""
 
 import collections
+from pathlib import Path
 import json
 import time
 
@@ -202,6 +203,41 @@ def test_folder_in_use_is_refused(tmp_path):
     with Session(tmp_path, small()):
         with pytest.raises(SessionMismatch, match="another adr task is running"):
             Session(tmp_path, small())
+
+
+def test_no_lock_file_is_left_behind_and_the_folder_can_be_locked_again(tmp_path):
+    run_protocol(tmp_path, small(), ScriptedSource(), phase="training")
+    assert not (tmp_path / ".lock").exists()
+    with Session(tmp_path, small()):
+        assert (tmp_path / ".lock").exists()
+        with pytest.raises(SessionMismatch, match="another adr task is running"):
+            Session(tmp_path, small())
+    assert not (tmp_path / ".lock").exists()
+
+
+def test_a_lock_taken_on_a_lock_file_removed_meanwhile_is_taken_again(tmp_path, monkeypatch):
+    """A starts; B opens the lock file; A ends (and removes it); C takes a new one; B must not
+    then hold a lock on the removed file while C holds the real one."""
+    from adr.task import session as session_module
+
+    first = Session(tmp_path, small())
+    real_open = open
+    opened = []
+
+    def open_then_release_first(path, *a, **kw):
+        f = real_open(path, *a, **kw)
+        if str(path).endswith(".lock") and not opened:
+            opened.append(path)
+            first.close()  # the holder ends between our open and our lock
+            Path(path).touch()  # and the next program makes a new lock file
+        return f
+
+    monkeypatch.setattr(session_module, "open", open_then_release_first, raising=False)
+    second = Session(tmp_path, small())
+    monkeypatch.undo()
+    with pytest.raises(SessionMismatch, match="another adr task is running"):
+        Session(tmp_path, small())  # the lock second holds is the one a newcomer finds
+    second.close()
 
 
 def test_a_phase_runs_alone_and_the_rest_later(tmp_path):

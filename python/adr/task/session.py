@@ -84,21 +84,42 @@ class _FolderLock:
     """An exclusive lock on the study folder, so two programs never append to one log."""
 
     def __init__(self, folder: str) -> None:
-        self._f = open(os.path.join(folder, ".lock"), "a+")
+        self._path = os.path.join(folder, ".lock")
         try:
             import fcntl
         except ImportError:  # not POSIX: no lock, as before
+            self._f = None
             return
-        try:
-            fcntl.flock(self._f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            self._f.close()
-            raise SessionMismatch(
-                f"{folder}: another adr task is running on this folder; close it first"
-            ) from None
+        while True:
+            f = open(self._path, "a+")
+            try:
+                fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                f.close()
+                raise SessionMismatch(
+                    f"{folder}: another adr task is running on this folder; close it first"
+                ) from None
+            # The program before may have ended (and removed the file) between our open and
+            # our lock: then we hold a file nobody else finds, so take the one that is there.
+            try:
+                same = os.stat(self._path).st_ino == os.fstat(f.fileno()).st_ino
+            except FileNotFoundError:
+                same = False
+            if same:
+                self._f = f
+                return
+            f.close()
 
     def release(self) -> None:
+        """Removes the lock file, then drops the lock (so no empty file is left behind)."""
+        if self._f is None:
+            return
+        try:
+            os.unlink(self._path)  # still locked: whoever opens the name next gets a new file
+        except FileNotFoundError:
+            pass
         self._f.close()  # closing drops the lock
+        self._f = None
 
 
 class Session:
