@@ -560,3 +560,21 @@ def test_live_refuses_a_bad_output_spec():
         timeout=60,
     )
     assert p.returncode == 2 and "needs a host and a port" in p.stderr
+
+
+def test_status_hides_alpha_and_frequency_when_smoothing_is_off(remap, layout):
+    r = adr.Remapper(remap)  # ADR: no smoothing
+    run_through(r, *approach(U))
+    off = [line.text for line in view_model(r.state, remap, layout, smoothing=False).status]
+    assert any(s.startswith("smooth") and "off" in s for s in off)
+    assert not any("alpha" in s or "Hz" in s for s in off)
+    on = [line.text for line in view_model(r.state, remap, layout, smoothing=True).status]
+    assert any(s.startswith("smooth") and "alpha" in s and "Hz" in s for s in on)
+
+
+def test_the_session_takes_smoothing_from_the_remapper(remap, layout):
+    for smoothing in (False, True):
+        session = LiveSession(adr.Remapper(remap, smoothing=smoothing), ReplaySource(
+            example_path()), layout)  # fmt: skip
+        text = [line.text for line in session.view().status]
+        assert any("alpha" in s for s in text) == smoothing

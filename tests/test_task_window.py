@@ -156,3 +156,64 @@ def test_break_waits_for_a_press(window, tmp_path):
         window.run(runner, max_frames=10)
         assert runner.stop_reason == "stopped after 10 frames" and runner.index == 0
         assert window.last_view.status == "break" and "Press a button" in window.last_view.message
+
+
+def bright_outside_the_square(px, lay, top_band=50):
+    """Pixels of text (bright) outside the control square, below the top band of the label
+    and counter."""
+    cx, cy = lay.centre
+    x0, x1, y0, y1 = cx - lay.half - 2, cx + lay.half + 2, cy - lay.half - 2, cy + lay.half + 2
+    bright = px[:, :, :3].min(axis=2) > 160
+    ys, xs = np.nonzero(bright)
+    keep = ys < px.shape[0] - top_band
+    outside = (xs < x0) | (xs > x1) | (ys < y0) | (ys > y1)
+    return list(zip(xs[keep & outside].tolist(), ys[keep & outside].tolist()))
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [
+        dict(status="break", state=None, target=None, message="No remapping: 125 targets. "
+             "Press a button or key to start."),
+        dict(state="waiting_neutral", target=None, message="Return the stick to the centre: "
+             "the next target appears when it is there."),
+    ],
+)  # fmt: skip
+def test_start_and_between_trial_messages_stay_inside_the_square(window, kw):
+    from adr.task.window import Layout
+
+    window.draw(view(**kw))
+    px = window.pixels()
+    assert (px[:, :, :3].min(axis=2) > 160).sum() > 100  # the text was drawn
+    assert bright_outside_the_square(px, Layout(SIZE, SIZE)) == []
+
+
+def test_the_mouse_maps_the_drawn_square_to_the_stick_range(window):
+    from adr.input import MouseKeyboardSource
+    from adr.task.window import Layout
+
+    mouse = MouseKeyboardSource(window=window.window, area=window.square)
+    lay = Layout(SIZE, SIZE)
+    (cx, cy), half = lay.centre, lay.half
+    m = mouse.edge_margin
+    for (px, py), want in (
+        ((cx, cy), (0.0, 0.0)),
+        ((cx + half, cy + half), (1.0, 1.0)),  # the square's corner is the stick's corner
+        ((cx - half, cy + half), (-1.0, 1.0)),
+        ((cx + (half - m) / 2, cy - (half - m) / 2), (0.5, -0.5)),
+    ):
+        window.window.dispatch_event("on_mouse_motion", px, py, 0, 0)
+        window.window.dispatch_events()  # a window queues events until it dispatches them
+        _, u = mouse.read()
+        np.testing.assert_allclose(u[:2], want, atol=1e-9)
+    mouse.close()
+
+
+def test_escape_is_reported_as_escape(window, tmp_path):
+    from pyglet.window import key
+
+    with Session(tmp_path, TaskOptions("P01", training_targets=2)) as s:
+        runner = PhaseRunner(s, "training", ScriptedSource())
+        window.window.dispatch_event("on_key_press", key.ESCAPE, 0)
+        window.run(runner, max_frames=10)
+        assert runner.status == "stopped" and runner.stop_reason == "Escape was pressed"

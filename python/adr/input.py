@@ -421,7 +421,8 @@ class MouseKeyboardSource(_ContextSource):
     """The mouse in a pyglet window as x–y, the wheel or keys as twist.
 
     The window centre is neutral and the edges are ±1 (each axis scaled by its own half
-    size; positions beyond are clipped). pyglet's window y grows upwards, so moving the mouse
+    size; positions beyond are clipped), or, with ``area``, the centre and edges of that
+    rectangle (e.g. the control square a window draws). pyglet's window y grows upwards, so moving the mouse
     up is "forward". Twist is the sum of a wheel setting (each notch adds ``scroll_step``; it
     stays where it was left, like a throttle) and, while a key is held, ``key_twist`` for a
     ``positive_keys`` key or ``-key_twist`` for a ``negative_keys`` key (springs back on
@@ -432,6 +433,9 @@ class MouseKeyboardSource(_ContextSource):
             read at start and on resize. None: call the ``on_*`` handlers yourself and give
             ``size``.
         size: (width, height) of the area, when there is no window (or to override it).
+        area: gives the rectangle ``(x, y, width, height)`` in window pixels that maps to
+            [-1, 1]^2, asked at each pointer event (so it follows resizes); None: the window,
+            or ``size``.
         clock: gives ``t`` for each sample.
         edge_margin: pixels next to each edge that already read ±1, so the extremes are
             reachable with integer mouse coordinates (the last pixel is width - 1).
@@ -454,6 +458,7 @@ class MouseKeyboardSource(_ContextSource):
         reset_keys: Sequence[int] = (KEY_R,),
         edge_margin: float = 1.0,
         recentre_on_leave: bool = False,
+        area: Callable[[], tuple[float, float, float, float]] | None = None,
     ) -> None:
         if size is None:
             if window is None:
@@ -468,6 +473,7 @@ class MouseKeyboardSource(_ContextSource):
         self.reset_keys = frozenset(reset_keys)
         self.edge_margin = float(edge_margin)
         self.recentre_on_leave = bool(recentre_on_leave)
+        self._area = area
         self._set_size(*size)
         self._xy = np.zeros(2)
         self._wheel = 0.0
@@ -487,7 +493,11 @@ class MouseKeyboardSource(_ContextSource):
         return self._size
 
     def _move(self, x: float, y: float) -> None:
-        w, h = self._size
+        if self._area is not None:
+            ax, ay, w, h = self._area()
+            x, y = x - ax, y - ay
+        else:
+            w, h = self._size
         # Half extents shrunk by the margin; never below one pixel so tiny windows still work.
         hx = max(w / 2.0 - self.edge_margin, 1.0)
         hy = max(h / 2.0 - self.edge_margin, 1.0)

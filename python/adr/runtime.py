@@ -147,7 +147,7 @@ class Remapper:
     of k ticks at R Hz is smooth_window = k / R.
     """
 
-    __slots__ = ("_rt", "_names", "_maps")
+    __slots__ = ("_rt", "_names", "_maps", "_smoothing")
 
     def __init__(
         self,
@@ -222,6 +222,12 @@ class Remapper:
         )
         self._names = names
         self._maps = maps
+        self._smoothing = bool(smoothing)
+
+    @property
+    def smoothing(self) -> bool:
+        """Whether this runtime smooths (ADR_s) or not (ADR)."""
+        return self._smoothing
 
     @staticmethod
     def _filter(smoothing: object) -> str | None:

@@ -264,7 +264,8 @@ def view_model(
         remap: the map of the active context (its profile gives the hulls and bin edges).
         layout: where things go.
         notes: extra status lines to show first (the source, the map).
-        smoothing: whether ADR_s is on (shown in the panel; None leaves it out).
+        smoothing: whether ADR_s is on: True shows alpha and the inflection frequency, False
+            says smoothing is off, None shows alpha and f without naming the mode.
     """
     profile = remap.profile
     raw = np.asarray(state.raw, dtype=np.float64)
@@ -312,13 +313,16 @@ def view_model(
                 f"twist bin {b + 1} of {bins}  (z {bin_range[0]:+.2f} .. {bin_range[1]:+.2f}{note})"
             )
         )
-    mode = "" if smoothing is None else ("ADR_s  " if smoothing else "ADR    ")
-    status.append(
-        StatusLine(
-            f"smooth   {mode}alpha {state.alpha:.2f}  f {state.frequency:4.1f} Hz",
-            "warn" if state.alpha > 0 else "info",
+    if smoothing is False:  # ADR: alpha and f mean nothing here
+        status.append(StatusLine("smooth   off (ADR)", "dim"))
+    else:
+        mode = "" if smoothing is None else "ADR_s  "
+        status.append(
+            StatusLine(
+                f"smooth   {mode}alpha {state.alpha:.2f}  f {state.frequency:4.1f} Hz",
+                "warn" if state.alpha > 0 else "info",
+            )
         )
-    )
     if state.fault:
         why = FAULT_TEXT.get(state.fault_reason or "", state.fault_reason or "unknown")
         status.append(StatusLine(f"guard    FAULT: {why}", "fault"))
@@ -369,7 +373,7 @@ class LiveSession:
         source: where samples come from (``read()`` gives ``(t, u)`` or ``(t, None)``).
         layout: where things go; replace it (``session.layout = ...``) when the window resizes.
         notes: status lines shown above the runtime's (e.g. the source and the map).
-        smoothing: whether the remapper runs ADR_s (for the panel only).
+        smoothing: whether the remapper runs ADR_s, for the panel (default: ask the remapper).
         output: a sink that receives each tick's command with the runtime's state and the
             source's buttons (the ``adr drive`` loop, paced by the window's frames).
     """
@@ -388,7 +392,7 @@ class LiveSession:
         self.source = source
         self.layout = layout
         self.notes = tuple(notes)
-        self.smoothing = smoothing
+        self.smoothing = remapper.smoothing if smoothing is None else smoothing
         self.frames = 0
         self.output = output
         self._columns = next(iter(remapper.contexts.values())).columns

@@ -464,7 +464,6 @@ def run_live(
             src,
             Layout.fit(*DEFAULT_SIZE),
             notes=notes,
-            smoothing=smoothing if not isinstance(remap, Remapper) else None,
             output=output,
         )
         win = LiveWindow(session, width=width, height=height, mouse=mouse)

@@ -71,6 +71,25 @@ class Layout:
         s = (float(np.clip(z, -1.0, 1.0)) + 1.0) / 2.0
         return self.half * (self.min_radius + s * (self.max_radius - self.min_radius))
 
+    @property
+    def square(self) -> tuple[float, float, float, float]:
+        """The control square (x, y, width, height) in window pixels: the stick's [-1, 1]^2."""
+        cx, cy = self.centre
+        return cx - self.half, cy - self.half, 2.0 * self.half, 2.0 * self.half
+
+    def message_box(self, running: bool) -> tuple[float, float, float, str]:
+        """Where a message goes, inside the square: (x of its centre, y, width, anchor_y).
+
+        A break screen's message is centred in the square; during a trial (the wait for
+        neutral) it sits at the bottom of the square, away from the dot at the centre.
+        """
+        cx, cy = self.centre
+        pad = max(0.08 * self.half, 6.0)
+        width = max(2.0 * (self.half - pad), 40.0)
+        if running:
+            return cx, cy - self.half + pad, width, "bottom"
+        return cx, cy, width, "center"
+
 
 class TaskWindow:
     """A pyglet window that runs and draws the task.
@@ -96,21 +115,33 @@ class TaskWindow:
         visible: bool = True,
         caption: str = "adr: center-out task",
     ) -> None:
+        """Opens the window.
+
+        Raises:
+            ValueError: there is no screen ``screen``.
+            RuntimeError: no window could be opened (no display, no OpenGL).
+        """
         import pyglet
 
         self._pyglet = pyglet
         kwargs: dict[str, Any] = {"caption": caption, "vsync": False, "visible": visible}
-        if screen is not None:
-            screens = pyglet.display.get_display().get_screens()
-            if not 0 <= screen < len(screens):
-                raise ValueError(f"no screen {screen}; this display has {len(screens)}")
-            kwargs["screen"] = screens[screen]
-        if fullscreen:
-            kwargs["fullscreen"] = True
-        else:
-            kwargs.update(width=width, height=height)
-        self.window = pyglet.window.Window(**kwargs)
+        try:
+            if screen is not None:
+                screens = pyglet.display.get_display().get_screens()
+                if not 0 <= screen < len(screens):
+                    raise ValueError(f"no screen {screen}; this display has {len(screens)}")
+                kwargs["screen"] = screens[screen]
+            if fullscreen:
+                kwargs["fullscreen"] = True
+            else:
+                kwargs.update(width=width, height=height)
+            self.window = pyglet.window.Window(**kwargs)
+        except ValueError:
+            raise
+        except Exception as e:  # pyglet's own display and GL errors
+            raise RuntimeError(f"cannot open a window ({type(e).__name__}: {e})") from e
         self._pressed = False
+        self._escaped = False
         self._buttons: tuple[bool, ...] = ()
         self.last_view: TaskView | None = None  # what the last frame showed
         self.window.push_handlers(
@@ -123,6 +154,8 @@ class TaskWindow:
     def _on_key_press(self, symbol: int, modifiers: int) -> None:
         if symbol != self._pyglet.window.key.ESCAPE:
             self._pressed = True
+        else:
+            self._escaped = True  # so the stop says Escape, not that the window was closed
         # returning None lets pyglet's own handler run: Escape closes the window
 
     def _on_mouse_press(self, x: int, y: int, button: int, modifiers: int) -> None:
@@ -184,6 +217,11 @@ class TaskWindow:
         w, h = self.window.get_size()
         return Layout(w, h)
 
+    def square(self) -> tuple[float, float, float, float]:
+        """The control square as drawn now, (x, y, width, height) in window pixels: give it
+        to a mouse source as its ``area``, so the square's edges are the stick's range."""
+        return self.layout().square
+
     def draw(self, view: TaskView) -> None:
         """Clear the window and draw ``view`` (call ``window.flip()`` to show it)."""
         self.last_view = view
@@ -228,10 +266,13 @@ class TaskWindow:
             else ""
         )
         self._counter.position = (w - 16.0, h - 12.0, 0.0)
+        mx, my, mw, anchor = lay.message_box(running)
+        self._message.begin_update()
         self._message.text = view.message or ""
-        self._message.width = max(int(w * 0.8), 100)
-        # A break screen puts its text in the middle; during a trial, below the square.
-        self._message.position = (cx, cy if not running else max(cy - half - 24.0, 20.0), 0.0)
+        self._message.width = int(mw)
+        self._message.anchor_y = anchor
+        self._message.position = (mx, my, 0.0)
+        self._message.end_update()
 
         self.window.switch_to()
         r, g, b = (c / 255.0 for c in COLORS["background"])
@@ -270,7 +311,7 @@ class TaskWindow:
         while runner.status in ("break", "running"):
             self.window.dispatch_events()
             if self.window.has_exit:
-                runner.stop("the window was closed")
+                runner.stop("Escape was pressed" if self._escaped else "the window was closed")
                 break
             now = clock() - t0
             if runner.status == "break":
