@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from adr.cli import UsageError
 from adr.runtime import Remapper
 
 __all__ = ["add_command", "remapper_options", "runtime_arguments"]
@@ -82,9 +83,9 @@ def _maps(specs: list[str]) -> dict[str, Any]:
         if not sep:
             name, path = Path(spec).stem, spec
         if not name:
-            raise ValueError(f"--map {spec!r}: the context name before '=' is empty")
+            raise UsageError(f"--map {spec!r}: the context name before '=' is empty")
         if name in maps:
-            raise ValueError(f"--map: context {name!r} is given twice")
+            raise UsageError(f"--map: context {name!r} is given twice")
         maps[name] = RemapSet.load(path)
     return maps
 
@@ -122,51 +123,54 @@ def _run(args: argparse.Namespace) -> int:
     from .loop import Driver
 
     if args.recording and args.source != "replay":
-        raise ValueError(f"--recording is for --source replay, not --source {args.source}")
+        raise UsageError(f"--recording is for --source replay, not --source {args.source}")
     if args.output is None and not args.dry_run:
-        raise ValueError("give --output uinput or --output osc://HOST:PORT (or --dry-run)")
+        raise UsageError("give --output uinput or --output osc://HOST:PORT (or --dry-run)")
     if args.output is not None:
-        parse_output(args.output)  # a bad spec is a usage error even in a dry run
+        try:
+            parse_output(args.output)  # a bad spec is a usage error even in a dry run
+        except ValueError as e:
+            raise UsageError(str(e)) from e
     if args.seconds is not None and not args.seconds > 0:
-        raise ValueError(f"--seconds must be positive, got {args.seconds}")
+        raise UsageError(f"--seconds must be positive, got {args.seconds}")
     maps = _maps(args.map)
     if args.context is not None and args.context not in maps:
-        raise ValueError(f"--context {args.context!r} is not one of --map's: {', '.join(maps)}")
+        raise UsageError(f"--context {args.context!r} is not one of --map's: {', '.join(maps)}")
     remapper = Remapper(maps, context=args.context, **remapper_options(args))
 
     switch: list[Any] = []
     try:
         source = _source(args, lambda: switch[0]())
-    except (NoJoystickError, RuntimeError) as e:
-        print(f"adr drive: error: {e}", file=sys.stderr)
-        if args.source == "joystick":
-            print(
-                "adr drive: to try it without a joystick, use --source mouse or --source replay",
-                file=sys.stderr,
-            )
-        return 1
+    except NoJoystickError as e:
+        raise NoJoystickError(
+            f"{e}; to try it without a joystick, use --source mouse or --source replay"
+        ) from e
     try:
         if args.dry_run:
             sink: Any = PrintSink(deadman=args.deadman)
         else:
             sink = open_output(args.output, deadman=args.deadman, buttons=args.buttons)
-    except UInputUnavailable as e:
+    except UInputUnavailable:
         source.close()
-        print(f"adr drive: error: {e}", file=sys.stderr)
-        return 1
+        raise
     status, every = _status_writer(args.quiet)
-    driver = Driver(
-        remapper,
-        source,
-        sink,
-        rate=args.rate,
-        max_rate=args.max_rate,
-        keepalive=args.keepalive,
-        context_button=args.context_button,
-        switch_seconds=args.switch_seconds,
-        status=status,
-        status_every=every,
-    )
+    try:
+        driver = Driver(
+            remapper,
+            source,
+            sink,
+            rate=args.rate,
+            max_rate=args.max_rate,
+            keepalive=args.keepalive,
+            context_button=args.context_button,
+            switch_seconds=args.switch_seconds,
+            status=status,
+            status_every=every,
+        )
+    except ValueError as e:  # a rate out of range
+        source.close()
+        sink.close()
+        raise UsageError(str(e)) from e
     switch.append(driver.request_switch)
     where = "stdout (dry run)" if args.dry_run else args.output
     pace = (
