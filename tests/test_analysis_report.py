@@ -213,10 +213,18 @@ def test_command_adds_to_a_parser_and_prints_the_table(study_root, tmp_path, cap
     assert "Participant" in out and "report.html" in out
 
 
-def test_command_fails_softly_without_studies(tmp_path, capsys):
+def test_command_refuses_a_missing_folder_and_writes_no_report(tmp_path, capsys):
     assert main(["analyze", str(tmp_path / "missing"), "--out", str(tmp_path / "r")]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("adr analyze: error: ") and "missing: no such study folder" in err
+    assert not (tmp_path / "r").exists()
+
+
+def test_command_fails_softly_on_a_folder_without_studies(tmp_path, capsys):
+    (tmp_path / "empty").mkdir()
+    assert main(["analyze", str(tmp_path / "empty"), "--out", str(tmp_path / "r")]) == 1
     out = capsys.readouterr().out
-    assert "does not exist" in out and "report.html" in out
+    assert "report.html" in out and (tmp_path / "r" / "report.html").is_file()
 
 
 # --- in a browser -----------------------------------------------------------------------------
