@@ -252,8 +252,12 @@ mod tests {
     }
 
     #[test]
-    fn tremor_at_12_hz_reads_about_24_inflections_per_second() {
-        // A back-and-forth oscillation turns twice per period.
+    fn tremor_at_12_hz_turns_on_8_of_10_resampled_steps() {
+        // x = 0.2 + 0.05 sin(2 pi 12 t) with a slow drift in y, resampled at 40 Hz: x repeats
+        // every 10 samples (sin(0.6 pi k)), with steps +x -x 0 +x -x -x +x 0 -x +x; on the two
+        // steps where x repeats, only the drift moves (a 90 degree turn in and out). Counting
+        // turns of at least 30 degrees by hand: 8 in every 10 steps, so 32 per second, far
+        // above f_omit = 8 Hz (the point of the omission rule).
         let t: Vec<f64> = (0..1200).map(|i| i as f64 / 240.0).collect();
         let xy: Vec<[f64; 2]> = t
             .iter()
@@ -267,8 +271,7 @@ mod tests {
         let f = frequency_per_sample(&xy, &t, InflectionParams::default());
         let late = &f[600..];
         let mean = late.iter().sum::<f64>() / late.len() as f64;
-        // Resampled at 40 Hz a 12 Hz wave aliases; it still turns on most steps: well above 8 Hz.
-        assert!(mean > 8.0, "mean f = {mean}");
+        assert!((mean - 32.0).abs() < 0.5, "mean f = {mean}");
     }
 
     #[test]

@@ -106,7 +106,7 @@ def test_map_matches_reference_on_recordings(seed, name):
 @settings(max_examples=30, deadline=None)
 @given(seed=seeds, options=map_options, jitter=st.sampled_from([0.0, 0.6]))
 def test_map_matches_reference_on_recordings_with_any_options(seed, options, jitter):
-    xyz, t = center_out_recording(seed % 7, 30.0, jitter=jitter)
+    xyz, t = center_out_recording(seed, 30.0, jitter=jitter)
     remap, ref = build_both(xyz, t, **options)
     assert_same_map(remap, ref, probe_seed=seed)
 
@@ -114,7 +114,7 @@ def test_map_matches_reference_on_recordings_with_any_options(seed, options, jit
 @settings(max_examples=40, deadline=None)
 @given(seed=seeds, options=map_options, min_bin_samples=st.integers(1, 400))
 def test_map_matches_reference_on_random_clouds(seed, options, min_bin_samples):
-    xyz = random_cloud(seed % 50)
+    xyz = random_cloud(seed)
     remap, ref = build_both(xyz, omit_unstable=False, min_bin_samples=min_bin_samples, **options)
     assert_same_map(remap, ref, probe_seed=seed)
 
@@ -375,7 +375,7 @@ def test_nearest_lookup_steps_at_cell_boundaries():
 @settings(max_examples=25, deadline=None)
 @given(seed=seeds, m=st.integers(2, 30))
 def test_bilinear_lookup_stays_between_its_four_surrounding_table_values(seed, m):
-    xyz = random_cloud(seed % 40)
+    xyz = random_cloud(seed)
     remap = adr.build_map(xyz, omit_unstable=False, resolution=m, lookup="bilinear", z_bins=1)
     u = np.random.default_rng(seed).uniform(-1, 1, (500, 3))
     p = (u[:, :2] + 1.0) / 2.0 * m - 0.5

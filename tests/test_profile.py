@@ -139,10 +139,10 @@ def test_profile_matches_reference_on_any_data(
 ):
     options = dict(gate=gate, z_bins=z_bins, deadzone=deadzone, min_bin_samples=min_bin_samples)
     if cloud:
-        xyz, t = random_cloud(seed % 40, 900), None
+        xyz, t = random_cloud(seed, 900), None
         options["omit_unstable"] = False
     else:
-        xyz, t = center_out_recording(seed % 6, 20.0, jitter=0.4)
+        xyz, t = center_out_recording(seed, 20.0, jitter=0.4)
     assert_profile_matches(
         adr.bias_profile(xyz, t, **options), reference.bias_profile(xyz, t, **options)
     )

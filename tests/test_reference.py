@@ -1,4 +1,4 @@
-"""The reference map checked against hand-worked cases, Qhull and properties, not against itself."""
+"""The reference map checked against hand-worked cases, definitions and properties, not against itself."""
 
 import functools
 import math
@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.spatial import ConvexHull
 
 from adr import reference as ref
 
@@ -52,15 +51,20 @@ def assert_ccw_strictly_convex(hull):
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 @pytest.mark.parametrize("offset", [0.0, 0.6])  # 0.6: the data sit away from the origin
-def test_hull_is_qhull_vertex_set_with_origin_added(seed, offset):
+def test_hull_meets_the_definition_of_the_convex_hull_with_origin_added(seed, offset):
+    # The reference hull is computed with Qhull, so it is checked against the definition, not
+    # against Qhull: a strictly convex counter-clockwise polygon whose vertices are input points
+    # (or the origin) and that contains every input point and the origin is the convex hull.
     rng = np.random.default_rng(seed)
     pts = rng.uniform(-0.3, 0.3, (200, 2)) + offset
     with_origin = np.vstack([pts, [[0.0, 0.0]]])
-    expected = with_origin[ConvexHull(with_origin).vertices]
     hull = ref.convex_hull(pts)
-    assert as_set(hull) == as_set(expected)
-    assert len(hull) == len(expected)
+    assert as_set(hull) <= as_set(with_origin)
     assert_ccw_strictly_convex(hull)
+    edge = np.roll(hull, -1, axis=0) - hull
+    rel = with_origin[:, None, :] - hull[None, :, :]
+    cross = edge[None, :, 0] * rel[:, :, 1] - edge[None, :, 1] * rel[:, :, 0]
+    assert cross.min() >= -1e-12  # every point is on or left of every edge: inside
     if offset:
         assert (0.0, 0.0) in as_set(hull)
 

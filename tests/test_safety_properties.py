@@ -21,7 +21,7 @@ EXAMPLES = settings(max_examples=30, deadline=None)
 
 
 def cloud_map(seed, **options):
-    return adr.build_map(random_cloud(seed % 30), omit_unstable=False, **options)
+    return adr.build_map(random_cloud(seed), omit_unstable=False, **options)
 
 
 def gate_radius(d, gate):
@@ -215,27 +215,40 @@ def hull_boundary_points(hull, steps=(0.0, 0.25, 0.5, 0.8)):
 @EXAMPLES
 @given(seed=seeds, options=map_options)
 def test_hull_boundary_maps_onto_gate_boundary_where_the_cap_allows(seed, options):
+    """Every hull boundary point is checked: beyond the deadzone and where the cap allows, it
+    lands on the gate boundary; where the cap binds, at the curve's value for the capped reach
+    (docs/definitions.md: R_eff = R_U / max_gain, s = (r - dz) / (R_eff - dz)); inside the
+    deadzone, at neutral."""
     options["lookup"] = "exact"
     remap = cloud_map(seed, **options)
     gate, g, dz = options["gate"], options["max_gain"], options["deadzone"]
+    a, gamma = options["anti_deadzone"], options["gamma"]
     checked = 0
     for b, hull in enumerate(remap.profile.bin_hulls):
         p = hull_boundary_points(hull)
+        if not len(p):
+            continue
         r = np.hypot(p[:, 0], p[:, 1])
         r_u = gate_radius(p / r[:, None], gate)
-        allowed = r > dz + 1e-6
+        z = np.full(len(p), bin_centre(remap, b))
+        out = remap(np.column_stack([p, z]))[:, :2]
+        reach = np.abs(out).max(axis=1) if gate == "square" else np.hypot(out[:, 0], out[:, 1])
+        neutral = r < dz - 1e-6
+        free = r > dz + 1e-6
+        capped = np.zeros(len(p), dtype=bool)
         if g is not None:
-            allowed &= r >= r_u / g * (1 + 1e-6)
-        if not allowed.any():
-            continue
-        z = np.full(np.count_nonzero(allowed), bin_centre(remap, b))
-        out = remap(np.column_stack([p[allowed], z]))[:, :2]
-        if gate == "square":
-            np.testing.assert_allclose(np.abs(out).max(axis=1), 1.0, rtol=0, atol=1e-9)
-        else:
-            np.testing.assert_allclose(np.hypot(out[:, 0], out[:, 1]), 1.0, rtol=0, atol=1e-9)
-        checked += 1
-    assert checked or g is not None  # with no cap every bin has boundary points to check
+            capped = free & (r < r_u / g * (1 - 1e-6))
+            free &= r >= r_u / g * (1 + 1e-6)
+        np.testing.assert_array_equal(out[neutral], 0.0)
+        np.testing.assert_allclose(reach[free], 1.0, rtol=0, atol=1e-9)
+        if capped.any():
+            r_eff = np.maximum(r_u[capped] / g, dz + 1e-9)
+            frac = np.clip((r[capped] - dz) / (r_eff - dz), 0.0, 1.0)
+            want = np.where(frac > 0, a + (1 - a) * frac**gamma, 0.0)
+            np.testing.assert_allclose(reach[capped], want, rtol=0, atol=1e-9)
+            assert np.all(reach[capped] < 1.0)  # a capped stretch stops short of the gate
+        checked += int(np.count_nonzero(neutral | free | capped))
+    assert checked > 0
 
 
 @EXAMPLES

@@ -1,6 +1,9 @@
 """Targets: the grid and its ids, seeded orders, the training draw, counterbalancing."""
 
 import itertools
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -48,7 +51,18 @@ def test_training_draw_is_25_distinct_targets_and_seeded():
 
 
 def test_derive_seed_is_stable_across_processes():
-    # A fixed value: the seed must not depend on Python's per-process hash salt.
-    assert tg.derive_seed("seed", "P01") == tg.derive_seed("seed", "P01")
+    # Recorded seeds must not depend on Python's per-process hash salt: other processes with
+    # other salts give the same value, and the value is pinned (a change would re-seed every
+    # study that derives its seeds from participant IDs).
+    code = "from adr.task import targets as tg; print(tg.derive_seed('seed', 'P01'))"
+    for salt in ("0", "1", "12345"):
+        done = subprocess.run(
+            [sys.executable, "-c", code],
+            env={**os.environ, "PYTHONHASHSEED": salt},
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        assert int(done.stdout) == tg.derive_seed("seed", "P01") == 8416252256488001484
     assert tg.derive_seed("seed", "P01") != tg.derive_seed("seed", "P02")
-    assert 0 <= tg.derive_seed("x") < 2**63
+    assert tg.derive_seed("x") == 1637211439935739938 and 0 <= tg.derive_seed("x") < 2**63
