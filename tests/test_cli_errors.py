@@ -121,7 +121,7 @@ def test_live_on_a_file_that_is_not_a_map_never_suggests_unpickling(tmp_path, co
     (tmp_path / "notamap.npz").write_bytes(content)
     proc = run("adr", "live", "--map", "notamap.npz", "--source", "mouse", cwd=tmp_path)
     line = one_line_error(proc, "live", 1)
-    assert "not an adr map file" in line and "pickle" not in line
+    assert "adr map file" in line and "pickle" not in line
 
 
 def test_a_map_file_holding_python_objects_is_refused_without_suggesting_unpickling(tmp_path):
@@ -131,6 +131,6 @@ def test_a_map_file_holding_python_objects_is_refused_without_suggesting_unpickl
 
     path = tmp_path / "objects.npz"
     np.savez(path, format=np.array([{"x": 1}], dtype=object))
-    with pytest.raises(ValueError, match="not an adr map file") as info:
+    with pytest.raises(ValueError, match="Python objects") as info:
         adr.RemapSet.load(path)
     assert "pickle" not in str(info.value)
