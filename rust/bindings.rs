@@ -273,6 +273,19 @@ fn samples(
     Samples::new(&flat, cols, t.as_deref(), sample_rate).map_err(value_error)
 }
 
+/// R_U: the distance from neutral to the gate's boundary ("square" or "circle") along each
+/// direction, given as an angle in radians.
+#[pyfunction]
+fn gate_radius<'py>(
+    py: Python<'py>,
+    angles: PyReadonlyArray1<'py, f64>,
+    gate: &str,
+) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
+    let g = Gate::parse(gate).map_err(value_error)?;
+    let out: Array1<f64> = angles.as_array().mapv(|a| g.radius([a.cos(), a.sin()]));
+    Ok(out.into_pyarray(py))
+}
+
 /// The defaults of every build option, as a dict.
 #[pyfunction]
 fn default_options(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
@@ -420,6 +433,16 @@ impl MapEngine {
     #[getter]
     fn bin_edges(&self) -> Vec<f64> {
         self.model.bins.edges()
+    }
+
+    /// The twist bin that raw twist z selects (z clipped to the bins' range; a non-finite z
+    /// gives 0); always 0 for a 2-axis map.
+    fn bin_index(&self, z: f64) -> usize {
+        if self.model.two_axis {
+            0
+        } else {
+            self.model.bins.index(z)
+        }
     }
 
     /// Applies the map to a float64 array of shape (c,) or (n, c); c = `columns`.
@@ -863,6 +886,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<MapEngine>()?;
     m.add_class::<PyRuntime>()?;
     m.add_function(wrap_pyfunction!(default_options, m)?)?;
+    m.add_function(wrap_pyfunction!(gate_radius, m)?)?;
     m.add_function(wrap_pyfunction!(bias_profile, m)?)?;
     m.add_function(wrap_pyfunction!(build_map, m)?)?;
     m.add_function(wrap_pyfunction!(hull_reach, m)?)?;

@@ -43,6 +43,11 @@ def assert_same_map(remap, ref, probe_seed=0):
     assert len(remap.profile.bin_hulls) == len(ref.hulls)
     for mine, theirs in zip(remap.profile.bin_hulls, ref.hulls):
         assert vertex_set(mine) == vertex_set(theirs)
+    if ref.n_axes == 3:  # the bin the engine picks for a raw twist (what adr live shows)
+        e = np.asarray(ref.bin_edges)
+        z = np.concatenate([u[:, 2], e, [-1.0, 1.0], (e[:-1] + e[1:]) / 2])
+        z = z[np.isfinite(z)]
+        assert [remap.bin_of(v) for v in z] == np.atleast_1d(ref.bin_of(z)).tolist()
 
 
 def qhull_vertices(xy):
@@ -437,3 +442,14 @@ def test_full_blend_interpolates_linearly_between_bin_centres():
         out = remap(np.column_stack([uv, z]))[:, :2]
         expected = (1 - lam) * ref.phi(0, uv) + lam * ref.phi(1, uv)
         np.testing.assert_allclose(out, expected, rtol=0, atol=1e-9)
+
+
+def test_engine_gate_radius_matches_the_reference():
+    angles = np.linspace(-np.pi, np.pi, 721)
+    d = np.column_stack([np.cos(angles), np.sin(angles)])
+    for gate in ("square", "circle"):
+        np.testing.assert_allclose(
+            adr._core.gate_radius(angles, gate), reference.gate_radius(d, gate), rtol=1e-12
+        )
+    with pytest.raises(ValueError, match="gate"):
+        adr._core.gate_radius(angles, "hexagon")

@@ -22,7 +22,7 @@ import adr
 from adr import live
 from adr.example import example_path
 from adr.input import NoJoystickError, ReplaySource
-from adr.live import Layout, LiveSession, StatusLine, bin_of, view_model
+from adr.live import Layout, LiveSession, StatusLine, view_model
 from adr.recording import read_recording
 
 WIDTH, HEIGHT = 1000, 700  # window size for the tests (fits the virtual screen)
@@ -102,12 +102,13 @@ def test_layout_keeps_square_bars_and_text_apart_inside_the_window(size):
 # Twist bins
 
 
-def test_bin_of_follows_equal_width_bins_and_clips():
-    edges = [-0.5, 0.0, 0.5, 1.0]
-    assert [bin_of(z, edges) for z in (-0.25, 0.25, 0.75)] == [0, 1, 2]
-    assert bin_of(-0.9, edges) == 0 and bin_of(1.0, edges) == 2 and bin_of(5.0, edges) == 2
-    assert bin_of(0.0, edges) == 1  # an inner edge belongs to the bin above it
-    assert bin_of(0.3, [0.2, 0.2]) == 0  # a zero-width range is one bin
+def test_the_bin_shown_follows_equal_width_bins_and_clips(remap):
+    # The live view asks the map (the engine's rule); worked out by hand from the map's edges.
+    e = remap.bin_edges
+    assert [remap.bin_of((e[b] + e[b + 1]) / 2) for b in range(5)] == [0, 1, 2, 3, 4]
+    assert remap.bin_of(e[0] - 0.5) == 0 and remap.bin_of(e[-1]) == 4
+    assert remap.bin_of(5.0) == 4 and remap.bin_of(-5.0) == 0
+    assert [remap.bin_of(x) for x in e[1:-1]] == [1, 2, 3, 4]  # an inner edge: the bin above
 
 
 def test_the_bins_of_the_example_have_different_hulls(remap):
@@ -435,7 +436,7 @@ def test_screenshot_shows_the_mapped_dot_where_the_map_puts_it(x_display, tmp_pa
     above = (bar_mid[0], layout.twist_y(z) + 4)
     assert not near(pixel(img, above), live.view.MAPPED)
     # The reach outline drawn is that of the raw twist's bin: its longest edge is on screen.
-    hull = remap.profile.bin_hulls[bin_of(U[2], remap.bin_edges)]
+    hull = remap.profile.bin_hulls[remap.bin_of(U[2])]
     edges = np.roll(hull, -1, axis=0) - hull
     i = int(np.argmax(np.hypot(*edges.T)))
     mid = layout.to_pixel(hull[i] + 0.5 * edges[i])

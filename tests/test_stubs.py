@@ -65,6 +65,22 @@ def test_bias_profile_takes_every_option_that_changes_a_profile():
     }
 
 
+def test_the_python_option_types_are_the_engines_option_list():
+    from adr.options import BuildOptions, ProfileOptions
+
+    assert list(BuildOptions.__annotations__) == list(_core.default_options())
+    assert set(ProfileOptions.__annotations__) <= set(BuildOptions.__annotations__)
+    for name, hint in ProfileOptions.__annotations__.items():
+        assert hint == BuildOptions.__annotations__[name]
+
+
+def test_an_unknown_option_is_a_type_error_naming_it():
+    with pytest.raises(TypeError, match="'resolutoin'"):
+        adr.build_map(random_cloud(0), omit_unstable=False, resolutoin=64)  # type: ignore[call-arg]
+    with pytest.raises(TypeError, match="'resolution'"):
+        adr.bias_profile(random_cloud(0), resolution=64)  # type: ignore[call-arg]
+
+
 def test_reference_defaults_are_the_engines_defaults():
     assert reference.DEFAULTS == _core.default_options()
     assert keyword_defaults(reference.build_map) == _core.default_options()

@@ -12,12 +12,16 @@ __all__ = [
     "bias_profile",
     "build_map",
     "default_options",
+    "gate_radius",
     "hull_reach",
     "inflection_frequency",
 ]
 
 def default_options() -> dict[str, Any]:
     """The defaults of every build option."""
+
+def gate_radius(angles: NDArray[np.float64], gate: str) -> NDArray[np.float64]:
+    """R_U along each direction angle (radians) for the gate "square" or "circle"."""
 
 def bias_profile(
     xyz: NDArray[np.float64], t: NDArray[np.float64] | None, options: dict[str, Any]
@@ -78,6 +82,7 @@ class MapEngine:
     def twist_limits(self) -> tuple[float, float]: ...
     @property
     def bin_edges(self) -> list[float]: ...
+    def bin_index(self, z: float) -> int: ...
     def apply(self, u: NDArray[np.float64]) -> NDArray[np.float64]: ...
 
 @final

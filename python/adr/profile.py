@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
-from typing import Any
+from typing import Any, Unpack
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from adr import _core
+from adr.options import PROFILE_OPTIONS, ProfileOptions, takes_options
 from adr.samples import as_samples
 
 #: Largest speed bound a profile may hold (units of U per second): far beyond any hand; a
@@ -226,22 +227,9 @@ class BiasProfile:
         )
 
 
+@takes_options(PROFILE_OPTIONS)
 def bias_profile(
-    xyz: ArrayLike,
-    t: ArrayLike | None = None,
-    *,
-    gate: str = "square",
-    z_bins: int = 5,
-    deadzone: float = 0.0,
-    omit_unstable: bool = True,
-    f_rate: float = 40.0,
-    window: int = 20,
-    f_omit: float = 8.0,
-    turn_deg: float = 30.0,
-    min_step: float = 1e-3,
-    sample_rate: float = 60.0,
-    min_bin_samples: int = 20,
-    reach: str = "hull",
+    xyz: ArrayLike, t: ArrayLike | None = None, **options: Unpack[ProfileOptions]
 ) -> BiasProfile:
     """Measures a person's reach from a recording.
 
@@ -254,7 +242,6 @@ def bias_profile(
         ValueError: bad shape, non-finite or out-of-range values (with the row), t not
             increasing, too few usable samples, or an option out of range.
     """
-    # Every keyword is an option, passed on by name (the engine refuses bad values).
-    options = {k: v for k, v in locals().items() if k not in ("xyz", "t")}
+    # The options go to the engine by name; it fills in the defaults and refuses bad values.
     x, tt = as_samples(xyz, t)
-    return BiasProfile.from_dict(_core.bias_profile(x, tt, options))
+    return BiasProfile.from_dict(_core.bias_profile(x, tt, dict(options)))

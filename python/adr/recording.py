@@ -24,8 +24,10 @@ so the CSV stays exactly the format above.
 from __future__ import annotations
 
 import datetime as _dt
+import io
 import json
 import os
+import re
 from pathlib import Path
 from typing import Any, Union
 
@@ -68,6 +70,25 @@ def _parse_field(field: str) -> float | None:
         return float(field)
     except ValueError:
         return None
+
+
+_BLANK_LINE = re.compile(r"\n[ \t\r]*\n")
+
+
+def _parse_fast(lines: list[str], last: int, n_fields: int) -> np.ndarray | None:
+    """All data lines parsed at once by NumPy's C parser, or None when anything is off (a
+    blank line, a digit separator, a bad field, a wrong field count): the careful parse then
+    finds and names the problem."""
+    body = "\n".join(lines[1:last])
+    if not body or "_" in body or _BLANK_LINE.search(body + "\n"):
+        return None
+    try:
+        values = np.loadtxt(
+            io.StringIO(body), delimiter=",", dtype=np.float64, comments=None, ndmin=2
+        )
+    except ValueError:
+        return None
+    return values if values.shape == (last - 1, n_fields) else None
 
 
 def read_recording(path: PathLike) -> tuple[np.ndarray, np.ndarray]:
@@ -123,6 +144,11 @@ def read_recording(path: PathLike) -> tuple[np.ndarray, np.ndarray]:
     while last > 1 and not lines[last - 1].strip():
         last -= 1
 
+    fast = _parse_fast(lines, last, n_fields)
+    if fast is not None:
+        return fast[:, 1:].copy(), fast[:, 0].copy()
+
+    # The careful parse, line by line: it finds and names the first problem.
     values = np.empty((last - 1, n_fields), dtype=np.float64)
     for i in range(1, last):
         lineno = i + 1

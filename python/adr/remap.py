@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 from os import PathLike
-from typing import Any
+from typing import Any, Unpack
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from adr import _core
+from adr.options import BuildOptions, takes_options
 from adr.profile import BiasProfile
 from adr.samples import as_samples, refuse_non_real
 
@@ -77,6 +78,11 @@ class RemapSet:
     @property
     def bin_edges(self) -> NDArray[np.float64]:
         return np.array(self._engine.bin_edges)
+
+    def bin_of(self, z: float) -> int:
+        """The twist bin that raw twist ``z`` selects: equal-width bins over ``bin_edges``,
+        ``z`` clipped to their range, an inner edge in the bin above (0 for a 2-axis map)."""
+        return self._engine.bin_index(float(z))
 
     @property
     def twist_limits(self) -> tuple[float, float]:
@@ -162,30 +168,9 @@ class RemapSet:
         )
 
 
+@takes_options()
 def build_map(
-    xyz: ArrayLike,
-    t: ArrayLike | None = None,
-    *,
-    resolution: int = 160,
-    z_bins: int = 5,
-    gate: str = "square",
-    lookup: str = "nearest",
-    deadzone: float = 0.0,
-    max_gain: float | None = 5.0,
-    gamma: float = 1.0,
-    anti_deadzone: float = 0.0,
-    twist: str = "stretch",
-    twist_deadzone: float = 0.0,
-    blend: float = 0.0,
-    omit_unstable: bool = True,
-    f_rate: float = 40.0,
-    window: int = 20,
-    f_omit: float = 8.0,
-    turn_deg: float = 30.0,
-    min_step: float = 1e-3,
-    sample_rate: float = 60.0,
-    min_bin_samples: int = 20,
-    reach: str = "hull",
+    xyz: ArrayLike, t: ArrayLike | None = None, **options: Unpack[BuildOptions]
 ) -> RemapSet:
     """Builds a person's map from a recording of their joystick use.
 
@@ -200,7 +185,8 @@ def build_map(
         twist: "stretch" (by the person's twist reach) or "keep"; twist_deadzone: like deadzone.
         blend: 0 = hard switch between twist bins, 1 = linear between bin centres.
         omit_unstable, f_rate, window, f_omit, turn_deg, min_step: omission of unstable samples
-            by inflection frequency (docs/definitions.md, "Omission"); sample_rate: assumed rate when t is None.
+            by inflection frequency (docs/definitions.md, "Omission"); sample_rate: assumed
+            rate when t is None.
         min_bin_samples: a bin with fewer kept samples uses the pooled reach model.
         reach: the reach model of each twist bin: "hull" (the convex hull, the paper),
             "robust_hull" (a convex hull that stray samples cannot set) or "star" (a
@@ -210,8 +196,7 @@ def build_map(
     Raises:
         ValueError: bad data (naming the row), too few usable samples, or a bad option value.
     """
-    # Every keyword is a build option, passed on by name (the engine refuses bad values).
-    options = {k: v for k, v in locals().items() if k not in ("xyz", "t")}
+    # The options go to the engine by name; it fills in the defaults and refuses bad values.
     x, tt = as_samples(xyz, t)
-    engine, profile = _core.build_map(x, tt, options)
+    engine, profile = _core.build_map(x, tt, dict(options))
     return RemapSet(engine, BiasProfile.from_dict(profile))

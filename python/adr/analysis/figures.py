@@ -30,6 +30,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Polygon, Rectangle
 from numpy.typing import NDArray
 
+from adr import _core
 from adr.analysis.metrics import (
     COLOURS,
     LEVELS,
@@ -284,18 +285,12 @@ def tally_figure(analyses: Sequence[ParticipantAnalysis]) -> Figure | None:
     return fig
 
 
-def _gate_radius(theta: NDArray[np.float64], gate: str) -> NDArray[np.float64]:
-    if gate == "circle":
-        return np.ones_like(theta)
-    return 1.0 / np.maximum(np.abs(np.cos(theta)), np.abs(np.sin(theta)))
-
-
 def reach_profile_figure(profile: Any, title: str = "") -> Figure:
     """The person's reach R_H(θ) (from ``profile.reach``, the ratio to the gate, of the chosen
     reach model) against the gate R_U(θ), in polar form; for a model other than the convex hull,
     the convex hull's reach too (dotted)."""
     theta = np.asarray(profile.reach_angles)
-    gate = _gate_radius(theta, profile.gate)
+    gate = _core.gate_radius(theta, profile.gate)  # R_U as the engine defines it
     reach = np.asarray(profile.reach) * gate
     closed = np.append(theta, theta[0])
     fig = Figure(figsize=(3.6, 3.8), layout="constrained")
@@ -430,7 +425,7 @@ def reach_hulls_figure(
         solid, dotted = [], []
         for a in angles:
             d = np.array([math.cos(a), math.sin(a)])
-            r_gate = float(_gate_radius(np.array([a]), gate)[0])
+            r_gate = float(_core.gate_radius(np.array([a]), gate)[0])
             r = np.linspace(0.0, r_gate, 200)
             lv = _gate_level(_apply(remap, r[:, None] * d, zc), gate)
             full = np.flatnonzero(lv >= 0.995)

@@ -25,7 +25,6 @@ from .view import (
     LiveSession,
     StatusLine,
     ViewModel,
-    bin_of,
     view_model,
 )
 from .window import DEFAULT_SIZE, LiveWindow, run_live
@@ -39,7 +38,6 @@ __all__ = [
     "StatusLine",
     "ViewModel",
     "add_command",
-    "bin_of",
     "main",
     "run_live",
     "view_model",

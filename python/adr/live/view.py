@@ -29,7 +29,6 @@ __all__ = [
     "LiveSession",
     "StatusLine",
     "ViewModel",
-    "bin_of",
     "view_model",
 ]
 
@@ -210,22 +209,6 @@ class ViewModel:
     convex_hull: NDArray[np.float64] | None = None
 
 
-def bin_of(z: float, edges: ArrayLike) -> int:
-    """The twist bin of raw twist z: equal-width bins over ``edges``, z clipped to their range.
-
-    The same rule the engine uses (floor of the offset over the bin width), so the hull shown
-    is the one the map used.
-    """
-    e = np.asarray(edges, dtype=np.float64)
-    bins = len(e) - 1
-    lo, hi = float(e[0]), float(e[-1])
-    w = (hi - lo) / bins
-    if not w > 0:
-        return 0
-    k = math.floor((min(max(z, lo), hi) - lo) / w)
-    return int(min(max(k, 0), bins - 1))
-
-
 def _bar(layout: Layout, x: float, value: float | None) -> Bar:
     track = layout.track(x)
     if value is None or not math.isfinite(value):
@@ -283,7 +266,7 @@ def view_model(
     elif z_raw is None:
         b = None
     else:
-        b = bin_of(z_raw, edges)
+        b = remap.bin_of(z_raw)  # the engine's own rule, so the hull shown is the one used
     hull = profile.bin_hulls[b] if b is not None else profile.hull
     bin_range = (float(edges[b]), float(edges[b + 1])) if three and b is not None else None
 
