@@ -286,6 +286,26 @@ fn gate_radius<'py>(
     Ok(out.into_pyarray(py))
 }
 
+/// Rows of `fields` comma-separated floats from a recording's bytes after `start` (its data
+/// lines), as an (n, fields) array, or None when any line is not exactly that (the caller then
+/// finds and names it).
+#[pyfunction]
+fn parse_csv_rows<'py>(
+    py: Python<'py>,
+    data: &[u8],
+    start: usize,
+    fields: usize,
+) -> PyResult<Option<Bound<'py, numpy::PyArray2<f64>>>> {
+    let parsed = py.detach(|| crate::csvnum::parse_data(data, start, fields));
+    let Some(values) = parsed else {
+        return Ok(None);
+    };
+    let rows = values.len() / fields;
+    let array = Array2::from_shape_vec((rows, fields), values)
+        .map_err(|e| value_error(format!("parse_csv_rows: {e}")))?;
+    Ok(Some(array.into_pyarray(py)))
+}
+
 /// The defaults of every build option, as a dict.
 #[pyfunction]
 fn default_options(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
@@ -887,6 +907,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyRuntime>()?;
     m.add_function(wrap_pyfunction!(default_options, m)?)?;
     m.add_function(wrap_pyfunction!(gate_radius, m)?)?;
+    m.add_function(wrap_pyfunction!(parse_csv_rows, m)?)?;
     m.add_function(wrap_pyfunction!(bias_profile, m)?)?;
     m.add_function(wrap_pyfunction!(build_map, m)?)?;
     m.add_function(wrap_pyfunction!(hull_reach, m)?)?;

@@ -4,10 +4,12 @@
 //! validation, omission, the bias profile, the reach model per twist bin and assembly, one
 //! submodule each), `hull`, `star` and `radial` (the reach geometry), `mapping`
 //! and `table` (the map φ and its lookups); at run time `runtime` chains `guard`, the map and
-//! `smoothing` (ADR_s: `moving_average`, or `one_euro`, `lowpass`) each tick. Only `bindings` knows about Python.
+//! `smoothing` (ADR_s: `moving_average`, or `one_euro`, `lowpass`) each tick; `csvnum` parses
+//! a recording's numbers. Only `bindings` knows about Python.
 
 pub mod build;
 pub mod coverage;
+pub mod csvnum;
 pub mod guard;
 pub mod hull;
 pub mod inflection;

@@ -15,6 +15,7 @@ __all__ = [
     "gate_radius",
     "hull_reach",
     "inflection_frequency",
+    "parse_csv_rows",
 ]
 
 def default_options() -> dict[str, Any]:
@@ -22,6 +23,10 @@ def default_options() -> dict[str, Any]:
 
 def gate_radius(angles: NDArray[np.float64], gate: str) -> NDArray[np.float64]:
     """R_U along each direction angle (radians) for the gate "square" or "circle"."""
+
+def parse_csv_rows(data: bytes, start: int, fields: int) -> NDArray[np.float64] | None:
+    """(n, fields) floats from CSV data lines (the bytes from ``start``), or None when any
+    line is not exactly that."""
 
 def bias_profile(
     xyz: NDArray[np.float64], t: NDArray[np.float64] | None, options: dict[str, Any]

@@ -23,18 +23,17 @@ so the CSV stays exactly the format above.
 
 from __future__ import annotations
 
+import codecs
 import datetime as _dt
-import io
 import json
 import os
-import re
 from pathlib import Path
 from typing import Any, Union
 
 import numpy as np
 
 from adr.atomic import atomic_open
-from adr.files import read_text
+from adr.files import decode, read_bytes, read_text
 
 __all__ = [
     "HEADER_2D",
@@ -54,6 +53,8 @@ PathLike = Union[str, "os.PathLike[str]"]
 HEADER_3D = "t,x,y,z"
 #: Header of a recording from a 2-axis interface.
 HEADER_2D = "t,x,y"
+#: Fields per line for each header (the time and the axes).
+_FIELDS = {HEADER_3D.encode(): 4, HEADER_2D.encode(): 3}
 #: The ``format`` tag of a recording's sidecar.
 SIDECAR_FORMAT = "adr-recording"
 
@@ -72,23 +73,16 @@ def _parse_field(field: str) -> float | None:
         return None
 
 
-_BLANK_LINE = re.compile(r"\n[ \t\r]*\n")
+def _parse_fast(raw: bytes) -> np.ndarray | None:
+    """The file's data lines parsed at once by the engine, or None when anything is off (a
+    header, a blank line, a bad field, a field count, bytes that are not ASCII): the careful
+    parse then finds and names it."""
+    from adr import _core
 
-
-def _parse_fast(lines: list[str], last: int, n_fields: int) -> np.ndarray | None:
-    """All data lines parsed at once by NumPy's C parser, or None when anything is off (a
-    blank line, a digit separator, a bad field, a wrong field count): the careful parse then
-    finds and names the problem."""
-    body = "\n".join(lines[1:last])
-    if not body or "_" in body or _BLANK_LINE.search(body + "\n"):
-        return None
-    try:
-        values = np.loadtxt(
-            io.StringIO(body), delimiter=",", dtype=np.float64, comments=None, ndmin=2
-        )
-    except ValueError:
-        return None
-    return values if values.shape == (last - 1, n_fields) else None
+    start = len(codecs.BOM_UTF8) if raw.startswith(codecs.BOM_UTF8) else 0
+    end = raw.find(b"\n", start)
+    fields = _FIELDS.get(raw[start:end].strip()) if end >= 0 else None
+    return None if fields is None else _core.parse_csv_rows(raw, end + 1, fields)
 
 
 def read_recording(path: PathLike) -> tuple[np.ndarray, np.ndarray]:
@@ -113,8 +107,14 @@ def read_recording(path: PathLike) -> tuple[np.ndarray, np.ndarray]:
     validates them.
     """
     name = os.fspath(path)
+    raw = read_bytes(name)
+    fast = _parse_fast(raw)
+    if fast is not None:
+        return fast[:, 1:].copy(), fast[:, 0].copy()
+
+    # The careful parse, line by line: it finds and names the first problem.
     # utf-8-sig: spreadsheet programs often save CSV with a byte-order mark.
-    text = read_text(name, encoding="utf-8-sig")
+    text = decode(name, raw, encoding="utf-8-sig")
     if not text.strip():
         raise ValueError(
             f"{name}: the file is empty (expected a header line {HEADER_3D!r} or {HEADER_2D!r})"
@@ -144,11 +144,6 @@ def read_recording(path: PathLike) -> tuple[np.ndarray, np.ndarray]:
     while last > 1 and not lines[last - 1].strip():
         last -= 1
 
-    fast = _parse_fast(lines, last, n_fields)
-    if fast is not None:
-        return fast[:, 1:].copy(), fast[:, 0].copy()
-
-    # The careful parse, line by line: it finds and names the first problem.
     values = np.empty((last - 1, n_fields), dtype=np.float64)
     for i in range(1, last):
         lineno = i + 1
