@@ -338,7 +338,6 @@ def test_profile_json_of_the_task_carries_the_map_warnings(tmp_path):
         small(targets=None, break_every=200),
         ScriptedSource(),
         phase="baseline",
-        controller_factory=stand_in,
         report=lines.append,
     )
     warnings = json.loads((tmp_path / "profile.json").read_text())["warnings"]
