@@ -363,7 +363,7 @@ def test_a_tremor_baseline_warns_about_omission_with_a_threshold_to_try(tmp_path
     from adr.analysis.report import analyze
 
     opts = small(participant="T1", targets=20, break_every=200)
-    run_protocol(tmp_path / "T1", opts, Tremoring(), phase="baseline", controller_factory=stand_in)
+    run_protocol(tmp_path / "T1", opts, Tremoring(), phase="baseline")
     warnings = json.loads((tmp_path / "T1" / "profile.json").read_text())["warnings"]
     (omission,) = [w for w in warnings if w.startswith("omission dropped")]
     assert "try f_omit=" in omission

@@ -222,7 +222,7 @@ class Remapper:
         )
         self._names = names
         self._maps = maps
-        self._smoothing = bool(smoothing)
+        self._smoothing = filt is not None
 
     @property
     def smoothing(self) -> bool:
