@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import argparse
 from pathlib import Path
 
@@ -46,9 +48,7 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_command(
-    subparsers: argparse._SubParsersAction[argparse.ArgumentParser],
-) -> argparse.ArgumentParser:
+def add_command(subparsers: Any) -> argparse.ArgumentParser:
     """Adds the ``compare`` subcommand to an ``adr`` command line's subparsers."""
     p: argparse.ArgumentParser = subparsers.add_parser(
         "compare",

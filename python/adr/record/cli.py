@@ -195,9 +195,7 @@ DESCRIPTION = (
 )
 
 
-def add_command(
-    subparsers: argparse._SubParsersAction[argparse.ArgumentParser],
-) -> argparse.ArgumentParser:
+def add_command(subparsers: Any) -> argparse.ArgumentParser:
     """Adds the ``record`` subcommand to an ``adr`` command line's subparsers."""
     p: argparse.ArgumentParser = subparsers.add_parser(
         "record", help="record a person's reach (guided calibration)", description=DESCRIPTION

@@ -152,7 +152,8 @@ class RecordWindow:
         self.status: CalibrationStatus | None = None
         self._limit: int | None = None
         self._screenshot: Path | None = None
-        self.layout = RecordLayout.fit(*self.window.get_size(), calibration.z_bins)
+        width, height = self.window.get_size()
+        self.layout = RecordLayout.fit(width, height, calibration.z_bins)
         self._batch = pyglet.graphics.Batch()
         self._groups = [pyglet.graphics.Group(order=i) for i in range(4)]
         self._build()

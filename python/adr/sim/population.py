@@ -11,6 +11,7 @@ No distribution was fitted to a remapped result.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -35,7 +36,7 @@ def draw_participant(rng: np.random.Generator, name: str) -> ParticipantParams:
     harmonics = tuple(
         float(np.clip(rng.normal(0.0, sd), -3 * sd, 3 * sd)) for sd in (0.05, 0.05, 0.025, 0.025)
     )
-    notch = (
+    notch: dict[str, Any] = (
         dict(notch_deg=u(0.0, 360.0), notch_width_deg=u(10.0, 25.0), notch_depth=u(0.2, 0.5))
         if u() < 0.15
         else {}

@@ -186,17 +186,6 @@ _REACH_ROWS: tuple[tuple[str, str], ...] = (
     ("x–y reach lost at full twist", "twist_shrink"),
 )
 
-_ROWS: tuple[tuple[str, str], ...] = (
-    ("reach +x (right)", "reach_px"),
-    ("reach +y (forward)", "reach_py"),
-    ("reach −x (left)", "reach_nx"),
-    ("reach −y (back)", "reach_ny"),
-    ("reach, least / most (direction)", "reach_range"),
-    ("notch: direction, width, depth", "notch"),
-    ("twist Z− / Z+", "twist"),
-    ("x–y reach lost at full twist", "twist_shrink"),
-)
-
 _ROWS: tuple[tuple[str, str, str], ...] = (
     ("reaction time", "reaction_time", "s"),
     ("stroke time a + b·bits: a", "mt_intercept", "s"),
