@@ -274,7 +274,10 @@ def run_command(args: argparse.Namespace) -> int:
         ValueError, OSError, RuntimeError: what :func:`adr.cli.run` reports as a failure (bad
             files, no display, no joystick).
     """
-    options = _options(args)
+    try:
+        options = _options(args)
+    except ValueError as e:  # the task's rules refuse an option value: a usage error
+        raise UsageError(str(e)) from e
     if args.headless and args.input not in ("replay", "scripted"):
         raise UsageError(
             "--headless runs faster than real time, so it only works with "
