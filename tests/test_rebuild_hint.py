@@ -9,7 +9,7 @@ import adr
 from adr import _core
 from adr.drive import status_line
 from adr.input import ReplaySource
-from adr.live import Layout, LiveSession, bin_of
+from adr.live import Layout, LiveSession
 from test_runtime_support import disc_map
 
 RATE = 60.0
@@ -45,7 +45,7 @@ def test_staying_within_the_reach_gives_no_hint():
     r.step([0.0, 0.0, 0.0], 0.0)
     t = 1.0 / RATE
     # The reach of the twist bin at z = 0 (the statistic measures against the raw twist's bin).
-    reach = _core.hull_reach(m.profile.bin_hulls[bin_of(0.0, m.bin_edges)], "square")
+    reach = _core.hull_reach(m.profile.bin_hulls[m.bin_of(0.0)], "square")
     for deg in np.arange(0, 360, 45) + 10:
         # 90 % of the way to the recorded reach in that direction (R_H = ratio * R_U).
         a = np.radians(deg)
