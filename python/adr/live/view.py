@@ -12,6 +12,7 @@ import math
 import textwrap
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -225,6 +226,14 @@ def _pixel(layout: Layout, v: NDArray[np.float64]) -> tuple[float, float] | None
     return (float(p[0]), float(p[1]))
 
 
+def _convex_pixels(profile: Any, b: int | None, layout: Layout) -> NDArray[np.float64] | None:
+    """The convex hull drawn beside another reach model (None for the hull model itself)."""
+    hulls, pooled = profile.bin_convex_hulls, profile.convex_hull
+    if profile.reach_model == "hull" or hulls is None or pooled is None:
+        return None
+    return layout.to_pixel(hulls[b] if b is not None else pooled)
+
+
 def _fmt(v: NDArray[np.float64]) -> str:
     names = ("x", "y", "z")
     return "  ".join(
@@ -338,13 +347,7 @@ def view_model(
         status=tuple(status),
         fault=bool(state.fault),
         interlocked=bool(state.interlocked),
-        convex_hull=(
-            None
-            if profile.reach_model == "hull"
-            else layout.to_pixel(
-                profile.bin_convex_hulls[b] if b is not None else profile.convex_hull
-            )
-        ),
+        convex_hull=_convex_pixels(profile, b, layout),
     )
 
 
