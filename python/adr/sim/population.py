@@ -18,7 +18,7 @@ import numpy as np
 from adr.sim.body import ReachRegion
 from adr.sim.participant import ParticipantParams
 
-__all__ = ["draw_participant", "draw_population"]
+__all__ = ["central_participant", "draw_participant", "draw_population"]
 
 
 def _lognormal(
@@ -78,6 +78,31 @@ def draw_participant(rng: np.random.Generator, name: str) -> ParticipantParams:
         fatigue_reach=u(0.0, 0.1),
         **tremor,
         **spasm,
+    )
+
+
+def central_participant(name: str = "central") -> ParticipantParams:
+    """The population's centre: every drawn parameter at the median of its distribution, no
+    notch, no weaker twist side, no tremor and no spasms (each is absent in most people).
+
+    A fit uses these values for what a baseline cannot tell (learning, fatigue, practice).
+    """
+    return ParticipantParams(
+        name=name,
+        reach=ReachRegion(
+            radius=(1.3, 0.0, 0.0, 0.0, 0.0), twist_minus=0.88, twist_plus=0.88, twist_shrink=0.175
+        ),
+        reaction_time=0.25,
+        mt_slope=0.15,
+        max_speed=1.5,
+        max_twist_speed=1.5,
+        learn_rate=0.3,
+        direction_rate=0.15,
+        practice_boost=1.0,
+        fatigue_time=1800.0,
+        recovery_time=120.0,
+        fatigue_speed=0.25,
+        fatigue_reach=0.05,
     )
 
 

@@ -110,8 +110,13 @@ def _task_options(p: Planned, options: Mapping[str, Any]) -> Any:
     return TaskOptions(participant=p.participant, seed=p.seed, order=p.order, **dict(options))
 
 
-def simulate_one(p: Planned, options: Mapping[str, Any] | None = None) -> SimResult:
-    """Run (or resume) one participant's whole protocol in ``p.folder``."""
+def simulate_one(
+    p: Planned,
+    options: Mapping[str, Any] | None = None,
+    phases: Sequence[str] | None = None,
+) -> SimResult:
+    """Run (or resume) one participant's whole protocol in ``p.folder``, or only ``phases``
+    of it (in protocol order, e.g. ``("training", "baseline")``)."""
     from adr.task import run_protocol
 
     start = time.perf_counter()
@@ -120,17 +125,20 @@ def simulate_one(p: Planned, options: Mapping[str, Any] | None = None) -> SimRes
     if p.params is not None:
         run.update(preset=None, participant_params=p.params.as_dict())
     try:
-        phases = run_protocol(
-            p.folder,
-            _task_options(p, options or {}),
-            source,
-            headless=True,
-            run=run,
-            order_rule=p.order_rule,
-        )
+        status: dict[str, str] = {}
+        for phase in phases or (None,):
+            status = run_protocol(
+                p.folder,
+                _task_options(p, options or {}),
+                source,
+                phase=phase,
+                headless=True,
+                run=run,
+                order_rule=p.order_rule,
+            )
     except Exception as e:  # one participant's failure is reported, the others go on
         return SimResult(p, {}, time.perf_counter() - start, f"{type(e).__name__}: {e}")
-    return SimResult(p, dict(phases), time.perf_counter() - start)
+    return SimResult(p, dict(status), time.perf_counter() - start)
 
 
 def _trials_done(folder: Path) -> int:
