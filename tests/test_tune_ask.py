@@ -288,3 +288,52 @@ def test_task_blocks_play_the_same_targets_with_each_map(scripted_study, tmp_pat
 def test_task_blocks_need_a_finished_baseline(tmp_path):
     with pytest.raises(ValueError, match="no session.json"):
         TaskBlocks(tmp_path, tmp_path / "out", lambda k, label: ScriptedSource())
+
+
+# -- a simulated person in the loop ------------------------------------------------------------
+
+
+def sim_decode(u):
+    """A small space with the defaults at (0.5, 0): the response curve and tremor smoothing."""
+    return {
+        "map_options": {"gamma": 0.6 + 0.8 * float(u[0])},
+        "runtime_options": {"smoothing": bool(u[1] >= 0.5)},
+    }
+
+
+def test_a_simulated_person_with_tremor_prefers_options_that_score_better(tmp_path):
+    from adr.sim import make_participant
+
+    study = tmp_path / "tremor"
+    opts = TaskOptions("T01", seed=5)
+    for phase in ("training", "baseline"):
+        run_protocol(study, opts, make_participant("tremor", seed=5), phase=phase)
+    start = [0.5, 0.0]
+    assert sim_decode(start) == {
+        "map_options": {"gamma": 1.0},
+        "runtime_options": {"smoothing": False},
+    }
+
+    def person(k, label):  # the same person and seed for both blocks of a round
+        return make_participant("tremor", seed=100 + k)
+
+    blocks = TaskBlocks(study, tmp_path / "ask", person, targets=8, seed=100)
+    result = ask(
+        study,
+        tmp_path / "ask",
+        decode=sim_decode,
+        start=start,
+        run_block=blocks,
+        judge=simulated_judge(0.05, seed=1),
+        rounds=5,
+    )
+    # Fresh seeds (people and targets the loop never saw): the preferred options against the
+    # defaults, paired by seed.
+    fresh = TaskBlocks(
+        study, tmp_path / "fresh", lambda k, label: make_participant("tremor", seed=900 + k),
+        targets=10, seed=900,
+    )  # fmt: skip
+    tuned = [fresh(result.options, k, "A").score for k in range(3)]
+    default = [fresh(sim_decode(start), k, "B").score for k in range(3)]
+    assert result.options["runtime_options"]["smoothing"] is True
+    assert np.mean(tuned) > np.mean(default), (result.options, tuned, default)
