@@ -337,3 +337,55 @@ def test_a_simulated_person_with_tremor_prefers_options_that_score_better(tmp_pa
     default = [fresh(sim_decode(start), k, "B").score for k in range(3)]
     assert result.options["runtime_options"]["smoothing"] is True
     assert np.mean(tuned) > np.mean(default), (result.options, tuned, default)
+
+
+# -- the command line's front --------------------------------------------------------------------
+
+
+def cli_args(*argv):
+    import argparse
+
+    from adr.tune.ask import add_arguments
+
+    p = argparse.ArgumentParser()
+    add_arguments(p)
+    return p.parse_args(list(argv))
+
+
+def test_without_a_display_the_question_falls_back_to_the_terminal(
+    scripted_study, tmp_path, monkeypatch, capsys
+):
+    from adr.tune.ask import run_from_args
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.setattr("sys.stdin", io.StringIO("b\n=\n"))
+    lines = []
+    args = cli_args("--input", "scripted", "--rounds", "2", "--block-targets", "2")
+    result = run_from_args(
+        args,
+        study_dir=scripted_study,
+        out=tmp_path / "ask",
+        decode=lambda u: {"map_options": {"max_gain": 1.0 + 4.0 * float(u[0])}},
+        start=[1.0],
+        report=lines.append,
+    )
+    assert lines[0] == "no display: the blocks run headless, the question is asked here"
+    assert [r["answer"] for r in read_log(tmp_path / "ask" / ASK_LOG)[1]] == ["b", "tie"]
+    assert capsys.readouterr().err.count("Which felt better") == 2
+    assert result.recommended == (tmp_path / "ask" / RECOMMENDED_FILE).resolve()
+    assert (tmp_path / "ask" / "blocks" / "round-001-B" / "trials.csv").exists()
+
+
+def test_a_joystick_without_a_display_is_a_clear_error(scripted_study, tmp_path, monkeypatch):
+    from adr.tune.ask import run_from_args
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    with pytest.raises(RuntimeError, match="is there a display"):
+        run_from_args(
+            cli_args("--input", "joystick"),
+            study_dir=scripted_study,
+            out=tmp_path / "ask",
+            decode=lambda u: {},
+            start=[0.5],
+        )
+    assert not (tmp_path / "ask").exists()

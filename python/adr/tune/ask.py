@@ -25,6 +25,7 @@ A / B / =) and :func:`terminal_judge` in the terminal.
 
 from __future__ import annotations
 
+import argparse
 import datetime as _dt
 import json
 import os
@@ -549,7 +550,6 @@ class TaskBlocks:
                     headless=self.window is None,
                     window=self.window,
                     controller_factory=lambda cond, m: Remapper(remap, **runtime_options),
-                    hide_condition=True,
                 )
                 session.result = "completed" if runner.status == "finished" else "stopped"
         finally:
@@ -567,3 +567,122 @@ class TaskBlocks:
             else None,
         }
         return Block(label, self.score(trials, float(self.rules["timeout"])), str(folder), summary)
+
+
+# -- the command line (``adr tune STUDY_DIR --ask``) -------------------------------------------
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``adr tune --ask`` (the tune command adds ``--ask`` and ``--out``)."""
+    from adr.cli import positive_int
+    from adr.task.cli import _device
+
+    g = p.add_argument_group("pairwise preference (--ask)")
+    g.add_argument(
+        "--rounds", type=positive_int, default=12, help="pairs to compare in all (default 12)"
+    )
+    g.add_argument(
+        "--block-targets",
+        type=positive_int,
+        default=15,
+        metavar="N",
+        help="targets in each block of a pair (default 15)",
+    )
+    g.add_argument(
+        "--prompt",
+        choices=("window", "terminal"),
+        help="where the question is asked: on the task's screen (keys A, B, =) or in the "
+        "terminal (default: the screen; the terminal when there is no display)",
+    )
+    g.add_argument(
+        "--input",
+        choices=("joystick", "mouse", "scripted"),
+        default="joystick",
+        help="what plays the blocks: the joystick (default), the mouse, or scripted (a "
+        "stand-in, for a dry run; without a display it runs headless)",
+    )
+    g.add_argument(
+        "--device", type=_device, default=0, help="joystick index or part of its name (default 0)"
+    )
+    g.add_argument(
+        "--axes",
+        type=lambda s: tuple(a or None for a in s.split(",")),
+        default=("x", "y", "rz"),
+        metavar="X,Y,TWIST",
+        help="joystick axes for x, y and twist (default x,y,rz)",
+    )
+    g.add_argument("--fullscreen", action="store_true", help="use the whole screen")
+
+
+def run_from_args(
+    args: argparse.Namespace,
+    *,
+    study_dir: str | os.PathLike[str],
+    out: str | os.PathLike[str],
+    decode: Callable[[NDArray[np.float64]], Options],
+    start: ArrayLike,
+    report: Callable[[str], None] = print,
+) -> AskResult:
+    """``adr tune STUDY_DIR --ask --out DIR``: opens the window (or falls back to the terminal
+    when there is no display and the input can play headless), runs :func:`ask` with task
+    blocks, and closes everything.
+
+    Raises:
+        RuntimeError: no display for an input that needs one (a joystick, the mouse) or for
+            ``--prompt window``.
+    """
+    from adr.task.cli import _open_source
+
+    window = None
+    needs_window = args.input in ("joystick", "mouse") or args.prompt == "window"
+    if needs_window or args.prompt is None:
+        from adr.task.window import TaskWindow
+
+        try:
+            window = TaskWindow(fullscreen=args.fullscreen, caption="adr: which map felt better?")
+        except RuntimeError as e:
+            if needs_window:
+                raise RuntimeError(
+                    f"{e}; is there a display (DISPLAY)? The blocks of --input "
+                    f"{args.input} and the on-screen question need one"
+                ) from e
+            report("no display: the blocks run headless, the question is asked here")
+    source_args = argparse.Namespace(
+        input=args.input,
+        replay=None,
+        headless=window is None,
+        device=args.device,
+        axes=args.axes,
+        calibrate=0.0,
+    )
+    try:
+        source, _ = _open_source(source_args, window)
+        try:
+            judge = (
+                window_judge(window)
+                if window is not None and args.prompt != "terminal"
+                else terminal_judge()
+            )
+            blocks = TaskBlocks(
+                study_dir, out, lambda k, label: source, targets=args.block_targets, window=window
+            )
+            result = ask(
+                study_dir,
+                out,
+                decode=decode,
+                start=start,
+                run_block=blocks,
+                judge=judge,
+                rounds=args.rounds,
+                report=report,
+            )
+        finally:
+            source.close()
+        if window is not None and not window.window.has_exit and result.stopped is None:
+            window.wait_for_press("All done. Thank you!")
+    finally:
+        if window is not None:
+            window.close()
+    if result.recommended is not None:
+        report(f"preferred options after {result.rounds} rounds: {result.recommended}")
+    return result
