@@ -239,3 +239,17 @@ map_options = st.fixed_dictionaries(
         "blend": st.one_of(st.just(0.0), st.floats(0.0, 1.0)),
     }
 )
+
+
+@pytest.fixture(scope="session")
+def small_study(tmp_path_factory):
+    """A simulated person's study folder with training and a 25-target baseline (the map is
+    built from it), for the tuner's tests: the folder's path."""
+    from adr.sim.presets import make_participant
+    from adr.task import TaskOptions, run_protocol
+
+    folder = tmp_path_factory.mktemp("study") / "P1"
+    options = TaskOptions(participant="P1", seed=0, targets=25, training_targets=5)
+    for phase in ("training", "baseline"):
+        run_protocol(folder, options, make_participant("full", seed=0), phase=phase)
+    return folder
