@@ -3,7 +3,8 @@
 The design is paired: every condition shows the same 125 targets, so conditions are compared
 target by target, never as two independent samples.
 
-- :func:`median_ci`: the median of paired differences with a percentile bootstrap CI.
+- :func:`median_ci`: the median of paired differences with a percentile bootstrap CI
+  (:func:`bootstrap_ci` for another statistic, e.g. the mean).
 - :func:`wilcoxon`: the Wilcoxon signed-rank test of paired differences (SciPy).
 - :func:`paired_t`: the paired t-test (SciPy), used on log times.
 - :func:`kaplan_meier`: the Kaplan–Meier survival curve of right-censored times.
@@ -18,13 +19,16 @@ Each test returns None when it is undefined for its data; the caller says why.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
     "MedianCI",
+    "bootstrap_ci",
     "holm",
     "kaplan_meier",
     "logrank",
@@ -54,16 +58,31 @@ def median_ci(
     d: ArrayLike, *, level: float = 0.95, n_boot: int = N_BOOT, seed: int = 0
 ) -> MedianCI | None:
     """The median of ``d`` and its percentile bootstrap CI; None for no values."""
+    got = bootstrap_ci(d, np.median, level=level, n_boot=n_boot, seed=seed)
+    return None if got is None else MedianCI(*got, level)
+
+
+def bootstrap_ci(
+    d: ArrayLike,
+    statistic: Callable[..., Any],
+    *,
+    level: float = 0.95,
+    n_boot: int = N_BOOT,
+    seed: int = 0,
+) -> tuple[float, float, float, int] | None:
+    """``statistic`` of the finite values of ``d`` and its percentile bootstrap CI, as
+    (estimate, low, high, n); None for no values. ``statistic`` takes ``axis=1``
+    (``np.median``, ``np.mean``)."""
     a = np.asarray(d, dtype=np.float64)
     a = a[np.isfinite(a)]
     if a.size == 0:
         return None
     rng = np.random.default_rng(seed)
     idx = rng.integers(0, a.size, size=(n_boot, a.size))
-    meds = np.median(a[idx], axis=1)
+    boots = statistic(a[idx], axis=1)
     tail = (1.0 - level) / 2.0
-    lo, hi = np.quantile(meds, [tail, 1.0 - tail])
-    return MedianCI(float(np.median(a)), float(lo), float(hi), int(a.size), level)
+    lo, hi = np.quantile(boots, [tail, 1.0 - tail])
+    return float(statistic(a)), float(lo), float(hi), int(a.size)
 
 
 def wilcoxon(d: ArrayLike) -> tuple[float, float] | None:

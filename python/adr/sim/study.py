@@ -28,6 +28,7 @@ __all__ = [
     "DEMO_PRESETS",
     "Demo",
     "Planned",
+    "Progress",
     "SimResult",
     "demo",
     "plan",
@@ -149,27 +150,40 @@ def _trials_done(folder: Path) -> int:
         return 0
 
 
-def _bar(done: int, total: int, finished: int, count: int, elapsed: float) -> str:
+def _bar(
+    done: int,
+    total: int,
+    finished: int,
+    count: int,
+    elapsed: float,
+    units: tuple[str, str] = ("trials", "participants"),
+) -> str:
     width = 30
     frac = min(done / total, 1.0) if total else 1.0
     fill = int(round(frac * width))
     return (
-        f"[{'#' * fill}{'.' * (width - fill)}] {frac:4.0%}  {done}/{total} trials, "
-        f"{finished}/{count} participants, {elapsed:4.0f} s"
+        f"[{'#' * fill}{'.' * (width - fill)}] {frac:4.0%}  {done}/{total} {units[0]}, "
+        f"{finished}/{count} {units[1]}, {elapsed:4.0f} s"
     )
 
 
-class _Progress:
+class Progress:
     """Shows the bar: redrawn in place on a terminal, a line per 10 % elsewhere (a log), or
-    each line handed to the caller's function."""
+    each line handed to the caller's function. ``units`` names what the two counts count
+    (``adr tune`` counts evaluations and stages)."""
 
-    def __init__(self, progress: bool | Callable[[str], None]) -> None:
+    def __init__(
+        self,
+        progress: bool | Callable[[str], None],
+        units: tuple[str, str] = ("trials", "participants"),
+    ) -> None:
         self.sink = progress if callable(progress) else None
         self.tty = sys.stderr.isatty()
         self.last = -1
+        self.units = units
 
     def show(self, done: int, total: int, finished: int, count: int, elapsed: float) -> None:
-        line = _bar(done, total, finished, count, elapsed)
+        line = _bar(done, total, finished, count, elapsed, self.units)
         if self.sink is not None:
             self.sink(line)
         elif self.tty:
@@ -229,7 +243,7 @@ def simulate(
     total = per_person * len(planned)
     Path(out).mkdir(parents=True, exist_ok=True)
 
-    bar = _Progress(progress) if progress else None
+    bar = Progress(progress) if progress else None
     start = time.perf_counter()
     results: dict[int, SimResult] = {}
     if jobs == 1 and bar is None:
