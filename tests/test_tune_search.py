@@ -54,13 +54,13 @@ def test_propose_never_repeats_a_point_and_spreads_a_batch():
     rng = np.random.default_rng(0)
     x = initial_design(1, 5, seed=2)
     y = [bump(p) for p in x]
-    a = propose(x, y, [], np.random.default_rng(1), lambda u: u)
-    b = propose(x, y, [a], np.random.default_rng(1), lambda u: u)
+    a, hyper = propose(x, y, [], np.random.default_rng(1), lambda u: u)
+    b, _ = propose(x, y, [a], np.random.default_rng(1), lambda u: u, start=hyper)
     assert not np.any(np.all(np.isclose(x, a), axis=1))
     assert not np.allclose(a, b)  # the pending point is believed, so the next goes elsewhere
     # a snapped space: the proposal is a snapped point that was not evaluated
     xs = space.snap(rng.random((6, len(space.DIMS))))
-    p = propose(xs, list(range(6)), [], rng, space.snap)
+    p, _ = propose(xs, list(range(6)), [], rng, space.snap)
     assert np.array_equal(space.snap(p), p)
     assert not np.any(np.all(np.isclose(xs, p), axis=1))
 

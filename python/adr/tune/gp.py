@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import linalg, optimize
+from scipy.linalg import lapack
 from scipy.stats import norm
 
 __all__ = ["GP", "Hyper", "expected_improvement", "matern52"]
@@ -77,17 +78,22 @@ def _neg_lml(
     kf = h.signal * (1.0 + _SQRT5 * r + 5.0 / 3.0 * r * r) * e
     k = kf + (h.noise + _JITTER) * np.eye(n)
     try:
-        c = linalg.cho_factor(k, lower=True)
-    except linalg.LinAlgError:
+        chol = np.linalg.cholesky(k)
+    except np.linalg.LinAlgError:
         return 1e25, np.zeros_like(theta)
-    alpha = linalg.cho_solve(c, y)
-    value = 0.5 * y @ alpha + np.sum(np.log(np.diag(c[0]))) + 0.5 * n * math.log(2 * math.pi)
-    w = np.outer(alpha, alpha) - linalg.cho_solve(c, np.eye(n))  # αα^T - K^-1
+    # K^-1 from the triangular inverse: a solve against the identity is many times slower
+    # with a threaded BLAS on a busy machine.
+    linv, info = lapack.dtrtri(chol, lower=1)
+    if info != 0:
+        return 1e25, np.zeros_like(theta)
+    kinv = linv.T @ linv
+    alpha = kinv @ y
+    value = 0.5 * y @ alpha + np.sum(np.log(np.diag(chol))) + 0.5 * n * math.log(2 * math.pi)
+    w = np.outer(alpha, alpha) - kinv  # αα^T - K^-1
     # dK/dlog ℓ_i = s² (5/3) (1 + √5 r) exp(-√5 r) (Δ_i / ℓ_i)²
     common = h.signal * 5.0 / 3.0 * (1.0 + _SQRT5 * r) * e
     grad = np.empty(d + 2)
-    for i in range(d):
-        grad[i] = -0.5 * np.sum(w * common * diff[:, :, i] ** 2)
+    grad[:d] = -0.5 * np.einsum("ij,ijk->k", w * common, diff * diff)
     grad[d] = -0.5 * np.sum(w * kf)
     grad[d + 1] = -0.5 * np.trace(w) * h.noise
     return float(value), grad
@@ -100,8 +106,9 @@ class GP:
         x: (n, d) inputs, n >= 1.
         y: (n,) finite targets.
         hyper: fixed hyperparameters; None fits them by maximum marginal likelihood.
-        restarts: random starts of the fit besides the default one.
+        restarts: random starts of the fit besides the default one (and ``start``).
         seed: seeds the random starts.
+        start: hyperparameters to start the fit from as well (e.g. the last fit's).
 
     Raises:
         ValueError: shapes that do not match, no points, or targets that are not finite.
@@ -113,8 +120,9 @@ class GP:
         y: ArrayLike,
         *,
         hyper: Hyper | None = None,
-        restarts: int = 3,
+        restarts: int = 2,
         seed: int = 0,
+        start: Hyper | None = None,
     ) -> None:
         xa = np.atleast_2d(np.asarray(x, dtype=np.float64))
         ya = np.asarray(y, dtype=np.float64).ravel()
@@ -130,19 +138,21 @@ class GP:
         sd = float(ya.std())
         self._scale = sd if sd > 1e-12 else 1.0
         self._z = (ya - self._mean) / self._scale
-        self.hyper = hyper if hyper is not None else self._fit(restarts, seed)
+        self.hyper = hyper if hyper is not None else self._fit(restarts, seed, start)
         k = matern52(xa, xa, self.hyper.lengthscales, self.hyper.signal)
         k[np.diag_indices_from(k)] += self.hyper.noise + _JITTER
         self._chol = linalg.cho_factor(k, lower=True)
         self._alpha = linalg.cho_solve(self._chol, self._z)
 
-    def _fit(self, restarts: int, seed: int) -> Hyper:
+    def _fit(self, restarts: int, seed: int, start: Hyper | None) -> Hyper:
         d = self.x.shape[1]
         bounds = [_LOG_LENGTH] * d + [_LOG_SIGNAL, _LOG_NOISE]
         rng = np.random.default_rng(seed)
         starts = [np.array([math.log(0.5)] * d + [0.0, math.log(0.1)])]
         lo, hi = np.array(bounds).T
         starts += [rng.uniform(lo, hi) for _ in range(restarts)]
+        if start is not None and len(start.lengthscales) == d:
+            starts.append(np.clip(start.vector(), lo, hi))
         best: tuple[float, NDArray[np.float64]] | None = None
         for s in starts:
             res = optimize.minimize(

@@ -31,6 +31,7 @@ which results come back can change the proposals.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 import time
@@ -46,7 +47,7 @@ from scipy.stats import qmc
 from adr.sim.participant import ParticipantParams
 from adr.tune import space
 from adr.tune.block import Baseline, BlockResult, BlockSettings, evaluate
-from adr.tune.gp import GP, expected_improvement
+from adr.tune.gp import GP, Hyper, expected_improvement
 
 __all__ = [
     "Effect",
@@ -201,6 +202,15 @@ class _Inline(Executor):
         return f
 
 
+def _one_blas_thread() -> contextlib.AbstractContextManager[Any]:
+    """Limits BLAS to one thread (threadpoolctl, a dependency; without it only slower)."""
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=1, user_api="blas")  # type: ignore[no-any-return]
+
+
 def _executor(workers: int) -> Executor:
     return ProcessPoolExecutor(max_workers=workers) if workers > 1 else _Inline()
 
@@ -231,10 +241,13 @@ def propose(
     rng: np.random.Generator,
     snap: Callable[[NDArray[np.float64]], NDArray[np.float64]],
     seed: int = 0,
-) -> NDArray[np.float64]:
+    start: Hyper | None = None,
+) -> tuple[NDArray[np.float64], Hyper]:
     """The next point: maximum expected improvement of a GP on (x, y), believing the pending
-    points at its mean; random and local candidates, snapped; never a point already taken."""
-    gp = GP(x, _targets(y), seed=seed)
+    points at its mean; random and local candidates, snapped; never a point already taken.
+    Returns it with the GP's hyperparameters (``start`` for the next fit)."""
+    gp = GP(x, _targets(y), seed=seed, start=start)
+    hyper = gp.hyper
     if pending:
         p = np.array(pending)
         gp = gp.condition(p, gp.predict(p)[0])
@@ -250,10 +263,10 @@ def propose(
     taken = np.min(np.linalg.norm(c[:, None, :] - gp.x[None, :, :], axis=2), axis=1) < 1e-9
     c = c[~taken]
     if len(c) == 0:
-        return snap(rng.random((d,)))
+        return snap(rng.random((d,))), hyper
     m, s = gp.predict(c)
     ei = expected_improvement(m, s, best)
-    return c[int(np.argmax(ei))] if ei.max() > 0 else c[int(np.argmax(s))]
+    return (c[int(np.argmax(ei))] if ei.max() > 0 else c[int(np.argmax(s))]), hyper
 
 
 def maximise(
@@ -284,19 +297,21 @@ def maximise(
     queue = [snap(p) for p in first]
     results: list[tuple[NDArray[np.float64], Any]] = []
     running: dict[Future[Any], NDArray[np.float64]] = {}
+    hyper: Hyper | None = None
     while len(results) < budget:
         while len(running) < workers and len(results) + len(running) < budget:
             if queue:
                 p = queue.pop(0)
             else:
                 x = np.array([r[0] for r in results])
-                p = propose(
+                p, hyper = propose(
                     x,
                     [value(r[1]) for r in results],
                     list(running.values()),
                     rng,
                     snap,
                     seed=seed + len(results),
+                    start=hyper,
                 )
             running[executor.submit(fn, p)] = p
         finished, _ = wait(list(running), return_when=FIRST_COMPLETED)
@@ -404,7 +419,9 @@ def tune(
             progress(len(evaluations), s.evaluations, k, time.perf_counter() - start)
 
     first = initial_design(len(space.DIMS), s.initial, s.seed, base)
-    with _executor(s.workers) as ex:
+    # One BLAS thread: the GP's matrices are tiny, and a threaded BLAS competing with the
+    # workers for the same cores made each fit several times slower.
+    with _one_blas_thread(), _executor(s.workers) as ex:
         found = maximise(
             functools.partial(_evaluate, ctx, s.seed),
             first,
