@@ -17,6 +17,7 @@ from adr.sim.fit import (
     fit_participant,
 )
 from adr.sim.population import central_participant
+from adr.sim.recovery import BOUNDS, recover, recovery_table
 from adr.sim.presets import PRESETS
 from adr.sim.study import Planned, simulate_one
 from adr.task import baseline_samples, read_ticks
@@ -106,8 +107,9 @@ def test_same_seed_same_fit_other_seed_other_intervals(tremor_folder, tremor_fit
     assert other.estimates["max_speed"].se != tremor_fit.estimates["max_speed"].se
 
 
-def test_the_fit_never_reads_the_simulation_metadata(tremor_folder, tremor_fit, tmp_path):
+def test_the_fit_never_reads_the_simulation_metadata(tremor_folder, tmp_path):
     """session.json of a simulated study names the simulated person: the fit must not see it."""
+    original = fit_participant(tremor_folder, seed=4, bootstrap=5)
     copy = tmp_path / "tremor"
     shutil.copytree(tremor_folder, copy)
     path = copy / "session.json"
@@ -119,17 +121,17 @@ def test_the_fit_never_reads_the_simulation_metadata(tremor_folder, tremor_fit, 
             run.pop(key, None)
         run["input"] = "joystick"
     path.write_text(json.dumps(session))
-    stripped = fit_participant(copy, seed=1, bootstrap=20)
-    assert stripped.estimates == tremor_fit.estimates
-    assert stripped.params == tremor_fit.params
+    stripped = fit_participant(copy, seed=4, bootstrap=5)
+    assert stripped.estimates == original.estimates
+    assert stripped.params == original.params
     # Another person's parameters in the metadata change nothing either.
     for run in session["runs"]:
         run["participant_params"] = PRESETS["full"].as_dict()
         run["preset"] = "full"
     path.write_text(json.dumps(session))
-    assert fit_participant(copy, seed=1, bootstrap=20).estimates == tremor_fit.estimates
+    assert fit_participant(copy, seed=4, bootstrap=5).estimates == original.estimates
     path.unlink()  # and no session.json at all
-    assert fit_participant(copy, seed=1, bootstrap=20).estimates == tremor_fit.estimates
+    assert fit_participant(copy, seed=4, bootstrap=5).estimates == original.estimates
 
 
 def test_fit_from_a_recording_of_the_baseline(tremor_folder, tmp_path):
@@ -242,3 +244,42 @@ def test_baseline_match_needs_a_study_folder(tremor_fit, tmp_path):
         baseline_match(tremor_fit, path)
     with pytest.raises(ValueError, match="seeds"):
         baseline_match(tremor_fit, tmp_path, seeds=())
+
+
+# -- recovery ---------------------------------------------------------------------------------
+
+
+def test_recovery_of_people_drawn_from_the_population(tmp_path):
+    """Three people drawn from the population (one with a tremor, one with a dented reach),
+    on a shorter baseline: every fitted parameter within the error docs/simulation.md states."""
+    recovered = recover(3, tmp_path, seed=3, bootstrap=0, options=SMALL)
+    assert sum(r.truth.tremor_hz > 0 for r in recovered) == 1
+    assert sum(r.truth.reach.notch_depth > 0 for r in recovered) == 1
+    assert all(r.tremor_found for r in recovered)
+    checked = set()
+    for r in recovered:
+        for name, (err, _) in r.errors.items():
+            assert abs(err) <= BOUNDS[name], (r.truth.name, name, err)
+            checked.add(name)
+    assert checked == set(BOUNDS)
+    table = recovery_table(recovered)
+    assert "| reaction_time | absolute | 3 |" in table
+    assert "called right for 3 of 3 people (1 had a tremor)" in table
+
+
+def test_recovery_counts_a_missed_tremor(tremor_folder, tremor_fit):
+    from dataclasses import replace
+
+    from adr.sim.recovery import _compare
+
+    missed = replace(
+        tremor_fit,
+        estimates={
+            **tremor_fit.estimates,
+            "tremor_hz": replace(tremor_fit.estimates["tremor_hz"], value=0.0),
+        },
+    )
+    r = _compare(PRESETS["tremor"], missed)
+    assert not r.tremor_found
+    assert "tremor_hz" not in r.errors
+    assert _compare(PRESETS["tremor"], tremor_fit).tremor_found

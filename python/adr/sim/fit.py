@@ -31,9 +31,10 @@ What is estimated, and from what:
   adds the factor exp(0.3²)), per axis for x–y and for twist.
 - **Speed, reaction time, aim noise**, from each baseline trial's first submovement: a
   minimum-jerk stroke (start time, duration, endpoint) fitted by least squares to the raw
-  stick from the target's appearance to just after the stroke ends. The reaction time is the
-  median start, less half a tick (the stroke starts on the first tick after the target is
-  seen). The stroke durations are fitted by the model's rule ``T = max(a + b·bits,
+  stick from the trial's start to just after the stroke ends. The reaction time is the
+  median start less 1.5 ticks: the target is drawn from the tick after the trial's clock
+  starts (that tick's screen was made before the trial saw the stick at neutral), and a
+  stroke starts on the first tick after the target is seen, half a tick late on average. The stroke durations are fitted by the model's rule ``T = max(a + b·bits,
   1.875·A/v, 1.875·A_z/v_z)`` (``a`` fixed at the population's 0.15 s) for ``mt_slope`` = b,
   ``max_speed`` = v and ``max_twist_speed`` = v_z, with the population's log-normal priors
   (a limit that never bound is only bounded below, and the prior fills in). The endpoint
@@ -352,7 +353,7 @@ def _fit_strokes(
     from scipy.optimize import minimize, minimize_scalar
 
     t0 = np.array([s.t0 for s in strokes])
-    reaction = float(np.median(t0)) - 0.5 / _RATE
+    reaction = float(np.median(t0)) - 1.5 / _RATE  # see the module docstring
     T = np.array([s.duration for s in strokes])
     a_xy = np.array([math.hypot(*(s.end[:2] - s.start[:2])) for s in strokes])
     a_z = np.array([abs(s.end[2] - s.start[2]) for s in strokes])
@@ -883,7 +884,7 @@ _HOW = {
     "tremor_hz": "Welch spectrum of the holds: centre of the x-y peak (0 = no peak)",
     "tremor_amplitude": "Welch spectrum of the holds: x-y band power as a sine's amplitude",
     "tremor_twist": "Welch spectrum of the holds: twist band power as a sine's amplitude",
-    "reaction_time": "median start of the first minimum-jerk stroke, less half a tick",
+    "reaction_time": "median start of the first minimum-jerk stroke, less 1.5 ticks",
     "mt_slope": "first strokes' durations: Fitts slope of T = max(a + b bits, speed limits)",
     "max_speed": "first strokes' durations: the x-y speed limit of T = max(...)",
     "max_twist_speed": "first strokes' durations: the twist speed limit of T = max(...)",

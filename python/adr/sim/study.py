@@ -207,6 +207,7 @@ def simulate(
     seed: int = 0,
     options: Mapping[str, Any] | None = None,
     progress: bool | Callable[[str], None] = False,
+    phases: Sequence[str] | None = None,
 ) -> list[SimResult]:
     """Simulate a study: one participant per preset, each through the whole protocol.
 
@@ -221,6 +222,7 @@ def simulate(
         options: :class:`adr.task.TaskOptions` fields for every participant (e.g.
             ``{"timeout": 10.0}``); ``participant``, ``seed`` and ``order`` are set here.
         progress: True draws a progress bar on stderr; a function gets each bar line instead.
+        phases: run only these phases (e.g. ``("training", "baseline")``); None: all.
 
     Returns:
         one :class:`SimResult` per participant, in the order given. A participant whose run
@@ -239,7 +241,11 @@ def simulate(
     for p in planned:
         _task_options(p, opts)  # bad options fail now, not in a worker
     opts_first = _task_options(planned[0], opts)
-    per_person = opts_first.training_targets + 3 * (opts_first.targets or 125)
+    n_phase = opts_first.targets or 125
+    per_person = sum(
+        opts_first.training_targets if ph == "training" else n_phase
+        for ph in (phases or ("training", "baseline", "ADR", "ADR_s"))
+    )
     total = per_person * len(planned)
     Path(out).mkdir(parents=True, exist_ok=True)
 
@@ -247,9 +253,9 @@ def simulate(
     start = time.perf_counter()
     results: dict[int, SimResult] = {}
     if jobs == 1 and bar is None:
-        return [simulate_one(p, opts) for p in planned]
+        return [simulate_one(p, opts, phases) for p in planned]
     with ProcessPoolExecutor(max_workers=min(jobs, len(planned))) as pool:
-        futures = {pool.submit(simulate_one, p, opts): i for i, p in enumerate(planned)}
+        futures = {pool.submit(simulate_one, p, opts, phases): i for i, p in enumerate(planned)}
         pending = set(futures)
         while pending:
             finished, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)
