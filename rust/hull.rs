@@ -1,14 +1,17 @@
 //! Convex hulls of 2-D point sets: the reach model of one twist bin.
 //!
-//! parry's quickhull does the work for proper point sets; the degenerate cases it panics on
-//! (fewer than two points, all points identical) and the collinear case are handled here first.
+//! Andrew's monotone chain after an Akl–Toussaint prefilter: one pass drops the points strictly
+//! inside the octagon of the eight extreme points (most samples of a reach), a sort orders the
+//! rest, and two chain walks keep the strict left turns. O(n log n) in the candidates, which for
+//! recorded reach are few; degenerate input (no points, one point, collinear points) gives a
+//! degenerate hull, never a panic.
 
-use parry2d_f64::na::Point2 as Point;
-use parry2d_f64::transformation::convex_hull;
+use crate::radial::pseudo_angle;
 
 pub type P2 = [f64; 2];
 
 /// Twice the signed area of the triangle (a, b, c): positive when c lies left of a→b.
+#[inline]
 fn cross(a: P2, b: P2, c: P2) -> f64 {
     (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
 }
@@ -16,57 +19,146 @@ fn cross(a: P2, b: P2, c: P2) -> f64 {
 /// Below this a triangle of points in [-1, 1]² counts as flat (rounding, not geometry).
 const FLAT: f64 = 1e-14;
 
-/// Counter-clockwise hull vertices without repeats or collinear vertices.
+/// A point counts as inside the prefilter's octagon only this far (in cross-product units)
+/// inside every edge: far beyond rounding, so no point that could be a hull vertex is dropped.
+const INSIDE: f64 = 1e-9;
+
+/// Counter-clockwise hull vertices without repeats or collinear vertices, starting at the
+/// lexicographically smallest point.
 ///
 /// Degenerate input gives a degenerate hull rather than a panic: no points → empty, one distinct
 /// point → that point, collinear points → the two extreme points.
 pub fn convex_hull_ccw(points: &[P2]) -> Vec<P2> {
-    let Some(&first) = points.first() else {
-        return Vec::new();
-    };
-    // Extreme points in lexicographic order are always hull vertices.
-    let lex = |p: &&P2, q: &&P2| p[0].total_cmp(&q[0]).then(p[1].total_cmp(&q[1]));
-    let lo = *points.iter().min_by(lex).unwrap_or(&first);
-    let hi = *points.iter().max_by(lex).unwrap_or(&first);
-    if lo == hi {
-        return vec![lo];
-    }
-    if points.iter().all(|&p| cross(lo, hi, p).abs() <= FLAT) {
-        return vec![lo, hi];
-    }
-    let pts: Vec<Point<f64>> = points.iter().map(|p| Point::new(p[0], p[1])).collect();
-    let hull: Vec<P2> = convex_hull(&pts).iter().map(|p| [p.x, p.y]).collect();
-    drop_flat_vertices(hull)
+    chain(candidates(points))
 }
 
-/// Removes repeated vertices and vertices on a straight run, so the vertex set matches Qhull's.
-/// One pass with a stack (each vertex is pushed and popped at most once), then the seam.
-fn drop_flat_vertices(hull: Vec<P2>) -> Vec<P2> {
-    let mut out: Vec<P2> = Vec::with_capacity(hull.len());
-    for p in hull {
-        while out.len() >= 2 && cross(out[out.len() - 2], out[out.len() - 1], p) <= FLAT {
-            out.pop();
+/// Andrew's monotone chain over the points (any order; sorted here).
+fn chain(mut pts: Vec<P2>) -> Vec<P2> {
+    // By value (-0.0 = 0.0, so equal points meet and are merged); the points are finite.
+    let by = |a: f64, b: f64| a.partial_cmp(&b).unwrap_or(std::cmp::Ordering::Equal);
+    pts.sort_unstable_by(|p, q| by(p[0], q[0]).then(by(p[1], q[1])));
+    pts.dedup();
+    if pts.len() < 3 {
+        return pts;
+    }
+    let mut hull: Vec<P2> = Vec::with_capacity(pts.len().min(1024));
+    // Lower chain left to right, then upper chain right to left; each keeps strict left turns.
+    for pass in 0..2 {
+        let floor = hull.len();
+        let mut push = |p: P2| {
+            while hull.len() >= floor + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= FLAT
+            {
+                hull.pop();
+            }
+            hull.push(p);
+        };
+        if pass == 0 {
+            pts.iter().for_each(|&p| push(p));
+        } else {
+            pts.iter().rev().for_each(|&p| push(p));
         }
-        if out.last() != Some(&p) {
-            out.push(p);
+        hull.pop(); // each chain's last point starts the other chain
+    }
+    hull
+}
+
+/// The points that can be hull vertices: all but those well inside Q, the hull of a sparse
+/// subsample (an Akl–Toussaint filter with a finer polygon than the extreme points'). Q's vertices are input points, so Q lies inside the hull
+/// and a point strictly inside Q is no vertex. Small inputs are passed through.
+fn candidates(points: &[P2]) -> Vec<P2> {
+    let n = points.len();
+    if n < 1024 {
+        return points.to_vec();
+    }
+    let sample: Vec<P2> = points.iter().step_by(n / 256).copied().collect();
+    let q = chain(sample);
+    if q.len() < 3 {
+        return points.to_vec();
+    }
+    // Seen from c (the vertex mean, strictly inside Q), each of SECTORS equal pseudo-angle
+    // sectors gets a radius within which the disc sector lies in Q: the least distance, over
+    // the sector's directions, to the line of each edge that crosses it. Neighbouring sectors'
+    // radii are folded in, so rounding of the angle near a sector's edge cannot put a point in
+    // a sector with a larger radius.
+    let k = q.len() as f64;
+    let c = [
+        q.iter().map(|v| v[0]).sum::<f64>() / k,
+        q.iter().map(|v| v[1]).sum::<f64>() / k,
+    ];
+    let per = SECTORS as f64 / 4.0;
+    let sector =
+        |v: P2| ((pseudo_angle([v[0] - c[0], v[1] - c[1]]) * per) as usize).min(SECTORS - 1);
+    let rays: Vec<P2> = (0..=SECTORS).map(|s| direction(s as f64 / per)).collect();
+    let mut radius = [f64::INFINITY; SECTORS];
+    for i in 0..q.len() {
+        let (a, b) = (q[i], q[(i + 1) % q.len()]);
+        let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+        let line = cross(a, b, c) / len; // c's distance to the edge's line
+        let normal = [(b[1] - a[1]) / len, (a[0] - b[0]) / len]; // outward
+        let foot = sector([c[0] + normal[0], c[1] + normal[1]]);
+        let (from, to) = (sector(a), sector(b));
+        let mut s = from;
+        loop {
+            // Along direction u the line is line / (u·normal) away: least at the foot.
+            let cos = |u: P2| u[0] * normal[0] + u[1] * normal[1];
+            let r = if s == foot {
+                line
+            } else {
+                line / cos(rays[s]).max(cos(rays[s + 1])).max(1e-300)
+            };
+            radius[s] = radius[s].min(r);
+            if s == to {
+                break;
+            }
+            s = (s + 1) % SECTORS;
         }
     }
-    // The seam: the first and last vertices may still be flat with their wrapped neighbours.
-    loop {
-        let n = out.len();
-        if n < 3 {
-            break;
-        }
-        if cross(out[n - 2], out[n - 1], out[0]) <= FLAT || out[n - 1] == out[0] {
-            out.pop();
-        } else if cross(out[n - 1], out[0], out[1]) <= FLAT {
-            out.remove(0);
-        } else {
-            break;
+    let inner: Vec<f64> = (0..SECTORS)
+        .map(|s| {
+            let r = radius[(s + SECTORS - 1) % SECTORS]
+                .min(radius[s])
+                .min(radius[(s + 1) % SECTORS]);
+            let r = (r * (1.0 - 1e-9) - INSIDE).max(0.0);
+            r * r
+        })
+        .collect();
+    // Strictly inside a fan triangle (q0, q[k], q[k + 1]) by a margin: strictly inside Q. The
+    // exact test, for the points the sectors leave open (samples crowd at Q's corners).
+    let (q0, last) = (q[0], q.len() - 1);
+    let in_fan = |p: P2| {
+        let k = q[1..last].partition_point(|&v| cross(q0, v, p) > 0.0);
+        cross(q0, q[1], p) > INSIDE
+            && cross(q[last], q0, p) > INSIDE
+            && cross(q0, q[k], p) > INSIDE
+            && cross(q[k], q[k + 1], p) > INSIDE
+            && cross(q[k + 1], q0, p) > INSIDE
+    };
+    let mut out = Vec::with_capacity(n / 8);
+    for &p in points {
+        let d = [p[0] - c[0], p[1] - c[1]];
+        if d[0] * d[0] + d[1] * d[1] >= inner[sector(p)] && !in_fan(p) {
+            out.push(p);
         }
     }
     out
 }
+
+/// The unit direction at pseudo-angle a (the inverse of `pseudo_angle`).
+fn direction(a: f64) -> P2 {
+    let f = a - a.floor();
+    let d = match a as usize % 4 {
+        0 => [1.0 - f, f],
+        1 => [-f, 1.0 - f],
+        2 => [f - 1.0, -f],
+        _ => [f, f - 1.0],
+    };
+    let n = d[0].hypot(d[1]);
+    [d[0] / n, d[1] / n]
+}
+
+/// Sectors of the prefilter's inner polygon.
+const SECTORS: usize = 256;
 
 /// Area of a counter-clockwise polygon (shoelace); 0 for fewer than three vertices.
 pub fn polygon_area(poly: &[P2]) -> f64 {
@@ -193,6 +285,34 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn the_prefilter_drops_no_vertex() {
+        // A disc of points, a square's edges (collinear runs) and repeats of its corners.
+        let mut pts: Vec<P2> = (0..4000)
+            .map(|i| {
+                let r = (i as f64 / 4000.0).sqrt() * 0.7;
+                let a = i as f64 * 2.399_963_229_728_653;
+                [r * a.cos(), r * a.sin()]
+            })
+            .collect();
+        for i in 0..=40 {
+            let s = -0.5 + i as f64 / 40.0;
+            pts.extend_from_slice(&[[s, -0.5], [0.5, s], [s, 0.5], [-0.5, s]]);
+        }
+        pts.extend_from_slice(&[[0.5, 0.5]; 9]);
+        let h = convex_hull_ccw(&pts);
+        assert_eq!(h, chain(pts.clone()));
+        assert!(candidates(&pts).len() < pts.len() / 4);
+        // A circle: every point is a vertex, and none is dropped.
+        let ring: Vec<P2> = (0..3000)
+            .map(|i| {
+                let a = i as f64 * std::f64::consts::TAU / 3000.0;
+                [0.6 * a.cos(), 0.6 * a.sin()]
+            })
+            .collect();
+        assert_eq!(convex_hull_ccw(&ring).len(), 3000);
     }
 
     #[test]

@@ -293,6 +293,42 @@ def test_hull_of_points_in_a_half_plane_has_the_origin_as_vertex():
     assert is_cyclic_rotation(profile.hull, qhull_vertices(xyz))
 
 
+@st.composite
+def hull_inputs(draw):
+    """Point sets that stress a hull: free points, points snapped to a coarse lattice (collinear
+    runs and exact repeats), copies of earlier points, and sometimes all on one line."""
+    n = draw(st.integers(3, 2500))
+    rng = np.random.default_rng(draw(seeds))
+    scale = draw(st.sampled_from([1e-3, 0.05, 0.6, 1.0]))
+    xy = rng.uniform(-scale, scale, (n, 2)) + rng.uniform(-0.3, 0.3, 2) * (scale < 1.0)
+    snap = draw(st.sampled_from([0.0, 1 / 8, 1 / 32]))
+    if snap:
+        xy = np.round(xy / snap) * snap
+    repeats = draw(st.integers(0, n // 2))
+    xy = np.vstack([xy, xy[rng.integers(0, n, repeats)]])
+    if draw(st.booleans()) and n < 50:
+        xy[:, 1] = 0.5 * xy[:, 0]  # all collinear with the origin
+    xy = np.clip(xy, -1.0, 1.0)
+    return np.column_stack([xy, np.zeros(len(xy))])
+
+
+@settings(max_examples=150, deadline=None)
+@given(xyz=hull_inputs())
+def test_hull_has_qhull_vertices_on_any_point_set(xyz):
+    pts = np.unique(np.vstack([xyz[:, :2], [[0.0, 0.0]]]), axis=0)
+    try:
+        qhull = ConvexHull(pts)
+    except Exception:  # Qhull refuses flat input: so must the build, with the reason
+        qhull = None
+    if qhull is None or qhull.volume < 1e-6:
+        with pytest.raises(ValueError, match="area"):
+            adr.bias_profile(xyz, omit_unstable=False, z_bins=1)
+        return
+    profile = adr.bias_profile(xyz, omit_unstable=False, z_bins=1)
+    assert vertex_set(profile.hull) == vertex_set(pts[qhull.vertices])
+    assert is_cyclic_rotation(profile.hull, pts[qhull.vertices])
+
+
 # ------------------------------------------------------------------------------- lookups
 
 
