@@ -215,6 +215,7 @@ def parser() -> argparse.ArgumentParser:
     from adr.compare import cli as compare_cli
     from adr.sim import cli as sim_cli
     from adr.task import cli as task_cli
+    from adr.tune import cli as tune_cli
 
     ap = Parser(prog="adr", description="Fit a joystick to the person who uses it.")
     ap.add_argument("--version", action="version", version=f"adr {adr.__version__}")
@@ -227,6 +228,7 @@ def parser() -> argparse.ArgumentParser:
     analysis_cli.add_command(sub)
     sim_cli.add_commands(sub)
     compare_cli.add_command(sub)
+    tune_cli.add_command(sub)
     return ap
 
 
