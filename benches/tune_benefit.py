@@ -1,6 +1,7 @@
 """Does `adr tune` beat the defaults? Held-out simulated people, judged in a fresh simulation.
 
     python benches/tune_benefit.py [--people 12] [--seed 1000] [--fresh 6] [--budget 40]
+        [--fit-bootstrap 200] [--baseline-targets N]
 
 Each person is drawn from the population model, their training and baseline are simulated, the
 tuner sees only that study folder (fit, then search), and the recommendation and the defaults
@@ -25,6 +26,8 @@ def main() -> None:
     ap.add_argument("--fresh", type=int, default=6)
     ap.add_argument("--budget", type=int, default=SearchSettings.budget)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--fit-bootstrap", type=int, default=200)
+    ap.add_argument("--baseline-targets", type=int, default=None)
     args = ap.parse_args()
     start = time.perf_counter()
     settings = SearchSettings(budget=args.budget, workers=args.workers)
@@ -33,6 +36,8 @@ def main() -> None:
         seed=args.seed,
         fresh=args.fresh,
         settings=settings,
+        baseline_targets=args.baseline_targets,
+        fit_bootstrap=args.fit_bootstrap,
         report=lambda line: print(line, file=sys.stderr, flush=True),
     )
     kept = sum(p.defaults_kept for p in result.people)
