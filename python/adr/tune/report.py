@@ -145,7 +145,7 @@ def search_figure(result: TuneResult) -> Figure:
     base = space.snap(space.defaults_point())
     d = [e for e in evs if np.allclose(e.point, base)]
     if d:
-        ax.axhline(d[0].objective, color="k", lw=0.8, ls="--", label="defaults")
+        ax.axhline(d[0].objective, color="k", lw=0.8, ls="--", label="defaults (same seed)")
     ax.set_xlabel("evaluation")
     ax.set_ylabel("objective J")
     ax.legend(fontsize=7, loc="lower right")

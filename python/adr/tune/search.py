@@ -419,6 +419,7 @@ def tune(
             progress(len(evaluations), s.evaluations, k, time.perf_counter() - start)
 
     first = initial_design(len(space.DIMS), s.initial, s.seed, base)
+    design = [space.snap(p) for p in first]
     # One BLAS thread: the GP's matrices are tiny, and a threaded BLAS competing with the
     # workers for the same cores made each fit several times slower.
     with _one_blas_thread(), _executor(s.workers) as ex:
@@ -431,8 +432,10 @@ def tune(
             seed=s.seed,
             value=_block_objective,
             snap=space.snap,
+            # Results come back in any order with several workers: a point is "initial" by
+            # where it came from, not by when it finished.
             done=lambda p, r: record(
-                "initial" if len(evaluations) < s.initial else "search", p, s.seed, r
+                "initial" if any(np.array_equal(p, q) for q in design) else "search", p, s.seed, r
             ),
         )
         x = np.array([p for p, _ in found])
