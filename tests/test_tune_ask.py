@@ -84,6 +84,8 @@ def test_the_loop_logs_each_round_and_recommends_the_best(study, tmp_path):
         )
     rec = json.loads((out / RECOMMENDED_FILE).read_text())
     assert rec["map_options"] == result.options["map_options"] == decode(result.best)["map_options"]
+    assert not rec["kept_defaults"] and rec["p_better_than_defaults"] == result.p_better >= 0.8
+    assert np.array_equal(result.best, result.preferred)
     # The recommendation is a map that was tried, and it is better than the start.
     tried = [tuple(r[k]) for r in rounds for k in ("a", "b")]
     assert tuple(result.best) in tried
@@ -189,6 +191,23 @@ def test_ties_are_logged_and_pull_the_pair_together(study, tmp_path):
     (r,) = read_log(out / ASK_LOG)[1]
     assert r["answer"] == "tie"
     assert result.model.mode() == pytest.approx([0.0, 0.0], abs=1e-9)
+    # Nothing was preferred, so the defaults are what is recommended.
+    rec = json.loads((out / RECOMMENDED_FILE).read_text())
+    assert rec["kept_defaults"] and result.best.tolist() == [0.5, 0.5]
+    assert rec["map_options"] == decode([0.5, 0.5])["map_options"]
+
+
+def test_a_preference_short_of_the_confidence_keeps_the_defaults(study, tmp_path):
+    # One answer for the challenger: the model leans to it, but far from sure.
+    lean = run(study, tmp_path / "lean", 1, judge=lambda k, a, b: "b")
+    assert 0.5 < lean.p_better < 0.8 and lean.best.tolist() == [0.5, 0.5]
+    assert not np.array_equal(lean.preferred, lean.best)
+    rec = json.loads((tmp_path / "lean" / RECOMMENDED_FILE).read_text())
+    assert rec["kept_defaults"] and rec["preferred"]["unit"] == lean.preferred.tolist()
+    taken = run(study, tmp_path / "taken", 1, judge=lambda k, a, b: "b", confidence=0.5)
+    assert np.array_equal(taken.best, taken.preferred) and taken.best.tolist() != [0.5, 0.5]
+    with pytest.raises(ValueError, match="confidence must be a probability"):
+        run(study, tmp_path / "bad", 1, confidence=1.5)
 
 
 # -- the judges --------------------------------------------------------------------------------

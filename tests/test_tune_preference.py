@@ -97,6 +97,8 @@ def test_laplace_covariance_is_the_inverse_hessian_of_the_log_posterior():
     draws = np.random.default_rng(1).multivariate_normal(f, cov, size=400_000)
     ei_mc = np.mean(np.maximum(draws[:, 2] - draws[:, 0], 0.0))
     assert m.expected_improvement([C], A)[0] == pytest.approx(ei_mc, rel=0.01)
+    p_mc = np.mean(draws[:, 0] > draws[:, 1])
+    assert m.prob_better([A], B)[0] == pytest.approx(p_mc, abs=0.003)
     # Far from every answer the prior comes back.
     short = PreferenceModel(2, start=A, lengthscale=0.05)
     short.update(A, B, "a")

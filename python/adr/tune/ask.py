@@ -14,7 +14,10 @@ does not always favour the same map.
 Every answered round is appended to ``OUT/ask.jsonl`` (the whole file rewritten atomically, so
 a crash loses at most the round being played); running :func:`ask` again on the same ``OUT``
 replays the log into the model and goes on. At the end ``OUT/recommended.json`` holds the
-preferred options: the tried map the model rates highest. Nothing is written into the study
+preferred options: the tried map the model rates highest, if the model is at least
+``confidence`` sure (posterior probability) that it is better than the defaults; else the
+defaults are kept (a preference the answers cannot tell from noise is not worth a change), and
+the file says so. Nothing is written into the study
 folder: the person's own map is left as it is, for the clinician to change or not.
 
 For real blocks, :class:`TaskBlocks` runs each candidate as the ADR phase of a small session of
@@ -98,7 +101,9 @@ class AskResult:
 
     Attributes:
         rounds: rounds answered in the log (this sitting and earlier ones).
-        best: the preferred point of the unit cube; ``options`` decoded from it.
+        best: the recommended point of the unit cube; ``options`` decoded from it.
+        preferred: the tried point the model rates highest (``best`` unless the defaults were
+            kept); ``p_better``: the posterior probability that it beats the defaults.
         model: the preference model with every answer.
         stopped: why the sitting stopped early, else None.
         recommended: the recommendation file (None if stopped before the last round).
@@ -107,6 +112,8 @@ class AskResult:
     rounds: int
     best: NDArray[np.float64]
     options: dict[str, Any]
+    preferred: NDArray[np.float64]
+    p_better: float
     model: PreferenceModel
     stopped: str | None
     recommended: Path | None
@@ -188,6 +195,7 @@ def ask(
     rounds: int,
     seed: int = 0,
     model_options: Mapping[str, Any] | None = None,
+    confidence: float = 0.8,
     report: Callable[[str], None] | None = None,
 ) -> AskResult:
     """Run (or resume) the pairwise preference rounds for one person.
@@ -202,6 +210,8 @@ def ask(
         rounds: answered rounds to reach in all (a resumed log counts its rounds).
         seed: the model's seed (its proposals depend on it and the answers only).
         model_options: :class:`PreferenceModel` settings (lengthscale, variance, pool).
+        confidence: recommend the preferred map only when the posterior probability that it
+            beats the defaults is at least this; else recommend the defaults.
         report: called with a line of progress text per round.
 
     Returns:
@@ -217,6 +227,8 @@ def ask(
     out_dir = Path(out).resolve()
     if isinstance(rounds, bool) or not isinstance(rounds, int) or rounds < 1:
         raise ValueError(f"rounds must be a whole number >= 1, got {rounds!r}")
+    if not 0.0 <= confidence <= 1.0:
+        raise ValueError(f"confidence must be a probability in [0, 1], got {confidence!r}")
     if not study.is_dir():
         raise ValueError(f"{study}: no such study folder")
     if out_dir == study or study in out_dir.parents:
@@ -305,40 +317,31 @@ def ask(
             )
         )
 
-    best = model.best()
+    preferred = model.best()
+    same = np.array_equal(preferred, x0)
+    p_better = 0.5 if same else float(model.prob_better([preferred], x0)[0])
+    best = preferred if p_better >= confidence else x0
     options = _plain(dict(decode(best)))
     recommended = None
     if stopped is None:
         recommended = out_dir / RECOMMENDED_FILE
-        _write_recommended(recommended, model, best, options, x0, study, len(done))
-    return AskResult(len(done), best, options, model, stopped, recommended)
-
-
-def _write_recommended(
-    path: Path,
-    model: PreferenceModel,
-    best: NDArray[np.float64],
-    options: dict[str, Any],
-    start: NDArray[np.float64],
-    study: Path,
-    rounds: int,
-) -> None:
-    u = model.utility(np.vstack([best, start]))
-    record = {
-        "format": "adr-tune-recommended",
-        "method": "pairwise preference (adr tune --ask)",
-        "study": str(study),
-        "rounds": rounds,
-        "map_options": options.get("map_options", {}),
-        "runtime_options": options.get("runtime_options", {}),
-        "unit": best.tolist(),
-        "utility": {"mean": float(u.mean[0]), "sd": float(u.sd[0])},
-        "defaults_utility": {"mean": float(u.mean[1]), "sd": float(u.sd[1])},
-        "note": "a recommendation: the study's map is unchanged until someone rebuilds it",
-    }
-    with atomic_open(path, "w", encoding="utf-8") as f:
-        json.dump(_plain(record), f, indent=2)
-        f.write("\n")
+        record = {
+            "format": "adr-tune-recommended",
+            "method": "pairwise preference (adr tune --ask)",
+            "study": str(study),
+            "rounds": len(done),
+            "map_options": options.get("map_options", {}),
+            "runtime_options": options.get("runtime_options", {}),
+            "kept_defaults": bool(same or p_better < confidence),
+            "preferred": {"unit": preferred, "options": decode(preferred)},
+            "p_better_than_defaults": p_better,
+            "confidence": confidence,
+            "note": "a recommendation: the study's map is unchanged until someone rebuilds it",
+        }
+        with atomic_open(recommended, "w", encoding="utf-8") as f:
+            json.dump(_plain(record), f, indent=2)
+            f.write("\n")
+    return AskResult(len(done), best, options, preferred, p_better, model, stopped, recommended)
 
 
 # -- scoring and judges ------------------------------------------------------------------------
@@ -684,5 +687,11 @@ def run_from_args(
         if window is not None:
             window.close()
     if result.recommended is not None:
-        report(f"preferred options after {result.rounds} rounds: {result.recommended}")
+        kept = np.array_equal(result.best, np.asarray(start, dtype=np.float64))
+        report(
+            f"after {result.rounds} rounds, P(preferred map beats the defaults) = "
+            f"{result.p_better:.2f}: "
+            + ("the defaults are kept" if kept else "the preferred options are recommended")
+            + f" ({result.recommended})"
+        )
     return result

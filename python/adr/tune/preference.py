@@ -247,16 +247,27 @@ class PreferenceModel:
         fresh = rng.uniform(0.0, 1.0, (half, self.dim))
         return np.vstack([fresh, np.clip(near, 0.0, 1.0), self.points])
 
-    def expected_improvement(self, x: ArrayLike, over: ArrayLike) -> NDArray[np.float64]:
-        """E[max(f(x) - f(over), 0)] under the joint posterior, for each row of ``x``."""
+    def difference(
+        self, x: ArrayLike, over: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The posterior mean and sd of f(x) - f(over), for each row of ``x``."""
         xs = np.atleast_2d(np.asarray(x, dtype=np.float64))
         ref = self._check_point(over, "over")
         mean, var, cov = self._marginals(xs, ref)
         ref_mean, ref_var, _ = self._marginals(ref[None, :])
         assert cov is not None
-        mu = mean - ref_mean[0]
-        var = var + ref_var[0] - 2.0 * cov
-        sd = np.sqrt(np.maximum(var, 0.0))
+        sd = np.sqrt(np.maximum(var + ref_var[0] - 2.0 * cov, 0.0))
+        return mean - ref_mean[0], sd
+
+    def prob_better(self, x: ArrayLike, over: ArrayLike) -> NDArray[np.float64]:
+        """P(f(x) > f(over)) under the (Gaussian) posterior, for each row of ``x``."""
+        mu, sd = self.difference(x, over)
+        z = np.divide(mu, sd, out=np.zeros_like(mu), where=sd > 0)
+        return np.where(sd > 1e-12, norm.cdf(z), (mu > 0).astype(np.float64))
+
+    def expected_improvement(self, x: ArrayLike, over: ArrayLike) -> NDArray[np.float64]:
+        """E[max(f(x) - f(over), 0)] under the joint posterior, for each row of ``x``."""
+        mu, sd = self.difference(x, over)
         z = np.divide(mu, sd, out=np.zeros_like(mu), where=sd > 0)
         ei = mu * norm.cdf(z) + sd * norm.pdf(z)
         return np.where(sd > 1e-12, ei, np.maximum(mu, 0.0))
