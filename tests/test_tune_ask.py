@@ -17,6 +17,7 @@ from adr.tune.ask import (
     TaskBlocks,
     ask,
     read_log,
+    simulated_blocks,
     simulated_judge,
     terminal_judge,
     window_judge,
@@ -25,6 +26,7 @@ from adr.tune.preference import PreferenceModel
 
 # A known utility over a 2-d cube; the loop only sees the scores of the blocks.
 OPT = np.array([0.8, 0.3])
+ROUNDS = 8  # the simulated person's rounds
 
 
 def decode(u):
@@ -84,7 +86,7 @@ def test_the_loop_logs_each_round_and_recommends_the_best(study, tmp_path):
         )
     rec = json.loads((out / RECOMMENDED_FILE).read_text())
     assert rec["map_options"] == result.options["map_options"] == decode(result.best)["map_options"]
-    assert not rec["kept_defaults"] and rec["p_better_than_defaults"] == result.p_better >= 0.8
+    assert not rec["defaults_kept"] and rec["p_better_than_defaults"] == result.p_better >= 0.8
     assert np.array_equal(result.best, result.preferred)
     # The recommendation is a map that was tried, and it is better than the start.
     tried = [tuple(r[k]) for r in rounds for k in ("a", "b")]
@@ -193,7 +195,7 @@ def test_ties_are_logged_and_pull_the_pair_together(study, tmp_path):
     assert result.model.mode() == pytest.approx([0.0, 0.0], abs=1e-9)
     # Nothing was preferred, so the defaults are what is recommended.
     rec = json.loads((out / RECOMMENDED_FILE).read_text())
-    assert rec["kept_defaults"] and result.best.tolist() == [0.5, 0.5]
+    assert rec["defaults_kept"] and result.best.tolist() == [0.5, 0.5]
     assert rec["map_options"] == decode([0.5, 0.5])["map_options"]
 
 
@@ -203,7 +205,8 @@ def test_a_preference_short_of_the_confidence_keeps_the_defaults(study, tmp_path
     assert 0.5 < lean.p_better < 0.8 and lean.best.tolist() == [0.5, 0.5]
     assert not np.array_equal(lean.preferred, lean.best)
     rec = json.loads((tmp_path / "lean" / RECOMMENDED_FILE).read_text())
-    assert rec["kept_defaults"] and rec["preferred"]["unit"] == lean.preferred.tolist()
+    assert rec["defaults_kept"] and rec["preferred"]["unit"] == lean.preferred.tolist()
+    assert rec["format"] == "adr-tune-recommendation"
     taken = run(study, tmp_path / "taken", 1, judge=lambda k, a, b: "b", confidence=0.5)
     assert np.array_equal(taken.best, taken.preferred) and taken.best.tolist() != [0.5, 0.5]
     with pytest.raises(ValueError, match="confidence must be a probability"):
@@ -312,50 +315,43 @@ def test_task_blocks_need_a_finished_baseline(tmp_path):
 # -- a simulated person in the loop ------------------------------------------------------------
 
 
-def sim_decode(u):
-    """A small space with the defaults at (0.5, 0): the response curve and tremor smoothing."""
-    return {
-        "map_options": {"gamma": 0.6 + 0.8 * float(u[0])},
-        "runtime_options": {"smoothing": bool(u[1] >= 0.5)},
-    }
-
-
 def test_a_simulated_person_with_tremor_prefers_options_that_score_better(tmp_path):
-    from adr.sim import make_participant
+    """The tuner's own space and block evaluator; the judge is the simulated person's objective
+    in the two blocks plus noise. The options it preferred beat the defaults on fresh seeds."""
+    from adr.sim import PRESETS, make_participant
+    from adr.tune import space
+    from adr.tune.block import BlockSettings, evaluate, read_baseline
 
     study = tmp_path / "tremor"
-    opts = TaskOptions("T01", seed=5)
     for phase in ("training", "baseline"):
-        run_protocol(study, opts, make_participant("tremor", seed=5), phase=phase)
-    start = [0.5, 0.0]
-    assert sim_decode(start) == {
-        "map_options": {"gamma": 1.0},
-        "runtime_options": {"smoothing": False},
-    }
-
-    def person(k, label):  # the same person and seed for both blocks of a round
-        return make_participant("tremor", seed=100 + k)
-
-    blocks = TaskBlocks(study, tmp_path / "ask", person, targets=8, seed=100)
+        run_protocol(
+            study, TaskOptions("T01", seed=5), make_participant("tremor", seed=5), phase=phase
+        )
+    baseline = read_baseline(study)
+    person = PRESETS["tremor"]
     result = ask(
         study,
         tmp_path / "ask",
-        decode=sim_decode,
-        start=start,
-        run_block=blocks,
+        decode=lambda u: space.decode(u).as_dict(),
+        start=space.defaults_point(),
+        snap=space.snap,
+        run_block=simulated_blocks(
+            person, baseline, settings=BlockSettings(targets=8, warmup=10), seed=100
+        ),
         judge=simulated_judge(0.05, seed=1),
-        rounds=5,
+        rounds=ROUNDS,
     )
-    # Fresh seeds (people and targets the loop never saw): the preferred options against the
-    # defaults, paired by seed.
-    fresh = TaskBlocks(
-        study, tmp_path / "fresh", lambda k, label: make_participant("tremor", seed=900 + k),
-        targets=10, seed=900,
-    )  # fmt: skip
-    tuned = [fresh(result.options, k, "A").score for k in range(3)]
-    default = [fresh(sim_decode(start), k, "B").score for k in range(3)]
-    assert result.options["runtime_options"]["smoothing"] is True
-    assert np.mean(tuned) > np.mean(default), (result.options, tuned, default)
+    preferred = space.decode(result.preferred)
+    rounds = read_log(tmp_path / "ask" / ASK_LOG)[1]
+    assert all(r["score_a"] is not None for r in rounds)
+    # Fresh seeds (blocks the loop never saw), paired: the preferred options against the defaults.
+    fresh = BlockSettings(targets=10, warmup=10)
+    gain = [
+        evaluate(person, baseline, preferred, 900 + k, fresh).objective
+        - evaluate(person, baseline, space.decode(space.defaults_point()), 900 + k, fresh).objective
+        for k in range(3)
+    ]
+    assert np.mean(gain) > 0.0, (preferred, gain)
 
 
 # -- the command line's front --------------------------------------------------------------------

@@ -31,6 +31,7 @@ from __future__ import annotations
 import argparse
 import datetime as _dt
 import json
+import math
 import os
 import sys
 from collections.abc import Callable, Mapping
@@ -52,8 +53,8 @@ __all__ = [
     "Block",
     "TaskBlocks",
     "ask",
-    "block_score",
     "read_log",
+    "simulated_blocks",
     "simulated_judge",
     "terminal_judge",
     "window_judge",
@@ -62,6 +63,10 @@ __all__ = [
 ASK_LOG = "ask.jsonl"
 RECOMMENDED_FILE = "recommended.json"
 _FORMAT = "adr-tune-ask"
+_CAVEAT = (
+    "Chosen from the person's own answers to pairwise comparisons. The study folder and its "
+    "map are unchanged; the clinician decides whether to use the recommendation."
+)
 _VERSION = 1
 
 #: Options for a block: ``{"map_options": {...}, "runtime_options": {...}}``.
@@ -194,6 +199,8 @@ def ask(
     judge: Judge,
     rounds: int,
     seed: int = 0,
+    snap: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None,
+    participant: str | None = None,
     model_options: Mapping[str, Any] | None = None,
     confidence: float = 0.8,
     report: Callable[[str], None] | None = None,
@@ -209,6 +216,8 @@ def ask(
         judge: asks which of two blocks felt better (see :data:`Judge`).
         rounds: answered rounds to reach in all (a resumed log counts its rounds).
         seed: the model's seed (its proposals depend on it and the answers only).
+        snap: the space's snapping of choice coordinates (:func:`adr.tune.space.snap`).
+        participant: who, for the recommendation file.
         model_options: :class:`PreferenceModel` settings (lengthscale, variance, pool).
         confidence: recommend the preferred map only when the posterior probability that it
             beats the defaults is at least this; else recommend the defaults.
@@ -240,7 +249,7 @@ def ask(
     if x0.ndim != 1 or x0.size < 1:
         raise ValueError(f"start must be a point of the unit cube (1-d), got shape {x0.shape}")
     settings = dict(model_options or {})
-    model = PreferenceModel(x0.size, start=x0, seed=seed, **settings)
+    model = PreferenceModel(x0.size, start=x0, seed=seed, snap=snap, **settings)
     header = _header(
         study,
         x0.size,
@@ -325,18 +334,24 @@ def ask(
     recommended = None
     if stopped is None:
         recommended = out_dir / RECOMMENDED_FILE
+        from adr.tune.report import FORMAT
+
         record = {
-            "format": "adr-tune-recommended",
-            "method": "pairwise preference (adr tune --ask)",
+            "format": FORMAT,
+            "version": 1,
+            "created": _now(),
             "study": str(study),
-            "rounds": len(done),
+            "participant": participant,
             "map_options": options.get("map_options", {}),
             "runtime_options": options.get("runtime_options", {}),
-            "kept_defaults": bool(same or p_better < confidence),
-            "preferred": {"unit": preferred, "options": decode(preferred)},
+            "defaults_kept": bool(same or p_better < confidence),
+            "method": "pairwise preference (adr tune --ask): the person's answers",
+            "rounds": len(done),
+            "preferred": {"unit": preferred, **dict(decode(preferred))},
             "p_better_than_defaults": p_better,
             "confidence": confidence,
-            "note": "a recommendation: the study's map is unchanged until someone rebuilds it",
+            "log": ASK_LOG,
+            "note": _CAVEAT,
         }
         with atomic_open(recommended, "w", encoding="utf-8") as f:
             json.dump(_plain(record), f, indent=2)
@@ -345,20 +360,6 @@ def ask(
 
 
 # -- scoring and judges ------------------------------------------------------------------------
-
-
-def block_score(trials: Mapping[str, NDArray[Any]], timeout: float) -> float:
-    """A block's score: the fraction of targets completed, less half the mean time to first
-    reach as a fraction of the trial's time limit (a target never reached counts the limit).
-
-    In [-0.5, 1]; higher is better.
-    """
-    n = len(trials["completed"])
-    if n == 0:
-        raise ValueError("a block with no trials has no score")
-    first = np.asarray(trials["time_to_first_reach"], dtype=np.float64)
-    first = np.where(np.isfinite(first), np.minimum(first, timeout), timeout)
-    return float(np.mean(trials["completed"]) - 0.5 * np.mean(first) / timeout)
 
 
 def simulated_judge(noise: float = 0.0, *, seed: int = 0, tie_within: float = 0.0) -> Judge:
@@ -438,6 +439,50 @@ def window_judge(window: Any, *, max_frames: int | None = None) -> Judge:
     return judge
 
 
+def _objective(trials: Mapping[str, NDArray[Any]], timeout: float) -> float:
+    from adr.tune.objective import measure
+
+    return measure(dict(trials), "ADR", timeout).objective
+
+
+def simulated_blocks(
+    person: Any,
+    baseline: tuple[NDArray[np.float64], NDArray[np.float64]],
+    *,
+    settings: Any = None,
+    seed: int = 0,
+) -> RunBlock:
+    """Blocks played by a simulated person (:func:`adr.tune.block.evaluate`): round k's two
+    blocks use seed ``seed + k``, so they have the same targets and the same warmed-up person
+    and differ in the options only. A map that cannot be built scores -inf (never preferred).
+
+    Args:
+        person: the :class:`adr.sim.ParticipantParams` who plays.
+        baseline: the recorded baseline ``(xyz, t)`` the maps are built from
+            (:func:`adr.tune.block.read_baseline`).
+        settings: an :class:`adr.tune.block.BlockSettings` (block size, warm-up, trial rules).
+    """
+    from adr.tune.block import evaluate
+    from adr.tune.space import Candidate
+
+    def run(options: Options, k: int, label: str) -> Block:
+        candidate = Candidate(
+            dict(options.get("map_options", {})), dict(options.get("runtime_options", {}))
+        )
+        r = evaluate(person, baseline, candidate, seed + k, settings)
+        summary: dict[str, Any] = {"seed": r.seed, "error": r.error}
+        if r.measures is not None:
+            summary.update(
+                completion=r.measures.completion,
+                time_to_first_reach=r.measures.time_to_first_reach,
+                raw_path=r.measures.raw_path,
+            )
+        score = r.objective if r.measures is not None else -math.inf
+        return Block(label, score=score, summary=summary)
+
+    return run
+
+
 # -- blocks of the task ------------------------------------------------------------------------
 
 
@@ -457,7 +502,8 @@ class TaskBlocks:
             joystick every time; a fresh simulated participant per block).
         targets: targets per block.
         window: a :class:`adr.task.window.TaskWindow` for real time; None runs headless.
-        score: ``score(trials, timeout) -> float`` (default :func:`block_score`).
+        score: ``score(trials, timeout) -> float``; default the tuner's objective J
+            (:mod:`adr.tune.objective`).
         seed: the first round's target seed (round k uses ``seed + k``).
     """
 
@@ -469,7 +515,7 @@ class TaskBlocks:
         *,
         targets: int = 15,
         window: Any = None,
-        score: Callable[[Mapping[str, NDArray[Any]], float], float] = block_score,
+        score: Callable[[Mapping[str, NDArray[Any]], float], float] | None = None,
         seed: int = 0,
     ) -> None:
         from adr.task import logs, read_ticks
@@ -499,7 +545,7 @@ class TaskBlocks:
         self.source = source
         self.targets = targets
         self.window = window
-        self.score = score
+        self.score = score or _objective
         self.seed = seed
         self._maps: dict[str, Any] = {}  # recent maps by their options, newest first
 

@@ -29,6 +29,7 @@ best, whose utility is known to move with it, is not mistaken for an uncertain o
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -66,6 +67,9 @@ class PreferenceModel:
             prefer one map to another: 1 means most pairs are told apart with odds up to e^2).
         pool: candidates scored for each proposal: half drawn uniformly in the cube, half near
             the current best.
+        snap: maps candidate points to the points that stand for them (e.g. a choice
+            coordinate to its choice's centre, :func:`adr.tune.space.snap`), so two proposals
+            are never the same options under different coordinates.
         seed: seeds the candidate draws; a proposal depends only on the seed and the answers
             so far, so a loop resumed from its log asks what it would have asked.
     """
@@ -78,6 +82,7 @@ class PreferenceModel:
         lengthscale: float | None = None,
         variance: float = 1.0,
         pool: int = 512,
+        snap: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None,
         seed: int = 0,
     ) -> None:
         if isinstance(dim, bool) or not isinstance(dim, int) or dim < 1:
@@ -92,6 +97,7 @@ class PreferenceModel:
             raise ValueError(f"pool must be a whole number >= 2, got {pool!r}")
         self.pool = pool
         self.seed = int(seed)
+        self._snap = snap
         self._points: list[NDArray[np.float64]] = []
         #: The answers so far: (index of a, index of b, outcome in :data:`OUTCOMES`).
         self.comparisons: list[tuple[int, int, float]] = []
@@ -245,7 +251,10 @@ class PreferenceModel:
         half = self.pool // 2
         near = self.best() + rng.normal(0.0, self.lengthscale / 2.0, (self.pool - half, self.dim))
         fresh = rng.uniform(0.0, 1.0, (half, self.dim))
-        return np.vstack([fresh, np.clip(near, 0.0, 1.0), self.points])
+        cand = np.vstack([fresh, np.clip(near, 0.0, 1.0)])
+        if self._snap is not None:
+            cand = np.asarray(self._snap(cand), dtype=np.float64)
+        return np.vstack([cand, self.points])
 
     def difference(
         self, x: ArrayLike, over: ArrayLike
