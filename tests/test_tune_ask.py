@@ -17,8 +17,8 @@ from adr.tune.ask import (
     TaskBlocks,
     ask,
     read_log,
-    simulated_blocks,
     simulated_judge,
+    subspace,
     terminal_judge,
     window_judge,
 )
@@ -26,7 +26,6 @@ from adr.tune.preference import PreferenceModel
 
 # A known utility over a 2-d cube; the loop only sees the scores of the blocks.
 OPT = np.array([0.8, 0.3])
-ROUNDS = 8  # the simulated person's rounds
 
 
 def decode(u):
@@ -315,43 +314,60 @@ def test_task_blocks_need_a_finished_baseline(tmp_path):
 # -- a simulated person in the loop ------------------------------------------------------------
 
 
-def test_a_simulated_person_with_tremor_prefers_options_that_score_better(tmp_path):
-    """The tuner's own space and block evaluator; the judge is the simulated person's objective
-    in the two blocks plus noise. The options it preferred beat the defaults on fresh seeds."""
-    from adr.sim import PRESETS, make_participant
-    from adr.tune import space
-    from adr.tune.block import BlockSettings, evaluate, read_baseline
+def test_a_simulated_person_leads_the_loop_from_a_poor_map_to_a_better_one(tmp_path):
+    """Task blocks played by a simulated person with a third of the targets within reach; the
+    judge is the objective J of the two blocks plus noise. Started from a map with no stretch
+    (max_gain = 1, where the map matters most), the options it preferred beat the start on
+    fresh seeds. (From the defaults it found nothing better in a few rounds: they are near the
+    best this simulated person gets.)"""
+    from adr.sim import make_participant
 
-    study = tmp_path / "tremor"
+    study = tmp_path / "severe"
     for phase in ("training", "baseline"):
         run_protocol(
-            study, TaskOptions("T01", seed=5), make_participant("tremor", seed=5), phase=phase
+            study, TaskOptions("S01", seed=5), make_participant("severe", seed=5), phase=phase
         )
-    baseline = read_baseline(study)
-    person = PRESETS["tremor"]
+    sub = subspace(("max_gain", "gamma"))
+    start = sub.start.copy()
+    start[0] = 0.0  # max_gain = 1: the person's own reach, not stretched
+    assert sub.decode(start)["map_options"]["max_gain"] == pytest.approx(1.0)
+
+    def person(k, label):  # the same person and seed for both blocks of a round
+        return make_participant("severe", seed=100 + k)
+
     result = ask(
         study,
         tmp_path / "ask",
-        decode=lambda u: space.decode(u).as_dict(),
-        start=space.defaults_point(),
-        snap=space.snap,
-        run_block=simulated_blocks(
-            person, baseline, settings=BlockSettings(targets=8, warmup=10), seed=100
-        ),
+        decode=sub.decode,
+        start=start,
+        snap=sub.snap,
+        run_block=TaskBlocks(study, tmp_path / "ask", person, targets=8, seed=100),
         judge=simulated_judge(0.05, seed=1),
-        rounds=ROUNDS,
+        rounds=4,
     )
-    preferred = space.decode(result.preferred)
-    rounds = read_log(tmp_path / "ask" / ASK_LOG)[1]
-    assert all(r["score_a"] is not None for r in rounds)
-    # Fresh seeds (blocks the loop never saw), paired: the preferred options against the defaults.
-    fresh = BlockSettings(targets=10, warmup=10)
-    gain = [
-        evaluate(person, baseline, preferred, 900 + k, fresh).objective
-        - evaluate(person, baseline, space.decode(space.defaults_point()), 900 + k, fresh).objective
-        for k in range(3)
-    ]
-    assert np.mean(gain) > 0.0, (preferred, gain)
+    # Fresh seeds (people and targets the loop never saw), paired by seed.
+    fresh = TaskBlocks(
+        study, tmp_path / "fresh", lambda k, label: make_participant("severe", seed=900 + k),
+        targets=8, seed=900,
+    )  # fmt: skip
+    tuned = [fresh(sub.decode(result.preferred), k, "A").score for k in range(3)]
+    before = [fresh(sub.decode(start), k, "B").score for k in range(3)]
+    assert np.mean(tuned) > np.mean(before) + 0.1, (result.options, tuned, before)
+
+
+def test_a_subspace_keeps_the_other_options_at_their_defaults():
+    from adr.tune import space
+
+    sub = subspace(("smoothing", "gamma"))
+    assert sub.decode(sub.start) == space.decode(space.defaults_point()).as_dict()
+    opts = sub.decode([0.9, sub.start[1]])  # the last of the four filters
+    assert opts["runtime_options"]["smoothing"] == "lowpass"
+    assert opts["map_options"] == space.decode(space.defaults_point()).map_options
+    snapped = sub.snap(np.array([[0.3, 0.41]]))
+    assert snapped.tolist() == [[0.375, 0.41]]  # the choice to its centre, a number kept
+    for bad in (("speed",), (), ("gamma", "gamma")):
+        with pytest.raises(ValueError, match="options to ask about"):
+            subspace(bad)
 
 
 # -- the command line's front --------------------------------------------------------------------

@@ -34,7 +34,7 @@ import json
 import math
 import os
 import sys
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
@@ -47,15 +47,18 @@ from adr.tune.preference import OUTCOMES, PreferenceModel
 
 __all__ = [
     "ASK_LOG",
+    "ASK_OPTIONS",
     "RECOMMENDED_FILE",
     "AskResult",
     "AskStopped",
     "Block",
+    "Subspace",
     "TaskBlocks",
     "ask",
     "read_log",
     "simulated_blocks",
     "simulated_judge",
+    "subspace",
     "terminal_judge",
     "window_judge",
 ]
@@ -357,6 +360,66 @@ def ask(
             json.dump(_plain(record), f, indent=2)
             f.write("\n")
     return AskResult(len(done), best, options, preferred, p_better, model, stopped, recommended)
+
+
+#: The options ``adr tune --ask`` asks about by default: a person can give a dozen or two
+#: answers, too few to learn 13 options, so the few that change the feel most (tremor
+#: smoothing, the gain cap and the response curve); the rest keep their defaults.
+ASK_OPTIONS: tuple[str, ...] = ("smoothing", "max_gain", "gamma")
+
+
+@dataclass(frozen=True)
+class Subspace:
+    """Some options of the tuner's space (:mod:`adr.tune.space`), the rest at their defaults.
+
+    Attributes:
+        names: the options asked about, one coordinate each.
+        start: the defaults' point in this cube.
+    """
+
+    names: tuple[str, ...]
+    start: NDArray[np.float64]
+    _index: tuple[int, ...]
+
+    def _full(self, v: ArrayLike) -> NDArray[np.float64]:
+        from adr.tune import space
+
+        pts = np.atleast_2d(np.asarray(v, dtype=np.float64))
+        full = np.tile(space.defaults_point(), (len(pts), 1))
+        full[:, list(self._index)] = pts
+        return full
+
+    def decode(self, v: ArrayLike) -> dict[str, Any]:
+        """The options of point ``v``: ``{"map_options": ..., "runtime_options": ...}``."""
+        from adr.tune import space
+
+        return space.decode(self._full(v)[0]).as_dict()
+
+    def snap(self, v: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Choice coordinates to their choice's centre (:func:`adr.tune.space.snap`)."""
+        from adr.tune import space
+
+        out = space.snap(self._full(v))[:, list(self._index)]
+        return out.reshape(np.shape(v))
+
+
+def subspace(names: Sequence[str] = ASK_OPTIONS) -> Subspace:
+    """The options ``names`` of the tuner's space, the others at their defaults.
+
+    Raises:
+        ValueError: an option that is not in the space, or none, or one twice.
+    """
+    from adr.tune import space
+
+    known = space.names()
+    bad = [n for n in names if n not in known]
+    if bad or not names or len(set(names)) != len(names):
+        raise ValueError(
+            f"options to ask about must be distinct names from {', '.join(known)}; got "
+            f"{', '.join(names) or 'none'}"
+        )
+    index = tuple(known.index(n) for n in names)
+    return Subspace(tuple(names), space.defaults_point()[list(index)], index)
 
 
 # -- scoring and judges ------------------------------------------------------------------------
