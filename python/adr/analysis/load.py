@@ -6,14 +6,14 @@ session that stopped early, a folder copied in part) or damaged (a crash while w
 edit). :func:`load_study` reads what it can and records every problem as a :class:`Problem`
 that the report lists; it raises only for programming errors, never for a file's content.
 
-Rows of ``trials.csv`` are checked one by one: a bad row is skipped and named (file, line,
-column), so one damaged line costs one trial, not the study.
+``trials.csv`` and ``ticks.csv`` are read by the task's own reader against the task's schemas
+(:data:`adr.task.logs.TRIALS`, :data:`adr.task.logs.TICKS`), so a row means here what it means
+to the task; a bad row is skipped and named (file, line, column), so one damaged line costs
+one trial, not the study.
 """
 
 from __future__ import annotations
 
-import json
-import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,9 +23,17 @@ from collections.abc import Iterable
 import numpy as np
 from numpy.typing import NDArray
 
-# The layout is the task's: its own names, so the two cannot drift apart.
-from adr.task.logs import CONDITION_OF_PHASE, TICK_COLUMNS, TRIAL_COLUMNS
-from adr.task.targets import N_TARGETS
+# The layout and its reader are the task's, so the two cannot drift apart.
+from adr.csvtable import FileProblem, Schema, Table, read_table
+from adr.task.logs import (
+    CONDITION_OF_PHASE,
+    TICK_COLUMNS,
+    TICKS,
+    TRIAL_COLUMNS,
+    TRIALS,
+    NotJson,
+    read_json,
+)
 
 __all__ = [
     "ANALYSED_PHASES",
@@ -43,7 +51,6 @@ ANALYSED_PHASES: tuple[str, ...] = ("baseline", "ADR", "ADR_s")
 
 # The reach-phase path columns came later: a trials.csv without them is still read.
 _REACH_COLUMNS = ("reach_path_length", "raw_reach_path_length")
-_NEEDED_TRIAL_COLUMNS = tuple(c for c in TRIAL_COLUMNS if c not in _REACH_COLUMNS)
 
 # At most this many row problems are listed per file; the rest are counted.
 _MAX_ROW_PROBLEMS = 5
@@ -92,10 +99,8 @@ class Study:
     remap: Any = None
     profile: Any = None
     problems: list[Problem] = field(default_factory=list)
-    _baseline: tuple[NDArray[np.float64], NDArray[np.float64]] | None = field(
-        default=None, repr=False
-    )
-    _baseline_read: bool = field(default=False, repr=False)
+    _ticks: dict[str, NDArray[Any]] | None = field(default=None, repr=False)
+    _ticks_read: bool = field(default=False, repr=False)
 
     @property
     def n_trials(self) -> int:
@@ -115,10 +120,17 @@ class Study:
     def baseline_samples(self) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
         """Raw (x, y, z) samples of the baseline phase and their trial-relative times, from
         ticks.csv (read on first use), or None when there are none. Problems are recorded."""
-        if not self._baseline_read:
-            self._baseline_read = True
-            self._baseline = _read_baseline_ticks(self)
-        return self._baseline
+        ticks = self.ticks()
+        return None if ticks is None else _baseline_of(ticks)
+
+    def ticks(self) -> dict[str, NDArray[Any]] | None:
+        """The usable rows of ticks.csv (all phases; columns as :data:`adr.task.logs.TICKS`
+        gives them), read on first use, or None when none can be read. Problems are
+        recorded."""
+        if not self._ticks_read:
+            self._ticks_read = True
+            self._ticks = _read_ticks(self)
+        return self._ticks
 
     def note(self, what: str, message: str) -> None:
         self.problems.append(Problem(self.participant, what, message))
@@ -186,17 +198,16 @@ def load_study(path: str | os.PathLike[str]) -> Study:
 
 
 def _read_json(path: Path) -> tuple[Any, str | None]:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
+    """The file's JSON (the task's reader), or what is wrong with it, in a phrase."""
+    if not path.exists():
         return None, "missing"
-    except (OSError, UnicodeDecodeError) as e:
-        return None, f"cannot be read ({type(e).__name__}: {e})"
     try:
-        return json.loads(text), None
-    except json.JSONDecodeError as e:
-        cut = "" if text.rstrip().endswith(("}", "]")) else " (the file looks cut off)"
+        return read_json(path), None
+    except NotJson as e:
+        cut = " (the file looks cut off)" if e.cut_off else ""
         return None, f"not valid JSON at line {e.lineno}, column {e.colno}: {e.msg}{cut}"
+    except (OSError, ValueError) as e:
+        return None, f"cannot be read ({e})"
 
 
 def _read_session(study: Study) -> dict[str, Any] | None:
@@ -234,223 +245,80 @@ def _check_phases(study: Study) -> None:
             )
 
 
-# -- trials.csv -----------------------------------------------------------------------------
+# -- trials.csv and ticks.csv: the task's own reader and schemas --------------------------------
 
 
-def _header(study: Study, name: str, line: str, needed: tuple[str, ...]) -> dict[str, int] | None:
-    cols = [c.strip() for c in line.rstrip("\r\n").split(",")]
-    missing = [c for c in needed if c not in cols]
-    if missing:
-        study.note(
-            name,
-            f"header lacks {', '.join(missing)} (found {','.join(cols)}); the file is not read",
+def _read_log(study: Study, schema: Schema) -> Table | None:
+    """The rows of one of the task's logs that can be used, every problem noted (what a
+    missing file costs is said by the caller); None when no row can be read."""
+    name = schema.file
+    path = study.path / name
+    if not path.exists():
+        return None
+    try:
+        table = read_table(path, schema)
+    except FileProblem as e:
+        study.note(name, e.detail)
+        return None
+    except (OSError, ValueError) as e:  # not a regular file, or not readable
+        study.note(name, f"cannot be read ({e})")
+        return None
+    if table.problems:
+        shown = "; ".join(
+            f"line {line}: {what}" for line, what in table.problems[:_MAX_ROW_PROBLEMS]
         )
-        return None
-    return {c: i for i, c in enumerate(cols)}
-
-
-def _lines(study: Study, name: str) -> list[str] | None:
-    try:
-        # utf-8-sig: a spreadsheet program may have saved the file with a byte-order mark.
-        with open(study.path / name, encoding="utf-8-sig", newline="") as f:
-            text = f.read()
-    except FileNotFoundError:
-        return None
-    except (OSError, UnicodeDecodeError) as e:
-        study.note(name, f"cannot be read ({type(e).__name__}: {e})")
-        return []
-    lines = text.split("\n")
-    if lines and lines[-1] == "":
-        lines.pop()
-    elif lines and lines[-1] != "":
+        n = len(table.problems)
+        more = f" and {n - _MAX_ROW_PROBLEMS} more" if n > _MAX_ROW_PROBLEMS else ""
+        study.note(name, f"{n} row(s) could not be read and are left out ({shown}{more})")
+    if table.cut_off is not None:
         # No line ending after the last row: it was being written when the program stopped.
-        study.note(name, f"line {len(lines)} is cut off (no line ending); it is ignored")
-        lines.pop()
-    return lines
-
-
-class _RowError(ValueError):
-    pass
-
-
-def _flag(v: str, column: str) -> bool:
-    if v not in ("0", "1"):
-        raise _RowError(f"column {column}: must be 0 or 1, got {v!r}")
-    return v == "1"
-
-
-def _number(v: str, column: str, *, optional: bool = False) -> float:
-    if optional and v == "":
-        return math.nan
-    try:
-        x = float(v)
-    except ValueError:
-        raise _RowError(f"column {column}: not a number, got {v!r}") from None
-    if not math.isfinite(x):
-        raise _RowError(f"column {column}: must be finite, got {v!r}")
-    return x
-
-
-def _whole(v: str, column: str, lo: int, hi: int | None) -> int:
-    if not (v.isascii() and v.isdigit()):
-        raise _RowError(f"column {column}: not a whole number, got {v!r}")
-    i = int(v)
-    if i < lo or (hi is not None and i > hi):
-        raise _RowError(f"column {column}: must be in {lo}..{hi}, got {i}")
-    return i
+        study.note(name, f"line {table.cut_off} is cut off (no line ending); it is ignored")
+    return table
 
 
 def _read_trials(study: Study) -> None:
-    name = "trials.csv"
-    lines = _lines(study, name)
-    if lines is None:
+    table = _read_log(study, TRIALS)
+    if table is None:
+        if not (study.path / TRIALS.file).exists():
+            study.note(
+                TRIALS.file,
+                "missing; no per-target outcome, path length or time to first reach can be "
+                "computed",
+            )
+        return
+    if any(c in table.absent for c in _REACH_COLUMNS):
         study.note(
-            name,
-            "missing; no per-target outcome, path length or time to first reach can be computed",
-        )
-        return
-    if not lines:
-        if not any(pr.what == name for pr in study.problems):
-            study.note(name, "empty (not even a header)")
-        return
-    col = _header(study, name, lines[0], _NEEDED_TRIAL_COLUMNS)
-    if col is None:
-        return
-    has_reach = all(c in col for c in _REACH_COLUMNS)
-    if not has_reach:
-        study.note(
-            name,
+            TRIALS.file,
             "has no reach-phase path columns (written by an older adr); the effort measures "
             "(raw and delivered reach path) are not computed",
         )
-    rows: dict[str, list[Any]] = {
-        k: []
-        for k in (
-            "participant",
-            "phase",
-            "condition",
-            "trial",
-            "target_id",
-            "completed",
-            "time_to_first_reach",
-            "time_to_complete",
-            "path_length",
-            "raw_path_length",
-            "reach_path_length",
-            "raw_reach_path_length",
-        )
-    }
-    bad: list[str] = []
-    width = len(col)
-    for lineno, line in enumerate(lines[1:], start=2):
-        if not line.strip():
-            continue
-        f = line.rstrip("\r").split(",")
-        try:
-            if len(f) != width:
-                raise _RowError(f"{len(f)} fields, expected {width}")
-            phase = f[col["phase"]]
-            if phase not in CONDITION_OF_PHASE:
-                raise _RowError(f"column phase: unknown phase {phase!r}")
-            condition = f[col["condition"]]
-            if condition != CONDITION_OF_PHASE[phase]:
-                raise _RowError(
-                    f"column condition: {condition!r} does not belong to phase "
-                    f"{phase} (expected {CONDITION_OF_PHASE[phase]})"
-                )
-            values = (
-                f[col["participant"]],
-                phase,
-                condition,
-                _whole(f[col["trial"]], "trial", 0, None),
-                _whole(f[col["target_id"]], "target_id", 0, N_TARGETS - 1),
-                _flag(f[col["completed"]], "completed"),
-                _number(f[col["time_to_first_reach"]], "time_to_first_reach", optional=True),
-                _number(f[col["time_to_complete"]], "time_to_complete", optional=True),
-                _number(f[col["path_length"]], "path_length"),
-                _number(f[col["raw_path_length"]], "raw_path_length"),
-                *(
-                    (_number(f[col[c]], c) for c in _REACH_COLUMNS)
-                    if has_reach
-                    else (math.nan, math.nan)
-                ),
-            )
-        except _RowError as e:
-            bad.append(f"line {lineno}: {e}")
-            continue
-        if phase not in ANALYSED_PHASES:
-            continue
-        for key, v in zip(rows, values):
-            rows[key].append(v)
-    if bad:
-        more = f" and {len(bad) - _MAX_ROW_PROBLEMS} more" if len(bad) > _MAX_ROW_PROBLEMS else ""
-        study.note(
-            name,
-            f"{len(bad)} row(s) could not be read and are left out ("
-            + "; ".join(bad[:_MAX_ROW_PROBLEMS])
-            + more
-            + ")",
-        )
-    study.trials = {
-        "participant": np.array(rows["participant"], dtype=str),
-        "phase": np.array(rows["phase"], dtype=str),
-        "condition": np.array(rows["condition"], dtype=str),
-        "trial": np.array(rows["trial"], dtype=np.int64),
-        "target_id": np.array(rows["target_id"], dtype=np.int64),
-        "completed": np.array(rows["completed"], dtype=bool),
-        "time_to_first_reach": np.array(rows["time_to_first_reach"], dtype=np.float64),
-        "time_to_complete": np.array(rows["time_to_complete"], dtype=np.float64),
-        "path_length": np.array(rows["path_length"], dtype=np.float64),
-        "raw_path_length": np.array(rows["raw_path_length"], dtype=np.float64),
-        **{c: np.array(rows[c], dtype=np.float64) for c in _REACH_COLUMNS},
-    }
+    columns = table.columns
+    analysed = np.isin(columns["phase"], ANALYSED_PHASES)
+    study.trials = {c: v[analysed] for c, v in columns.items()}
+    study.trials["completed"] = study.trials["completed"].astype(bool)
     if (study.session is None or not isinstance(study.session.get("participant"), str)) and len(
-        rows["participant"]
+        columns["participant"]
     ):
-        study.participant = str(rows["participant"][0])
+        study.participant = str(columns["participant"][0])
 
 
-# -- ticks.csv (baseline samples, for the reach figures) --------------------------------------
+def _read_ticks(study: Study) -> dict[str, NDArray[Any]] | None:
+    table = _read_log(study, TICKS)
+    if table is None:
+        if not (study.path / TICKS.file).exists():
+            study.note(TICKS.file, "missing; the reach figures show the hulls without the samples")
+        return None
+    return table.columns
 
 
-def _read_baseline_ticks(study: Study) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
-    name = "ticks.csv"
-    lines = _lines(study, name)
-    if lines is None:
-        study.note(name, "missing; the reach figures show the hulls without the samples")
+def _baseline_of(
+    ticks: dict[str, NDArray[Any]],
+) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+    raw = np.column_stack([ticks["raw_x"], ticks["raw_y"], ticks["raw_z"]])
+    sel = (ticks["phase"] == "baseline") & np.all(np.isfinite(raw), axis=1)  # nan: no sample
+    if not sel.any():
         return None
-    if not lines:
-        return None
-    col = _header(study, name, lines[0], TICK_COLUMNS)
-    if col is None:
-        return None
-    width = len(col)
-    ip, it, ix, iy, iz = (col[c] for c in ("phase", "t", "raw_x", "raw_y", "raw_z"))
-    out: list[tuple[float, float, float, float]] = []
-    n_bad = 0
-    first_bad = ""
-    for lineno, line in enumerate(lines[1:], start=2):
-        f = line.rstrip("\r").split(",")
-        if len(f) != width:
-            n_bad += 1
-            first_bad = first_bad or f"line {lineno}: {len(f)} fields, expected {width}"
-            continue
-        if f[ip] != "baseline":
-            continue
-        try:
-            row = (float(f[it]), float(f[ix]), float(f[iy]), float(f[iz]))
-        except ValueError:
-            n_bad += 1
-            first_bad = first_bad or f"line {lineno}: a value is not a number"
-            continue
-        if all(math.isfinite(v) for v in row):  # nan = no sample that tick
-            out.append(row)
-    if n_bad:
-        study.note(name, f"{n_bad} row(s) could not be read and are left out ({first_bad})")
-    if not out:
-        return None
-    a = np.array(out)
-    return a[:, 1:], a[:, 0]
+    return raw[sel], ticks["t"][sel]
 
 
 # -- map.npz and profile.json ---------------------------------------------------------------

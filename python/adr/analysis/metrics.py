@@ -484,18 +484,18 @@ def profile_warnings(study: Study) -> list[str]:
     opts = opts if isinstance(opts, dict) else {}
     tol = opts.get("position_tol")
     suggestion = None
-    if p.n_kept < p.n_samples / 2:
-        from adr.task.logs import read_ticks
+    ticks = study.ticks() if p.n_kept < p.n_samples / 2 else None
+    if ticks is not None:
         from adr.task.session import baseline_samples
 
         map_options = opts.get("map_options")
-        try:  # the baseline as the task built its map from it (trials laid end to end)
-            xyz, t = baseline_samples(read_ticks(study.path / "ticks.csv"))
+        xyz, t = baseline_samples(ticks)  # as the task built its map (trials laid end to end)
+        try:
             suggestion = suggest_f_omit(
                 xyz, t, map_options if isinstance(map_options, dict) else {}
             )
-        except (OSError, ValueError):
-            suggestion = None  # no readable baseline, or options this adr does not know
+        except ValueError:
+            suggestion = None  # too few samples, or options this adr does not know
     return p.warnings(
         target_range=max(LEVELS),
         position_tol=float(tol) if isinstance(tol, (int, float)) else TrialConfig.position_tol,

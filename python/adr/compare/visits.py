@@ -146,11 +146,9 @@ def read_visit(path: str | os.PathLike[str], options: dict[str, Any]) -> Visit:
         remap = adr.RemapSet.load(p)
         return _from_map_or_profile(p, "map", remap.profile, remap.options)
     if p.endswith(".json"):
-        try:
-            with open(p, encoding="utf-8") as f:
-                d = json.load(f)
-        except json.JSONDecodeError as e:
-            raise ValueError(f"{p}: line {e.lineno}: not valid JSON ({e.msg})") from None
+        from adr.task.logs import read_json
+
+        d = read_json(p)
         if not isinstance(d, dict):
             raise ValueError(f"{p}: not a profile (expected a JSON object)")
         try:

@@ -22,6 +22,7 @@ from collections.abc import Callable, Mapping, Sequence
 
 from adr.sim.participant import ParticipantParams
 from adr.sim.presets import PAPER_PRESETS, PRESETS, make_participant
+from adr.task.logs import TRIALS_FILE, count_trials
 from adr.task.targets import CONDITION_ORDERS
 
 __all__ = [
@@ -142,14 +143,6 @@ def simulate_one(
     return SimResult(p, dict(status), time.perf_counter() - start)
 
 
-def _trials_done(folder: Path) -> int:
-    try:
-        with open(folder / "trials.csv", "rb") as f:
-            return max(f.read().count(b"\n") - 1, 0)
-    except OSError:
-        return 0
-
-
 def _bar(
     done: int,
     total: int,
@@ -263,7 +256,7 @@ def simulate(
                 results[futures[f]] = f.result()
             if bar is not None:
                 done = sum(
-                    per_person if i in results else _trials_done(p.folder)
+                    per_person if i in results else count_trials(p.folder / TRIALS_FILE)
                     for i, p in enumerate(planned)
                 )
                 bar.show(done, total, len(results), len(planned), time.perf_counter() - start)

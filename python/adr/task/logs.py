@@ -8,8 +8,12 @@ trial that was running: its ticks may be on disk (whole or cut off) without a tr
 :func:`repair_logs` removes them before a resume. ``session.json`` and the other files that
 are rewritten go through a temporary file and a rename, so they are whole or absent.
 
-Readers check every line and raise ``ValueError`` naming the file and the line: a file cut off
-while writing, a hand edit that broke a row, a value of the wrong kind.
+Both logs are described once, by the schemas :data:`TICKS` and :data:`TRIALS` (columns, kinds,
+units, the rules across a row); the writer formats with them and :func:`adr.csvtable.read_table`
+reads with them, for the task and for the analysis alike. :func:`read_ticks` and
+:func:`read_trials` want the file whole and raise ``ValueError`` naming the file and the line
+of the first problem: a file cut off while writing, a hand edit that broke a row, a value of
+the wrong kind.
 
 In ``ticks.csv``, ``t`` is seconds from the trial's start (the neutral start), so the ticks
 spent waiting for the stick to come back to neutral have t < 0; a raw sample the device did
@@ -27,9 +31,24 @@ from typing import IO, Any, Union
 from collections.abc import Sequence
 
 import numpy as np
+from numpy.typing import NDArray
 
 from adr.atomic import atomic_open
-from adr.files import decode, naming_the_file, read_bytes, read_text
+from adr.csvtable import (
+    CHOICE,
+    FINITE,
+    FLAG,
+    NUMBER_OR_NAN,
+    OPTIONAL,
+    TEXT,
+    WHOLE,
+    Column,
+    Columns,
+    RowRule,
+    Schema,
+    read_table,
+)
+from adr.files import naming_the_file, read_bytes, read_text
 
 from .conditions import CONDITIONS
 from .targets import N_TARGETS, grid
@@ -38,11 +57,15 @@ from .trial import FINAL_STATES, STATES
 __all__ = [
     "CONDITION_OF_PHASE",
     "PHASES",
+    "TICKS",
     "TICK_COLUMNS",
+    "TRIALS",
     "TRIAL_COLUMNS",
     "LogWriter",
     "LogsDisagree",
+    "NotJson",
     "TrialKey",
+    "count_trials",
     "read_json",
     "read_ticks",
     "read_trials",
@@ -62,76 +85,120 @@ CONDITION_OF_PHASE: dict[str, str] = {
     "ADR_s": "ADR_s",
 }
 
-_KEY_COLUMNS = (
-    "participant",
-    "phase",
-    "condition",
-    "trial",
-    "target_id",
-    "target_x",
-    "target_y",
-    "target_z",
-)
-#: Columns of ticks.csv.
-TICK_COLUMNS: tuple[str, ...] = _KEY_COLUMNS + (
-    "t",
-    "raw_x",
-    "raw_y",
-    "raw_z",
-    "cmd_x",
-    "cmd_y",
-    "cmd_z",
-    "state",
-    "fault",
-)
-#: Columns of trials.csv.
-TRIAL_COLUMNS: tuple[str, ...] = _KEY_COLUMNS + (
-    "completed",
-    "time_to_first_reach",
-    "time_to_complete",
-    "path_length",
-    "raw_path_length",
-    "reach_path_length",
-    "raw_reach_path_length",
-)
-
 TICKS_FILE = "ticks.csv"
 TRIALS_FILE = "trials.csv"
 
-# How each column is parsed and checked: kind, and for "choice" the allowed values.
-_TEXT, _CHOICE, _INT, _FLOAT, _FINITE, _OPTIONAL, _FLAG = (
-    "text",
-    "choice",
-    "int",
-    "float",
-    "finite",
-    "optional",
-    "flag",
+
+def _key_columns() -> tuple[Column, ...]:
+    stick = "stick units"
+    return (
+        Column("participant", TEXT, doc="the participant ID"),
+        Column("phase", CHOICE, doc="the phase of the protocol", choices=PHASES),
+        Column("condition", CHOICE, doc="the phase's condition", choices=CONDITIONS),
+        Column("trial", WHOLE, doc="0-based position in the phase's presentation order"),
+        Column("target_id", WHOLE, doc="the target's index in the grid", hi=N_TARGETS - 1),
+        *(Column(f"target_{a}", FINITE, stick, f"the target's {a}") for a in "xyz"),
+    )
+
+
+def _target_is_its_ids(c: Columns) -> NDArray[np.bool_]:
+    xyz = np.column_stack([c["target_x"], c["target_y"], c["target_z"]])
+    return np.abs(xyz - _GRID[c["target_id"]]).max(axis=1) > 1e-9
+
+
+def _target_message(c: Columns, i: int) -> str:
+    xyz = (c["target_x"][i], c["target_y"][i], c["target_z"][i])
+    tid = c["target_id"][i]
+    return (
+        f"target ({', '.join(map(str, xyz))}) is not the position of target_id {tid} "
+        f"({_GRID[tid].tolist()})"
+    )
+
+
+def _condition_is_not_the_phases(c: Columns) -> NDArray[np.bool_]:
+    wrong = np.zeros(len(c["phase"]), dtype=bool)
+    for phase, condition in CONDITION_OF_PHASE.items():
+        wrong |= (c["phase"] == phase) & (c["condition"] != condition)
+    return wrong
+
+
+def _condition_message(c: Columns, i: int) -> str:
+    return (
+        f"condition {c['condition'][i]} does not belong to phase {c['phase'][i]} "
+        f"(expected {CONDITION_OF_PHASE[str(c['phase'][i])]})"
+    )
+
+
+def _completion_disagrees(c: Columns) -> NDArray[np.bool_]:
+    return c["completed"].astype(bool) == np.isnan(c["time_to_complete"])
+
+
+def _completion_message(c: Columns, i: int) -> str:
+    given = "empty" if np.isnan(c["time_to_complete"][i]) else "given"
+    return f"completed is {c['completed'][i]} but time_to_complete is {given}"
+
+
+# Rows must agree with the grid and the phase's condition (catches hand edits).
+_GRID = grid()
+_KEY_RULES = (
+    RowRule(_target_is_its_ids, _target_message),
+    RowRule(_condition_is_not_the_phases, _condition_message),
 )
-_KINDS: dict[str, tuple[str, tuple[str, ...]]] = {
-    "participant": (_TEXT, ()),
-    "phase": (_CHOICE, PHASES),
-    "condition": (_CHOICE, CONDITIONS),
-    "state": (_CHOICE, STATES),
-    "trial": (_INT, ()),
-    "target_id": (_INT, ()),
-    "fault": (_FLAG, ()),
-    "completed": (_FLAG, ()),
-    "raw_x": (_FLOAT, ()),
-    "raw_y": (_FLOAT, ()),
-    "raw_z": (_FLOAT, ()),
-    "time_to_first_reach": (_OPTIONAL, ()),
-    "time_to_complete": (_OPTIONAL, ()),
-}  # every other column: a finite float
+_CUT_OFF_HINT = ". Resuming the session repairs it by dropping the interrupted trial"
 
-
-def _fmt(v: float) -> str:
-    # repr gives the shortest text that reads back as the same double.
-    return repr(float(v))
-
-
-def _fmt_optional(v: float | None) -> str:
-    return "" if v is None else _fmt(v)
+#: ticks.csv: one row per tick of every committed trial (and of the interrupted one).
+TICKS = Schema(
+    TICKS_FILE,
+    _key_columns()
+    + (
+        Column("t", FINITE, "s", "time from the trial's start (< 0 while waiting for neutral)"),
+        *(
+            Column(f"raw_{a}", NUMBER_OR_NAN, "stick units", f"the device's {a}; nan: no sample")
+            for a in "xyz"
+        ),
+        *(Column(f"cmd_{a}", FINITE, "stick units", f"the command's {a}") for a in "xyz"),
+        Column("state", CHOICE, doc="the trial's state after the tick", choices=STATES),
+        Column("fault", FLAG, doc="1 when the guard held the output"),
+    ),
+    _KEY_RULES,
+    _CUT_OFF_HINT,
+)
+#: trials.csv: one row per committed trial, written after its ticks.
+TRIALS = Schema(
+    TRIALS_FILE,
+    _key_columns()
+    + (
+        Column("completed", FLAG, doc="1 when the target was held to the end"),
+        Column("time_to_first_reach", OPTIONAL, "s", "first time in the target; empty: never"),
+        Column("time_to_complete", OPTIONAL, "s", "end of the hold; empty: not completed"),
+        Column("path_length", FINITE, "stick units", "length of the command's path"),
+        Column("raw_path_length", FINITE, "stick units", "length of the raw input's path"),
+        # Written since the reach-phase measures came: older files are read without them.
+        Column(
+            "reach_path_length",
+            FINITE,
+            "stick units",
+            "the command's path until the first reach",
+            optional_in_header=True,
+        ),
+        Column(
+            "raw_reach_path_length",
+            FINITE,
+            "stick units",
+            "the raw input's path until the first reach",
+            optional_in_header=True,
+        ),
+    ),
+    (*_KEY_RULES, RowRule(_completion_disagrees, _completion_message)),
+    _CUT_OFF_HINT,
+)
+#: Columns of ticks.csv.
+TICK_COLUMNS: tuple[str, ...] = TICKS.names
+#: Columns of trials.csv.
+TRIAL_COLUMNS: tuple[str, ...] = TRIALS.names
+_N_KEY = len(_key_columns())
+# Both logs start with the trial's key, so one prefix serves both.
+assert TICK_COLUMNS[:_N_KEY] == TRIAL_COLUMNS[:_N_KEY]
 
 
 # --------------------------------------------------------------------------------------------
@@ -145,17 +212,33 @@ def write_json(path: PathLike, obj: Any) -> None:
         f.write(text)
 
 
+class NotJson(ValueError):
+    """A file that is not valid JSON; ``lineno``, ``colno`` and ``msg`` say where and why,
+    ``cut_off`` whether it looks cut off (it does not end with a closing bracket)."""
+
+    def __init__(self, name: str, e: json.JSONDecodeError, cut_off: bool) -> None:
+        hint = " (the file looks cut off)" if cut_off else ""
+        super().__init__(
+            f"{name}: line {e.lineno}, column {e.colno}: not valid JSON ({e.msg}){hint}; the "
+            "file is damaged or was edited by hand"
+        )
+        self.lineno, self.colno, self.msg, self.cut_off = e.lineno, e.colno, e.msg, cut_off
+
+
 def read_json(path: PathLike) -> Any:
-    """Read a JSON file; damage is a ``ValueError`` naming the file, line and column."""
+    """Read a JSON file (``session.json``, ``profile.json``).
+
+    Raises:
+        NotJson: not valid JSON (a ``ValueError`` naming the file, line and column).
+        ValueError: not a regular file, or not UTF-8 text (naming the line and column).
+        OSError: the file cannot be read.
+    """
     name = os.fspath(path)
     text = read_text(name)
     try:
         return json.loads(text)
     except json.JSONDecodeError as e:
-        raise ValueError(
-            f"{name}: line {e.lineno}, column {e.colno}: not valid JSON "
-            f"({e.msg}); the file is damaged or was edited by hand"
-        ) from None
+        raise NotJson(name, e, cut_off=not text.rstrip().endswith(("}", "]"))) from None
 
 
 # --------------------------------------------------------------------------------------------
@@ -175,23 +258,8 @@ class TrialKey:
 
     def prefix(self) -> str:
         """The first fields of this trial's rows, with the trailing comma."""
-        return (
-            ",".join(
-                [
-                    self.participant,
-                    self.phase,
-                    self.condition,
-                    str(self.trial),
-                    str(self.target_id),
-                    *map(_fmt, self.target),
-                ]
-            )
-            + ","
-        )
-
-
-def _header(columns: Sequence[str]) -> str:
-    return ",".join(columns) + "\n"
+        key = (self.participant, self.phase, self.condition, self.trial, self.target_id)
+        return TICKS.fields((*key, *self.target)) + ","
 
 
 class LogWriter:
@@ -204,11 +272,11 @@ class LogWriter:
     def __init__(self, folder: PathLike) -> None:
         self.folder = os.fspath(folder)
         self._files: list[IO[str]] = []
-        for name, columns in ((TICKS_FILE, TICK_COLUMNS), (TRIALS_FILE, TRIAL_COLUMNS)):
-            path = os.path.join(self.folder, name)
+        for schema in (TICKS, TRIALS):
+            path = os.path.join(self.folder, schema.file)
             if not os.path.exists(path):
                 with atomic_open(path, "w", encoding="utf-8", newline="") as f:
-                    f.write(_header(columns))
+                    f.write(schema.header + "\n")
             self._files.append(open(path, "a", encoding="utf-8", newline=""))
         self._ticks, self._trials = self._files
 
@@ -237,22 +305,26 @@ class LogWriter:
                 start, None when not reached; see :class:`adr.task.trial.Trial`).
         """
         prefix = key.prefix()
-        nan3 = ("nan", "nan", "nan")
-        lines = []
-        for t, raw, cmd, state, fault in ticks:
-            r = nan3 if raw is None else tuple(map(_fmt, raw))
-            lines.append(
-                f"{prefix}{_fmt(t - start)},{','.join(r)},"
-                f"{','.join(map(_fmt, cmd))},{state},{int(bool(fault))}\n"
+        nan3 = (math.nan, math.nan, math.nan)
+        lines = [
+            prefix
+            + TICKS.fields(
+                (t - start, *(nan3 if raw is None else raw), *cmd, state, fault), start=_N_KEY
             )
+            + "\n"
+            for t, raw, cmd, state, fault in ticks
+        ]
         self._append(self._ticks, "".join(lines))
-        row = (
-            f"{prefix}{int(bool(completed))},{_fmt_optional(time_to_first_reach)},"
-            f"{_fmt_optional(time_to_complete)},{_fmt(path_length)},"
-            f"{_fmt(raw_path_length)},{_fmt(reach_path_length)},"
-            f"{_fmt(raw_reach_path_length)}\n"
+        results = (
+            completed,
+            time_to_first_reach,
+            time_to_complete,
+            path_length,
+            raw_path_length,
+            reach_path_length,
+            raw_reach_path_length,
         )
-        self._append(self._trials, row)
+        self._append(self._trials, prefix + TRIALS.fields(results, start=_N_KEY) + "\n")
 
     @staticmethod
     def _append(f: IO[str], text: str) -> None:
@@ -277,160 +349,24 @@ class LogWriter:
 # Reading
 
 
-def _lines(name: str, columns: Sequence[str], text: str) -> list[str]:
-    """The data lines of a log after checking its header and that it was not cut off."""
-    if not text:
-        raise ValueError(
-            f"{name}: the file is empty (expected the header line {','.join(columns)!r})"
-        )
-    lines = text.split("\n")
-    if lines[-1] != "":
-        raise ValueError(
-            f"{name}: line {len(lines)}: the last line has no line ending; the file looks "
-            "truncated (was the program stopped while writing?). Resuming the session "
-            "repairs it by dropping the interrupted trial"
-        )
-    lines.pop()
-    if lines[0] != ",".join(columns):
-        raise ValueError(f"{name}: line 1: bad header {lines[0]!r}; expected {','.join(columns)!r}")
-    return lines[1:]
-
-
-def _bad(name: str, lineno: int, column: str, field: str, why: str) -> ValueError:
-    return ValueError(f"{name}: line {lineno}: column {column}: {why}, got {field!r}")
-
-
-def _parse_column(name: str, column: str, fields: Sequence[str]) -> np.ndarray:
-    """Parse one column; the first bad field is reported with its line (data starts on 2)."""
-    kind, choices = _KINDS.get(column, (_FINITE, ()))
-    if kind == _TEXT:
-        if "" in fields:
-            i = fields.index("")
-            raise _bad(name, i + 2, column, "", "must not be empty")
-        return np.array(fields, dtype=str)
-    if kind == _CHOICE:
-        arr = np.array(fields, dtype=str)
-        ok = np.isin(arr, choices)
-        if not ok.all():
-            i = int(np.argmin(ok))
-            raise _bad(name, i + 2, column, fields[i], f"must be one of {', '.join(choices)}")
-        return arr
-    if kind in (_INT, _FLAG):
-        try:
-            ints = np.array(fields, dtype=np.int64)
-        except (ValueError, OverflowError):
-            ints = None
-        if ints is not None and (ints >= 0).all() and (kind == _INT or (ints <= 1).all()):
-            return ints
-        for i, v in enumerate(fields):
-            if kind == _FLAG and v not in ("0", "1"):
-                raise _bad(name, i + 2, column, v, "must be 0 or 1")
-            if not (v.isascii() and v.isdigit() and len(v) <= 18):
-                raise _bad(name, i + 2, column, v, "must be a whole number")
-        return np.array(fields, dtype=np.int64)
-    return _float_column(name, column, fields, kind)
-
-
-_FLOAT_WHAT = {
-    _FINITE: "a finite number",
-    _FLOAT: "a finite number or nan",
-    _OPTIONAL: "a finite number or empty",
-}
-
-
-def _float_column(name: str, column: str, fields: Sequence[str], kind: str) -> np.ndarray:
-    """Floats, NaN allowed as ``nan`` (kind _FLOAT) or as an empty field (kind _OPTIONAL)."""
-    values = ["nan" if kind == _OPTIONAL and v == "" else v for v in fields]
-
-    def allowed(x: float, field: str) -> bool:
-        return (
-            math.isfinite(x)
-            or (kind == _FLOAT and math.isnan(x))
-            or (kind == _OPTIONAL and field == "")
-        )
-
-    try:
-        arr = np.array(values, dtype=np.float64)
-    except ValueError:
-        arr = None
-    if arr is not None:
-        good = np.isfinite(arr)
-        if good.all():
-            return arr
-        if all(allowed(float(x), v) for x, v in zip(arr[~good], np.asarray(fields)[~good])):
-            return arr
-    for i, (v, field) in enumerate(zip(values, fields)):
-        try:
-            x = float(v)
-        except ValueError:
-            raise _bad(name, i + 2, column, field, f"must be {_FLOAT_WHAT[kind]}") from None
-        if not allowed(x, field):
-            raise _bad(name, i + 2, column, field, f"must be {_FLOAT_WHAT[kind]}")
-    return np.array([float(v) for v in values])  # numpy's parser is stricter than float()
-
-
-def _read_table(
-    path: PathLike, columns: Sequence[str], text: str | None = None
-) -> dict[str, np.ndarray]:
-    """A log as columns; `text` is the file's content when it is already read."""
-    name = os.fspath(path)
-    lines = _lines(name, columns, read_text(name) if text is None else text)
-    n = len(columns)
-    for i, line in enumerate(lines):
-        if line.count(",") != n - 1:
-            raise ValueError(
-                f"{name}: line {i + 2}: {line.count(',') + 1} fields, expected "
-                f"{n} ({','.join(columns)})"
-            )
-    # Every line has n fields, so one split of the whole body lays them out row by row.
-    flat = ",".join(lines).split(",") if lines else []
-    table = {c: _parse_column(name, c, flat[j::n]) for j, c in enumerate(columns)}
-    _check_keys(name, table)
-    return table
-
-
-def _check_keys(name: str, table: dict[str, np.ndarray]) -> None:
-    """Rows must agree with the grid and the phase's condition (catches hand edits)."""
-    ids = table["target_id"]
-    if len(ids) == 0:
-        return
-    bad = np.flatnonzero(ids >= N_TARGETS)
-    if len(bad):
-        i = int(bad[0])
-        raise _bad(name, i + 2, "target_id", str(ids[i]), f"must be in 0..{N_TARGETS - 1}")
-    xyz = np.column_stack([table["target_x"], table["target_y"], table["target_z"]])
-    wrong = np.flatnonzero(np.abs(xyz - grid()[ids]).max(axis=1) > 1e-9)
-    if len(wrong):
-        i = int(wrong[0])
-        raise ValueError(
-            f"{name}: line {i + 2}: target ({', '.join(map(str, xyz[i]))}) is not "
-            f"the position of target_id {ids[i]} ({grid()[ids[i]].tolist()})"
-        )
-    expected = np.array([CONDITION_OF_PHASE[p] for p in table["phase"]])
-    wrong = np.flatnonzero(expected != table["condition"])
-    if len(wrong):
-        i = int(wrong[0])
-        raise ValueError(
-            f"{name}: line {i + 2}: condition {table['condition'][i]} does not "
-            f"belong to phase {table['phase'][i]} (expected {expected[i]})"
-        )
-
-
 def read_ticks(path: PathLike) -> dict[str, np.ndarray]:
-    """Read ``ticks.csv``: a dict from each of :data:`TICK_COLUMNS` to an array.
+    """Read a whole ``ticks.csv`` (see :data:`TICKS`): a dict from each of
+    :data:`TICK_COLUMNS` to an array.
 
     Text columns are string arrays, ``trial``, ``target_id`` and ``fault`` int64, the rest
-    float64 (raw values NaN where the device gave no sample).
+    float64 (raw values NaN where the device gave no sample). :func:`adr.csvtable.read_table`
+    with :data:`TICKS` reads the rows that are good of a damaged file.
 
     Raises:
         ValueError: naming the file and line, for a missing or wrong header, a truncated file,
             a row with the wrong number of fields or a bad value.
     """
-    return _read_table(path, TICK_COLUMNS)
+    return read_table(path, TICKS).whole()
 
 
 def read_trials(path: PathLike) -> dict[str, np.ndarray]:
-    """Read ``trials.csv``: a dict from each of :data:`TRIAL_COLUMNS` to an array.
+    """Read a whole ``trials.csv`` (see :data:`TRIALS`): a dict from each of
+    :data:`TRIAL_COLUMNS` to an array.
 
     Times not reached are NaN; ``completed`` is int64 0/1 and matches whether
     ``time_to_complete`` is given.
@@ -439,18 +375,17 @@ def read_trials(path: PathLike) -> dict[str, np.ndarray]:
         ValueError: as :func:`read_ticks`, and for a row that is marked completed without a
             completion time, or the other way round.
     """
-    name = os.fspath(path)
-    table = _read_table(name, TRIAL_COLUMNS)
-    mismatch = np.flatnonzero(
-        table["completed"].astype(bool) == np.isnan(table["time_to_complete"])
-    )
-    if len(mismatch):
-        i = int(mismatch[0])
-        raise ValueError(
-            f"{name}: line {i + 2}: completed is {table['completed'][i]} but "
-            f"time_to_complete is {'empty' if np.isnan(table['time_to_complete'][i]) else 'given'}"
-        )
-    return table
+    return read_table(path, TRIALS).whole()
+
+
+def count_trials(path: PathLike) -> int:
+    """How many trials ``trials.csv`` lists as committed, counted without reading them (for a
+    progress display while the task writes it); 0 when it cannot be read."""
+    try:
+        with open(path, "rb") as f:
+            return max(f.read().count(b"\n") - 1, 0)
+    except OSError:
+        return 0
 
 
 # --------------------------------------------------------------------------------------------
@@ -461,11 +396,14 @@ class LogsDisagree(ValueError):
     """The logs disagree in a way a repair cannot mend without losing committed data."""
 
 
+_PHASE_AT, _TRIAL_AT = TICKS.index("phase"), TICKS.index("trial")
+
+
 def _key_of(line: bytes) -> tuple[str, int] | None:
     """(phase, trial) of a tick or trial row, None when the line is too short to say."""
-    fields = line.split(b",", 4)
+    fields = line.split(b",", _TRIAL_AT + 1)
     try:
-        return fields[1].decode(), int(fields[3])
+        return fields[_PHASE_AT].decode(), int(fields[_TRIAL_AT])
     except (IndexError, ValueError, UnicodeDecodeError):
         return None
 
@@ -533,7 +471,7 @@ def repair_logs(folder: PathLike) -> dict[str, Any]:
             "was changed)"
         )
     trials = (
-        _read_table(trials_path, TRIAL_COLUMNS, decode(trials_path, trials_data[:trial_end]))
+        read_table(trials_path, TRIALS, trials_data[:trial_end]).whole()
         if have_trials
         else {c: np.array([], dtype=np.int64) for c in TRIAL_COLUMNS}
     )
@@ -577,9 +515,7 @@ def repair_logs(folder: PathLike) -> dict[str, Any]:
             f"in {ticks_path}; the logs were edited (nothing was changed)"
         )
     if have_ticks:
-        _check_committed_ticks(
-            ticks_path, trials_path, decode(ticks_path, ticks_data[:keep]), committed
-        )
+        _check_committed_ticks(ticks_path, trials_path, ticks_data[:keep], committed)
 
     # Everything agrees: keep a copy of what goes, then cut it off.
     for path, data, end, counter in (
@@ -604,10 +540,10 @@ def repair_logs(folder: PathLike) -> dict[str, Any]:
 
 
 def _check_committed_ticks(
-    ticks_path: str, trials_path: str, text: str, committed: Sequence[tuple[str, int]]
+    ticks_path: str, trials_path: str, data: bytes, committed: Sequence[tuple[str, int]]
 ) -> None:
     """Every committed trial has one run of ticks ending on its final state; nothing else."""
-    ticks = _read_table(ticks_path, TICK_COLUMNS, text)
+    ticks = read_table(ticks_path, TICKS, data).whole()
     keys = list(zip(ticks["phase"].tolist(), ticks["trial"].tolist()))
     runs: dict[tuple[str, int], tuple[int, int]] = {}
     for i, key in enumerate(keys):
