@@ -7,7 +7,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy import stats
 
 from adr.analysis.load import Study
 from adr.analysis.metrics import (
@@ -26,6 +25,7 @@ from adr.analysis.metrics import (
     per_target,
     tally,
 )
+from hand_stats import paired_t_by_formula, wilcoxon_by_enumeration
 
 PHASE = {"noADR": "baseline", "ADR": "ADR", "ADR_s": "ADR_s"}
 
@@ -170,16 +170,21 @@ def test_effort_is_the_raw_reach_path_change_median_with_its_ci():
             assert math.isnan(raw)
 
 
-def test_paired_time_pairs_by_target_and_matches_scipy():
-    t, _, t0, t1, _, _ = _paired()
+def test_paired_time_pairs_by_target_and_tests_by_hand():
+    t, _, t0, t1, _, _ = _paired(n=12)
     pa = analyse_study(Study(path=Path("x"), participant="P", trials=t))
     pt = pa.times["ADR"]
-    assert pt.n == 40 and pt.difference.median == pytest.approx(np.median(t1 - t0))
+    assert pt.n == 12 and pt.difference.median == pytest.approx(np.median(t1 - t0))
+    # Independent of the SciPy calls the analysis makes: the exact signed-rank p by all 2^12
+    # sign flips, the paired t on log times by its formula and Student's density.
     w = pa.test("ADR", TEST_TIME_WILCOXON)
-    assert w.p == pytest.approx(stats.wilcoxon(t1 - t0).pvalue)
+    ref_w, ref_p = wilcoxon_by_enumeration(t1 - t0)
+    assert w.statistic == ref_w and w.p == pytest.approx(ref_p, rel=1e-12)
     tt = pa.test("ADR", TEST_TIME_T)
-    ref = stats.ttest_rel(np.log(t1 + LOG_OFFSET), np.log(t0 + LOG_OFFSET))
-    assert tt.statistic == pytest.approx(ref.statistic) and tt.p == pytest.approx(ref.pvalue)
+    ref_t, _, ref_p = paired_t_by_formula(np.log(t0 + LOG_OFFSET), np.log(t1 + LOG_OFFSET))
+    assert tt.statistic == pytest.approx(ref_t, rel=1e-12) and tt.p == pytest.approx(
+        ref_p, rel=1e-8
+    )
 
 
 def test_unreached_targets_are_censored_not_dropped():
@@ -214,7 +219,7 @@ def test_group_test_across_participants():
     effects, tests, problems = group_effects(analyses)
     time = next(t for t in tests if t.condition == "ADR" and t.measure == "time")
     meds = [pa.times["ADR"].difference.median for pa in analyses]
-    assert time.n == 6 and time.p == pytest.approx(stats.wilcoxon(meds).pvalue)
+    assert time.n == 6 and time.p == pytest.approx(wilcoxon_by_enumeration(meds)[1])
     assert time.p == pytest.approx(2 / 2**6)  # all six faster: exact, hand-worked
     one = group_effects(analyses[:1])[2]
     assert any("at least 2 participants" in p.message for p in one)

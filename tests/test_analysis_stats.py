@@ -1,4 +1,7 @@
-"""The report's statistics against hand-worked cases and SciPy/statsmodels on constructed data."""
+"""The report's statistics against hand-worked cases, their definitions worked out in the test
+(``hand_stats``), and statsmodels where it has the same test; never against the SciPy call the
+code itself makes.
+"""
 
 import math
 
@@ -7,10 +10,18 @@ import pytest
 from scipy import stats as sps
 
 from adr.analysis import stats
+from hand_stats import (
+    binomial_two_sided,
+    paired_t_by_formula,
+    student_t_two_sided,
+    wilcoxon_by_enumeration,
+    wilcoxon_normal,
+)
 
 sm_survfunc = pytest.importorskip("statsmodels.duration.survfunc")
 sm_tables = pytest.importorskip("statsmodels.stats.contingency_tables")
 sm_multitest = pytest.importorskip("statsmodels.stats.multitest")
+sm_weightstats = pytest.importorskip("statsmodels.stats.weightstats")
 
 
 def test_holm_hand_worked():
@@ -25,14 +36,14 @@ def test_holm_matches_statsmodels():
     np.testing.assert_allclose(stats.holm(p), expected, rtol=1e-12)
 
 
-def test_mcnemar_exact_hand_worked_and_against_statsmodels():
+def test_mcnemar_exact_hand_worked_and_by_the_binomial_sum():
     assert stats.mcnemar_exact(0, 5) == pytest.approx(2 * 0.5**5)
     assert stats.mcnemar_exact(1, 4) == pytest.approx(2 * 6 / 32)
     assert stats.mcnemar_exact(0, 0) == 1.0
-    for b, c in ((24, 0), (3, 9), (7, 7), (11, 2)):
-        table = [[50, b], [c, 40]]
-        expected = sm_tables.mcnemar(table, exact=True).pvalue
-        assert stats.mcnemar_exact(b, c) == pytest.approx(expected, rel=1e-12)
+    # statsmodels' exact McNemar is the same SciPy binomial call the code makes; the sum of
+    # binomial coefficients is not.
+    for b, c in ((24, 0), (3, 9), (7, 7), (11, 2), (40, 61)):
+        assert stats.mcnemar_exact(b, c) == pytest.approx(binomial_two_sided(b, c), rel=1e-12)
 
 
 def test_kaplan_meier_hand_worked():
@@ -68,6 +79,8 @@ def test_logrank_matches_statsmodels(stratified):
     assert got is not None
     assert got[0] == pytest.approx(chi2, rel=1e-9)
     assert got[1] == pytest.approx(p, rel=1e-9)
+    # statsmodels takes p from the same SciPy chi-squared call; with 1 df it is erfc(sqrt(x/2)).
+    assert got[1] == pytest.approx(math.erfc(math.sqrt(got[0] / 2)), rel=1e-12)
 
 
 def test_logrank_without_events_is_undefined():
@@ -78,6 +91,10 @@ def test_wilcoxon_hand_worked_exact():
     # All five differences positive: W = 0, exact p = 2 / 2**5.
     w, p = stats.wilcoxon([1.0, 2.0, 3.0, 4.0, 5.0])
     assert w == 0.0 and p == pytest.approx(2 / 32)
+    # d = 1, -2, 3, 4: W- = 2. Of the 16 sign flips, 3 give W+ <= 2 ({}, {1}, {2}) and 3 give
+    # W- <= 2: p = 6 / 16.
+    w, p = stats.wilcoxon([1.0, -2.0, 3.0, 4.0])
+    assert w == 2.0 and p == pytest.approx(6 / 16)
 
 
 def test_wilcoxon_drops_zeros_and_is_undefined_without_differences():
@@ -86,13 +103,59 @@ def test_wilcoxon_drops_zeros_and_is_undefined_without_differences():
     assert p == pytest.approx(2 / 32)
 
 
+@pytest.mark.parametrize("n", [6, 9, 12])
+def test_wilcoxon_exact_p_is_the_share_of_sign_flips(n):
+    rng = np.random.default_rng(n)
+    for _ in range(3):
+        d = rng.normal(0.3, 1.0, n)  # distinct magnitudes, mixed signs
+        w, p = stats.wilcoxon(d)
+        ref_w, ref_p = wilcoxon_by_enumeration(d)
+        assert w == ref_w and p == pytest.approx(ref_p, rel=1e-12)
+
+
+def test_wilcoxon_with_ties_in_a_small_sample_is_exact_over_mid_ranks():
+    d = [0.5, -0.5, 1.0, 1.0, 2.0, -3.0, 3.0, 4.0, 4.0, 0.25]  # ties: mid-ranks
+    w, p = stats.wilcoxon(d)
+    ref_w, ref_p = wilcoxon_by_enumeration(d)
+    assert w == ref_w and p == pytest.approx(ref_p, rel=1e-9)
+
+
+@pytest.mark.parametrize("ties", [False, True])
+def test_wilcoxon_large_samples_use_the_normal_approximation(ties):
+    rng = np.random.default_rng(4)
+    d = rng.normal(0.2, 1.0, 60 if not ties else 40)
+    if ties:
+        d = np.round(d, 1)  # many equal magnitudes: the variance's tie correction matters
+    w, p = stats.wilcoxon(d)
+    ref_w, ref_p = wilcoxon_normal(d)
+    assert w == ref_w and p == pytest.approx(ref_p, rel=1e-9)
+
+
 def test_paired_t_hand_worked():
     t, df, p = stats.paired_t([1.0, 2.0, 3.0], [2.0, 4.0, 6.0])
-    # d = 1, 2, 3: mean 2, sd 1, t = 2 / (1 / sqrt 3)
+    # d = 1, 2, 3: mean 2, sd 1, t = 2 / (1 / sqrt 3); for 2 df, P(|T| >= t) = 1 - t/sqrt(t^2+2).
     assert t == pytest.approx(2 * math.sqrt(3)) and df == 2
-    assert p == pytest.approx(2 * sps.t.sf(2 * math.sqrt(3), 2))
+    assert p == pytest.approx(1 - 2 * math.sqrt(3) / math.sqrt(12 + 2), rel=1e-12)
     assert stats.paired_t([1.0, 2.0], [2.0, 3.0]) is None  # no spread in the differences
     assert stats.paired_t([1.0], [2.0]) is None
+
+
+def test_student_t_by_integration_matches_the_closed_forms():
+    # The oracle itself: 1 df is Cauchy, 2 df has a closed form.
+    assert student_t_two_sided(1.7, 1) == pytest.approx(1 - 2 * math.atan(1.7) / math.pi, 1e-10)
+    assert student_t_two_sided(0.9, 2) == pytest.approx(1 - 0.9 / math.sqrt(0.81 + 2), 1e-10)
+
+
+def test_paired_t_by_the_formula_and_statsmodels():
+    rng = np.random.default_rng(6)
+    a = rng.uniform(0.5, 3.0, 15)
+    b = a - 0.1 + rng.normal(0, 0.2, 15)
+    t, df, p = stats.paired_t(a, b)
+    ref_t, ref_df, ref_p = paired_t_by_formula(a, b)
+    assert t == pytest.approx(ref_t, rel=1e-12) and df == ref_df
+    assert p == pytest.approx(ref_p, rel=1e-8)
+    sm_t, sm_p, sm_df = sm_weightstats.DescrStatsW(b - a).ttest_mean(0.0)
+    assert t == pytest.approx(sm_t, rel=1e-12) and df == sm_df and p == pytest.approx(sm_p)
 
 
 def test_median_ci_of_a_constant_is_the_constant():
