@@ -34,8 +34,9 @@ What is estimated, and from what:
   stick from the trial's start to just after the stroke ends. The reaction time is the
   median start less 1.5 ticks: the target is drawn from the tick after the trial's clock
   starts (that tick's screen was made before the trial saw the stick at neutral), and a
-  stroke starts on the first tick after the target is seen, half a tick late on average. The stroke durations are fitted by the model's rule ``T = max(a + b·bits,
-  1.875·A/v, 1.875·A_z/v_z)`` (``a`` fixed at the population's 0.15 s) for ``mt_slope`` = b,
+  stroke starts on the first tick after the target is seen, half a tick late on average.
+  The stroke durations are fitted by the model's rule ``T = max(a + b·bits, 1.875·A/v,
+  1.875·A_z/v_z)`` (``a`` fixed at the population's 0.15 s) for ``mt_slope`` = b,
   ``max_speed`` = v and ``max_twist_speed`` = v_z, with the population's log-normal priors
   (a limit that never bound is only bounded below, and the prior fills in). The endpoint
   noise comes from the first strokes' endpoint scatter *across* the movement (along it, a
@@ -45,12 +46,16 @@ What is estimated, and from what:
 
 Everything else (learning, fatigue, practice, spasms, the sway, ``aim``) keeps the
 population's central value (:func:`adr.sim.population.central_participant`) and is listed as
-"not fitted (population value)". The uncertainty is a bootstrap over trials (reach, speed,
-reaction time, noise) and over hold runs (tremor), seeded.
+"not fitted (population value)"; from a recording so do the reaction time and the aim noise
+(it has no targets), and its peak speed is a high percentile of its low-passed speed. The
+uncertainty is a seeded bootstrap over the baseline's trials (each with its holds), or over
+a recording's 10 s blocks. It covers the sampling error only, not the small biases the
+recovery bench measures (``benches/tune_recovery.py``, ``docs/simulation.md``).
 
 :func:`baseline_match` plays the fitted participant through training and baseline in
-simulation, headless, and sets its completion, time to first reach and raw reach path beside
-the real baseline's.
+simulation, headless, with the real study's trial rules (the only part of ``session.json`` it
+reads), and sets its completion, time to first reach and raw reach path beside the real
+baseline's.
 """
 
 from __future__ import annotations
