@@ -65,11 +65,14 @@ pub struct Track {
 }
 
 /// Length and angle in [0, 2π) of a point in [-1, 1]² (where the squares cannot overflow).
+/// Within REST of neutral, where no ray learns from the point, the angle is left at 0 (it is
+/// the costly part, and most of a recording rests there).
 pub fn polar(p: P2) -> (f64, f64) {
-    (
-        (p[0] * p[0] + p[1] * p[1]).sqrt(),
-        p[1].atan2(p[0]).rem_euclid(TAU),
-    )
+    let r = (p[0] * p[0] + p[1] * p[1]).sqrt();
+    if r <= REST {
+        return (r, 0.0);
+    }
+    (r, p[1].atan2(p[0]).rem_euclid(TAU))
 }
 
 impl Track {
