@@ -46,10 +46,11 @@ def test_tune_writes_its_outputs_and_never_touches_the_study(tmp_path, small_stu
         "1",
         "--seed",
         "4",
-        "--quiet",
     ]
     assert main(argv) == 0
-    printed = capsys.readouterr().out.split()
+    got = capsys.readouterr()
+    assert "fitting a simulated participant" in got.err and "100%" in got.err  # the bar
+    printed = got.out.split()
     assert printed == [str(out / n) for n in ("recommended.json", "map.npz", "tune.html")]
     assert snapshot(small_study) == before  # byte-identical, nothing added or removed
     assert {p: p.stat().st_mtime_ns for p in small_study.rglob("*")} == mtimes

@@ -145,7 +145,9 @@ def run_command(args: argparse.Namespace) -> int:
             bar.show(done, total, stage, 3, seconds)
 
     result = tune(fit.params, baseline, settings, progress=progress)
-    if bar is not None:
+    if bar is not None:  # all stages done (the confirmation is skipped when the defaults stay)
+        n = len(result.evaluations)
+        bar.show(n, n, 3, 3, result.seconds)
         bar.close()
     paths = write_outputs(
         out,
