@@ -373,50 +373,46 @@ def test_a_subspace_keeps_the_other_options_at_their_defaults():
 # -- the command line's front --------------------------------------------------------------------
 
 
-def cli_args(*argv):
-    import argparse
-
-    from adr.tune.ask import add_arguments
-
-    p = argparse.ArgumentParser()
-    add_arguments(p)
-    return p.parse_args(list(argv))
-
-
 def test_without_a_display_the_question_falls_back_to_the_terminal(
     scripted_study, tmp_path, monkeypatch, capsys
 ):
-    from adr.tune.ask import run_from_args
+    from adr.cli import main
 
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.setattr("sys.stdin", io.StringIO("b\n=\n"))
-    lines = []
-    args = cli_args("--input", "scripted", "--rounds", "2", "--block-targets", "2")
-    result = run_from_args(
-        args,
-        study_dir=scripted_study,
-        out=tmp_path / "ask",
-        decode=lambda u: {"map_options": {"max_gain": 1.0 + 4.0 * float(u[0])}},
-        start=[1.0],
-        report=lines.append,
-    )
-    assert lines[0] == "no display: the blocks run headless, the question is asked here"
-    assert [r["answer"] for r in read_log(tmp_path / "ask" / ASK_LOG)[1]] == ["b", "tie"]
-    assert capsys.readouterr().err.count("Which felt better") == 2
-    assert result.recommended == (tmp_path / "ask" / RECOMMENDED_FILE).resolve()
-    assert (tmp_path / "ask" / "blocks" / "round-001-B" / "trials.csv").exists()
+    before = tree_digest(scripted_study)
+    out = tmp_path / "ask"
+    argv = ["tune", str(scripted_study), "--out", str(out), "--ask", "--input", "scripted"]
+    status = main([*argv, "--rounds", "2", "--targets", "2", "--ask-options", "max_gain"])
+    assert status == 0
+    printed = capsys.readouterr()
+    assert "no display: the blocks run headless, the question is asked here" in printed.out
+    assert printed.err.count("Which felt better") == 2
+    assert [r["answer"] for r in read_log(out / ASK_LOG)[1]] == ["b", "tie"]
+    rec = json.loads((out / RECOMMENDED_FILE).read_text())
+    assert rec["participant"] == "P01" and rec["rounds"] == 2
+    from adr.mapfile import read_map
+
+    remap, _ = read_map(out / "map.npz")  # the map built with the recommendation
+    assert (out / "blocks" / "round-001-B" / "trials.csv").exists()
+    assert tree_digest(scripted_study) == before
 
 
-def test_a_joystick_without_a_display_is_a_clear_error(scripted_study, tmp_path, monkeypatch):
-    from adr.tune.ask import run_from_args
+def test_a_joystick_without_a_display_is_a_clear_error(
+    scripted_study, tmp_path, monkeypatch, capsys
+):
+    from adr.cli import main
 
     monkeypatch.delenv("DISPLAY", raising=False)
-    with pytest.raises(RuntimeError, match="is there a display"):
-        run_from_args(
-            cli_args("--input", "joystick"),
-            study_dir=scripted_study,
-            out=tmp_path / "ask",
-            decode=lambda u: {},
-            start=[0.5],
-        )
-    assert not (tmp_path / "ask").exists()
+    out = tmp_path / "ask"
+    assert main(["tune", str(scripted_study), "--out", str(out), "--ask"]) == 1
+    assert "is there a display" in capsys.readouterr().err
+    assert not (out / ASK_LOG).exists()
+
+
+def test_unknown_options_to_ask_about_are_a_usage_error(scripted_study, tmp_path, capsys):
+    from adr.cli import main
+
+    argv = ["tune", str(scripted_study), "--out", str(tmp_path / "o"), "--ask"]
+    assert main([*argv, "--ask-options", "speed"]) == 2
+    assert "options to ask about" in capsys.readouterr().err

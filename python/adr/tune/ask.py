@@ -685,7 +685,8 @@ class TaskBlocks:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    """The options of ``adr tune --ask`` (the tune command adds ``--ask`` and ``--out``)."""
+    """The options of ``adr tune --ask`` (the tune command has ``--ask``, ``--out``, ``--seed``
+    and ``--targets``, the targets of each block)."""
     from adr.cli import positive_int
     from adr.task.cli import _device
 
@@ -694,11 +695,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--rounds", type=positive_int, default=12, help="pairs to compare in all (default 12)"
     )
     g.add_argument(
-        "--block-targets",
-        type=positive_int,
-        default=15,
-        metavar="N",
-        help="targets in each block of a pair (default 15)",
+        "--ask-options",
+        type=lambda text: tuple(n.strip() for n in text.split(",") if n.strip()),
+        default=ASK_OPTIONS,
+        metavar="NAME,...",
+        help="the options the person chooses between, the rest at their defaults (default "
+        + ",".join(ASK_OPTIONS)
+        + ")",
     )
     g.add_argument(
         "--prompt",
@@ -731,20 +734,25 @@ def run_from_args(
     *,
     study_dir: str | os.PathLike[str],
     out: str | os.PathLike[str],
-    decode: Callable[[NDArray[np.float64]], Options],
-    start: ArrayLike,
+    participant: str | None = None,
     report: Callable[[str], None] = print,
 ) -> AskResult:
     """``adr tune STUDY_DIR --ask --out DIR``: opens the window (or falls back to the terminal
     when there is no display and the input can play headless), runs :func:`ask` with task
-    blocks, and closes everything.
+    blocks over the options ``args.ask_options`` (:func:`subspace`), closes everything, and
+    writes ``map.npz`` beside ``recommended.json``: the map built with the recommendation from
+    the study's baseline.
 
     Raises:
         RuntimeError: no display for an input that needs one (a joystick, the mouse) or for
             ``--prompt window``.
     """
+    import adr
     from adr.task.cli import _open_source
+    from adr.tune.block import read_baseline
 
+    sub = subspace(args.ask_options)
+    baseline = read_baseline(study_dir)
     window = None
     needs_window = args.input in ("joystick", "mouse") or args.prompt == "window"
     if needs_window or args.prompt is None:
@@ -776,16 +784,20 @@ def run_from_args(
                 else terminal_judge()
             )
             blocks = TaskBlocks(
-                study_dir, out, lambda k, label: source, targets=args.block_targets, window=window
-            )
+                study_dir, out, lambda k, label: source, targets=args.targets, window=window,
+                seed=args.seed,
+            )  # fmt: skip
             result = ask(
                 study_dir,
                 out,
-                decode=decode,
-                start=start,
+                decode=sub.decode,
+                start=sub.start,
+                snap=sub.snap,
                 run_block=blocks,
                 judge=judge,
                 rounds=args.rounds,
+                seed=args.seed,
+                participant=participant,
                 report=report,
             )
         finally:
@@ -796,7 +808,8 @@ def run_from_args(
         if window is not None:
             window.close()
     if result.recommended is not None:
-        kept = np.array_equal(result.best, np.asarray(start, dtype=np.float64))
+        adr.build_map(*baseline, **result.options["map_options"]).save(str(Path(out) / "map.npz"))
+        kept = np.array_equal(result.best, sub.start)
         report(
             f"after {result.rounds} rounds, P(preferred map beats the defaults) = "
             f"{result.p_better:.2f}: "

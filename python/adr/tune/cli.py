@@ -79,6 +79,15 @@ def add_command(subparsers: Any) -> argparse.ArgumentParser:
         f"(default {s.repeats})",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--ask",
+        action="store_true",
+        help="let the person choose instead: pairs of maps, each felt in a short block of the "
+        "task, and the question which felt better (see the --ask options below)",
+    )
+    from adr.tune.ask import add_arguments
+
+    add_arguments(p)
     p.set_defaults(run=run_command)
     return p
 
@@ -104,6 +113,21 @@ def _study_facts(study: Path) -> tuple[str, dict[str, Any]]:
     return s.participant, {k: options[k] for k in _RULES if k in options}
 
 
+def _run_ask(args: argparse.Namespace, study: Path, out: Path) -> int:
+    """``adr tune --ask``: the person's own answers (:mod:`adr.tune.ask`)."""
+    from adr.tune.ask import run_from_args
+
+    try:
+        from adr.tune.ask import subspace
+
+        subspace(args.ask_options)
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+    participant, _ = _study_facts(study)
+    result = run_from_args(args, study_dir=study, out=out, participant=participant)
+    return 0 if result.stopped is None else 1
+
+
 def run_command(args: argparse.Namespace) -> int:
     """Run ``adr tune``; 0 when the outputs were written."""
     from adr.sim.study import Progress
@@ -127,6 +151,8 @@ def run_command(args: argparse.Namespace) -> int:
         settings.block.options(settings.seed)  # --targets above the task's 125 fails here
     except ValueError as e:
         raise UsageError(str(e)) from None
+    if args.ask:
+        return _run_ask(args, study, out)
     baseline = read_baseline(study)
     participant, rules = _study_facts(study)
     settings = dataclasses.replace(settings, block=BlockSettings(targets=args.targets, task=rules))
