@@ -1,7 +1,9 @@
 """Runtime speed from Python: `Remapper.step` latency and `Remapper.run` throughput.
 
 Run with ``python benches/bench_runtime.py`` (optionally ``--calls N --samples N``). Prints a
-Markdown table with the machine it ran on. Targets: step ≤ 10 µs median, run ≥ 5 M samples/s.
+Markdown table with the machine it ran on, then the targets beside what was measured: one `step`
+≤ 10 µs median, and `Remapper.run` ≥ 30 M samples/s for ADR_s with the guard (judged on the
+thread's CPU time, which load from other processes does not inflate; wall time beside it).
 """
 
 from __future__ import annotations
@@ -81,6 +83,11 @@ def run_throughput(
     return float(np.median(wall)), float(np.median(cpu))
 
 
+#: `Remapper.run` samples/s for ADR_s with the guard, and the median `step` in µs.
+TARGET_RUN = 30e6
+TARGET_STEP_US = 10.0
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -116,13 +123,30 @@ def main() -> None:
         "| run, wall (M samples/s) | run, CPU time (M samples/s) |"
     )
     print("|---|---|---:|---:|---:|---:|---:|")
+    measured: dict[tuple[str, str], tuple[float, float, float]] = {}
     for lookup, remap in maps.items():
         for name, options in configs:
             median, p99, loop = step_latency(remap, options, *live)
             wall, cpu = run_throughput(remap, options, *replay)
+            measured[name, lookup] = (median, wall, cpu)
             print(
                 f"| {name} | {lookup} | {median:.2f} | {p99:.2f} | {loop:.2f} | {wall / 1e6:.1f} | {cpu / 1e6:.1f} |"
             )
+    print()
+    print("| target | measured | target | met |")
+    print("|---|---:|---:|:---:|")
+    for lookup in maps:
+        step, wall, cpu = measured["ADR_s + guard", lookup]
+        met = "yes" if cpu >= TARGET_RUN else "**no**"
+        print(
+            f"| `Remapper.run`, ADR_s + guard, {lookup} (CPU; wall) "
+            f"| {cpu / 1e6:.1f} M/s; {wall / 1e6:.1f} M/s | ≥ {TARGET_RUN / 1e6:.0f} M/s | {met} |"
+        )
+    worst = max(m[0] for m in measured.values())
+    met = "yes" if worst <= TARGET_STEP_US else "**no**"
+    print(
+        f"| `step` median, slowest runtime | {worst:.2f} µs | ≤ {TARGET_STEP_US:.0f} µs | {met} |"
+    )
 
 
 if __name__ == "__main__":

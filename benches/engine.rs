@@ -14,7 +14,7 @@ use std::time::{Duration, Instant, SystemTime};
 
 use adr::build::{
     build, checked_speed_bound, map_from_hulls, reach_hulls, split_by_bin, vertex_support,
-    Omission, Options, Profile, Samples,
+    Omission, Options, Profile, ReachModel, Samples,
 };
 use adr::hull::{convex_hull_ccw, P2};
 use adr::mapping::Bins;
@@ -125,6 +125,19 @@ fn bench_build(c: &mut Criterion) {
         });
     }
     let s = samples(50_000);
+    // Each reach model at the target size: star and robust hull within 1.5× of the hull.
+    for reach in [ReachModel::Hull, ReachModel::RobustHull, ReachModel::Star] {
+        let o = Options {
+            reach,
+            ..Options::default()
+        };
+        g.throughput(Throughput::Elements(s.len() as u64));
+        g.bench_with_input(
+            BenchmarkId::new("build_50k_reach", reach.name()),
+            &o,
+            |b, o| b.iter(|| build(black_box(&s), o).unwrap()),
+        );
+    }
     for &m in &[40usize, 80, 160, 320, 640] {
         let o = Options {
             resolution: m,
@@ -421,7 +434,17 @@ fn print_stage_breakdown() {
         "  part: speed bound (speeds + quantile)",
         "  part: polar reach (360 ray distances)",
         "map_from_hulls (5 reaches + 160×160×5 table)",
+        "build, reach=\"robust_hull\" (whole)",
+        "build, reach=\"star\" (whole)",
     ];
+    let robust = Options {
+        reach: ReachModel::RobustHull,
+        ..Options::default()
+    };
+    let star = Options {
+        reach: ReachModel::Star,
+        ..Options::default()
+    };
     let mut wall: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
     let mut cpu: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
     let started = Instant::now();
@@ -476,6 +499,12 @@ fn print_stage_breakdown() {
         let t0 = Mark::now();
         black_box(map_from_hulls(p.bin_hulls.clone(), p.z_reach, &o, false));
         lap(9, t0);
+        let t0 = Mark::now();
+        black_box(build(&s, &robust).unwrap());
+        lap(10, t0);
+        let t0 = Mark::now();
+        black_box(build(&s, &star).unwrap());
+        lap(11, t0);
     }
     let rounds = wall[0].len();
     let median = |v: &mut Vec<f64>| {
@@ -496,6 +525,48 @@ fn print_stage_breakdown() {
             _ => ("—".to_string(), "—".to_string()),
         };
         println!("| {name} | {} | {c} | {share} |", duration(wall[k]));
+    }
+    // The targets, on CPU time where the clock is there (load from others inflates wall time).
+    let pick = |k: usize| cpu[k].unwrap_or(wall[k]);
+    let clock = if cpu[0].is_some() { "CPU" } else { "wall" };
+    let rows = [
+        ("whole build", pick(0), 2e6, "≤ 2 ms".to_string()),
+        (
+            "omission + profile",
+            pick(2) + pick(3),
+            0.7e6,
+            "≤ 0.7 ms".to_string(),
+        ),
+        (
+            "tables (map_from_hulls)",
+            pick(9),
+            1e6,
+            "≤ 1 ms".to_string(),
+        ),
+        (
+            "robust_hull build ÷ hull build",
+            pick(10) / pick(0),
+            1.5,
+            "≤ 1.5×".to_string(),
+        ),
+        (
+            "star build ÷ hull build",
+            pick(11) / pick(0),
+            1.5,
+            "≤ 1.5×".to_string(),
+        ),
+    ];
+    println!("\nTargets ({clock} medians of the rounds above):\n");
+    println!("| measure | measured | target | met |");
+    println!("| --- | ---: | ---: | :---: |");
+    for (name, value, limit, target) in rows {
+        let shown = if limit < 10.0 {
+            format!("{value:.2}×")
+        } else {
+            duration(value)
+        };
+        let met = if value <= limit { "yes" } else { "**no**" };
+        println!("| {name} | {shown} | {target} | {met} |");
     }
 }
 
