@@ -316,6 +316,52 @@ mod tests {
     }
 
     #[test]
+    fn vertex_set_matches_parrys_quickhull() {
+        use parry2d_f64::na::Point2;
+        // Random point sets in general position (a xorshift, so the test needs no other crate):
+        // uniform in a square, and on a circle with jitter. Lattices with collinear runs and
+        // repeats are checked against Qhull in the Python tests (parry keeps some collinear
+        // points, which the monotone chain drops on purpose).
+        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for case in 0..60 {
+            let n = 3 + case * 37;
+            let pts: Vec<P2> = (0..n)
+                .map(|_| {
+                    if case % 2 == 0 {
+                        [next(), next()]
+                    } else {
+                        let a = next() * std::f64::consts::PI;
+                        let r = 0.8 + 0.01 * next();
+                        [r * a.cos(), r * a.sin()]
+                    }
+                })
+                .collect();
+            let ours = convex_hull_ccw(&pts);
+            if ours.len() < 3 {
+                continue; // parry's quickhull is for proper (non-flat) sets only
+            }
+            let theirs: Vec<P2> = parry2d_f64::transformation::convex_hull(
+                &pts.iter()
+                    .map(|p| Point2::new(p[0], p[1]))
+                    .collect::<Vec<_>>(),
+            )
+            .iter()
+            .map(|p| [p.x, p.y])
+            .collect();
+            assert!(
+                same_set(ours, theirs),
+                "case {case}: hull vertex sets differ"
+            );
+        }
+    }
+
+    #[test]
     fn area_and_centroid_of_a_worked_triangle() {
         let tri = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]];
         assert!((polygon_area(&tri) - 0.5).abs() < 1e-15);
