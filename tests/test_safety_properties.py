@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, reject, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
@@ -57,6 +57,7 @@ def test_zero_input_gives_exactly_zero_output(lookup):
 
 
 @EXAMPLES
+@example(seed=139, options={}, deadzone=0.3, frac=0.5, angle=0.0, z=0.0)  # all inside: refused
 @given(
     seed=seeds,
     options=map_options,
@@ -69,7 +70,12 @@ def test_input_inside_the_deadzone_gives_exactly_zero_in_every_lookup_mode(
     seed, options, deadzone, frac, angle, z
 ):
     options["deadzone"] = deadzone
-    remap = cloud_map(seed, **options)
+    try:
+        remap = cloud_map(seed, **options)
+    except ValueError as e:
+        # A small cloud can lie wholly inside a wide deadzone: the build refuses, saying so.
+        assert "omitted inside the deadzone" in str(e)
+        reject()
     r = frac * deadzone
     out = remap([r * np.cos(angle), r * np.sin(angle), z])
     assert out[0] == 0.0 and out[1] == 0.0
