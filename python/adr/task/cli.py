@@ -44,6 +44,20 @@ def _device(text: str) -> int | str:
     return int(text) if text.isdigit() else text
 
 
+def add_joystick_arguments(group: Any) -> None:
+    """``--device`` and ``--axes``: which joystick plays, and which of its axes are x, y, twist."""
+    group.add_argument(
+        "--device", type=_device, default=0, help="joystick index or part of its name (default 0)"
+    )
+    group.add_argument(
+        "--axes",
+        type=lambda s: tuple(a or None for a in s.split(",")),
+        default=("x", "y", "rz"),
+        metavar="X,Y,TWIST",
+        help="joystick axes for x, y and twist (default x,y,rz)",
+    )
+
+
 def _configure(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--participant",
@@ -85,16 +99,7 @@ def _configure(p: argparse.ArgumentParser) -> None:
         "recording to replay, or scripted (a stand-in that reaches every "
         "target: a dry run of the protocol)",
     )
-    src.add_argument(
-        "--device", type=_device, default=0, help="joystick index or part of its name (default 0)"
-    )
-    src.add_argument(
-        "--axes",
-        type=lambda s: tuple(a or None for a in s.split(",")),
-        default=("x", "y", "rz"),
-        metavar="X,Y,TWIST",
-        help="joystick axes for x, y and twist (default x,y,rz)",
-    )
+    add_joystick_arguments(src)
     src.add_argument(
         "--calibrate",
         type=float,

@@ -688,7 +688,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """The options of ``adr tune --ask`` (the tune command has ``--ask``, ``--out``, ``--seed``
     and ``--targets``, the targets of each block)."""
     from adr.cli import positive_int
-    from adr.task.cli import _device
+    from adr.task.cli import add_joystick_arguments
 
     g = p.add_argument_group("pairwise preference (--ask)")
     g.add_argument(
@@ -716,16 +716,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="what plays the blocks: the joystick (default), the mouse, or scripted (a "
         "stand-in, for a dry run; without a display it runs headless)",
     )
-    g.add_argument(
-        "--device", type=_device, default=0, help="joystick index or part of its name (default 0)"
-    )
-    g.add_argument(
-        "--axes",
-        type=lambda s: tuple(a or None for a in s.split(",")),
-        default=("x", "y", "rz"),
-        metavar="X,Y,TWIST",
-        help="joystick axes for x, y and twist (default x,y,rz)",
-    )
+    add_joystick_arguments(g)
     g.add_argument("--fullscreen", action="store_true", help="use the whole screen")
 
 
