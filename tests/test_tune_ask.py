@@ -373,12 +373,24 @@ def test_a_subspace_keeps_the_other_options_at_their_defaults():
 # -- the command line's front --------------------------------------------------------------------
 
 
+def without_display(monkeypatch) -> None:
+    """No display: the task window cannot open. pyglet keeps the display an earlier test of this
+    process opened, so taking DISPLAY away is not enough; the window itself must fail."""
+    import adr.task.window
+
+    def no_display(*args, **kwargs):
+        raise RuntimeError("cannot connect to display")
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.setattr(adr.task.window.TaskWindow, "__init__", no_display)
+
+
 def test_without_a_display_the_question_falls_back_to_the_terminal(
     scripted_study, tmp_path, monkeypatch, capsys
 ):
     from adr.cli import main
 
-    monkeypatch.delenv("DISPLAY", raising=False)
+    without_display(monkeypatch)
     monkeypatch.setattr("sys.stdin", io.StringIO("b\n=\n"))
     before = tree_digest(scripted_study)
     out = tmp_path / "ask"
@@ -403,7 +415,7 @@ def test_a_joystick_without_a_display_is_a_clear_error(
 ):
     from adr.cli import main
 
-    monkeypatch.delenv("DISPLAY", raising=False)
+    without_display(monkeypatch)
     out = tmp_path / "ask"
     assert main(["tune", str(scripted_study), "--out", str(out), "--ask"]) == 1
     assert "is there a display" in capsys.readouterr().err
