@@ -87,11 +87,19 @@ pub struct InflectionCounter {
 
 impl InflectionCounter {
     pub fn new(p: InflectionParams) -> Self {
+        // The 1e-9° slack makes a turn of exactly turn_deg count despite rounding.
+        Self::fresh(
+            p,
+            (p.turn_deg - 1e-9).to_radians().cos(),
+            p.min_step * p.min_step,
+        )
+    }
+
+    fn fresh(p: InflectionParams, turn_cos: f64, min_step_sq: f64) -> Self {
         InflectionCounter {
             p,
-            // The 1e-9° slack makes a turn of exactly turn_deg count despite rounding.
-            turn_cos: (p.turn_deg - 1e-9).to_radians().cos(),
-            min_step_sq: p.min_step * p.min_step,
+            turn_cos,
+            min_step_sq,
             t0: 0.0,
             emitted: 0,
             last_raw: None,
@@ -107,7 +115,21 @@ impl InflectionCounter {
 
     /// Forgets everything: the next sample starts a new signal.
     pub fn reset(&mut self) {
-        *self = InflectionCounter::new(self.p);
+        let mut inflections = std::mem::take(&mut self.inflections);
+        inflections.clear(); // keeps its memory
+        *self = InflectionCounter {
+            inflections,
+            ..Self::fresh(self.p, self.turn_cos, self.min_step_sq)
+        };
+    }
+
+    /// Starts a new signal at this sample. Out of line: the compiler would otherwise compute
+    /// the cosine of `new` on every push, ahead of the test that almost never calls it.
+    #[cold]
+    #[inline(never)]
+    fn restart(&mut self, t: f64, xy: [f64; 2]) -> f64 {
+        self.reset();
+        self.push(t, xy)
     }
 
     /// The inflection frequency (Hz) at the latest resampled instant.
@@ -135,8 +157,7 @@ impl InflectionCounter {
         let position = (t - self.t0) * self.p.f_rate + 1e-9;
         if position >= 2f64.powi(52) {
             // Past where instants are countable exactly: no history can matter, start afresh.
-            self.reset();
-            return self.push(t, xy);
+            return self.restart(t, xy);
         }
         let last_index = position as u64; // position >= 0: truncation is floor, and cheap
         let (t0, rate) = (self.t0, self.p.f_rate);

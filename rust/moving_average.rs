@@ -19,6 +19,15 @@ pub struct MovingAverage {
     window: f64,
     /// (end time, length of the interval it stands for, value); the front is the oldest.
     history: VecDeque<(f64, f64, [f64; 3])>,
+    /// Running Σ len·v and Σ len over every sample but the oldest (the only one the window's
+    /// start can cut: each sample's interval starts where the one before it ended).
+    sum: [f64; 3],
+    weight: f64,
+    /// Samples in the history whose component k is not exactly 0: none means the mean is
+    /// exactly 0, whatever rounding the running sum kept.
+    nonzero: [u32; 3],
+    /// Pushes until the running sums are summed afresh, so rounding cannot pile up.
+    until_resum: usize,
 }
 
 impl MovingAverage {
@@ -26,21 +35,67 @@ impl MovingAverage {
         MovingAverage {
             window,
             history: VecDeque::new(),
+            sum: [0.0; 3],
+            weight: 0.0,
+            nonzero: [0; 3],
+            until_resum: 0,
         }
     }
 
     pub fn clear(&mut self) {
-        self.history.clear();
+        self.history.clear(); // keeps its memory
+        self.sum = [0.0; 3];
+        self.weight = 0.0;
+        self.nonzero = [0; 3];
+        self.until_resum = 0;
+    }
+
+    /// Adds or takes out (`sign` ±1) a sample that is not the oldest.
+    #[inline]
+    fn account(&mut self, len: f64, v: [f64; 3], sign: f64) {
+        self.weight += sign * len;
+        for (s, x) in self.sum.iter_mut().zip(v) {
+            *s += sign * (len * x);
+        }
+    }
+
+    /// Counts a sample into (`add`) or out of the history's non-zero components.
+    #[inline]
+    fn count(&mut self, v: [f64; 3], add: bool) {
+        for (n, x) in self.nonzero.iter_mut().zip(v) {
+            if x != 0.0 {
+                *n = if add { *n + 1 } else { *n - 1 };
+            }
+        }
+    }
+
+    /// Σ len·v and Σ len over every sample but the oldest, summed afresh.
+    fn resum(&mut self) {
+        let (mut s, mut w) = ([0.0; 3], 0.0);
+        for &(_, len, h) in self.history.iter().skip(1) {
+            w += len;
+            for k in 0..3 {
+                s[k] += len * h[k];
+            }
+        }
+        self.sum = s;
+        self.weight = w;
+        self.until_resum = self.history.len().max(64);
     }
 
     /// Adds the value at time `t`, which stands for the `dt` seconds before it, and returns the
     /// time-weighted mean over the last `window` seconds (of what there is, at the start).
+    /// O(1) per sample (amortised): the samples inside the window are kept as running sums.
     pub fn push(&mut self, t: f64, dt: f64, v: [f64; 3]) -> [f64; 3] {
         if self.history.len() == 1 {
             // The first sample stands for as long as the second.
             self.history[0].1 = dt;
         }
+        if !self.history.is_empty() {
+            self.account(dt, v, 1.0);
+        }
         self.history.push_back((t, dt, v));
+        self.count(v, true);
         let start = t - self.window;
         while self.history.len() > MAX_HISTORY
             || self
@@ -48,24 +103,40 @@ impl MovingAverage {
                 .front()
                 .is_some_and(|&(end, _, _)| end <= start + EDGE)
         {
-            self.history.pop_front();
-        }
-        if self.history.len() == 1 {
-            return v;
-        }
-        // Summed afresh each tick (a running sum would drift, and would not give an exact 0).
-        let (mut s, mut w) = ([0.0; 3], 0.0);
-        for &(end, len, h) in &self.history {
-            let weight = len.min(end - start);
-            w += weight;
-            for k in 0..3 {
-                s[k] += weight * h[k];
+            let (_, _, old) = self.history.pop_front().expect("not empty");
+            self.count(old, false);
+            // The new oldest sample leaves the running sums: its weight is cut by the window.
+            if let Some(&(_, len, h)) = self.history.front() {
+                self.account(len, h, -1.0);
             }
         }
+        if self.history.len() <= 1 {
+            // Nothing but the oldest (or, at a clock of 1e300, not even it): no running sums.
+            self.sum = [0.0; 3];
+            self.weight = 0.0;
+            return v;
+        }
+        self.until_resum = self.until_resum.saturating_sub(1);
+        if self.until_resum == 0 {
+            self.resum();
+        }
+        let &(end, len, h) = self.history.front().expect("not empty");
+        let first = len.min(end - start);
+        let w = self.weight + first;
         if w.is_nan() || w <= 0.0 {
             return v;
         }
-        s.map(|x| x / w)
+        let mut out = [0.0; 3];
+        for k in 0..3 {
+            if self.nonzero[k] == 0 {
+                // Every sample in the window is exactly 0: so is their mean. Also drops the
+                // rounding the running sum kept from the samples that have left.
+                self.sum[k] = 0.0;
+            } else {
+                out[k] = (self.sum[k] + first * h[k]) / w;
+            }
+        }
+        out
     }
 }
 
@@ -94,6 +165,92 @@ mod tests {
         m.push(0.4, 0.3, [1.0, 0.0, 0.0]);
         let out = m.push(0.5, 0.1, [0.0; 3]);
         assert!((out[0] - 0.3 / 0.6).abs() < 1e-12, "{out:?}");
+    }
+
+    /// The definition summed afresh: every sample weighted by the part of its interval inside
+    /// the window.
+    fn direct(history: &[(f64, f64, [f64; 3])], t: f64, window: f64) -> [f64; 3] {
+        let start = t - window;
+        let inside: Vec<_> = history
+            .iter()
+            .filter(|&&(end, _, _)| end > start + EDGE)
+            .collect();
+        if inside.len() == 1 {
+            return inside[0].2;
+        }
+        let (mut s, mut w) = ([0.0; 3], 0.0);
+        for &&(end, len, h) in &inside {
+            let weight = len.min(end - start);
+            w += weight;
+            for k in 0..3 {
+                s[k] += weight * h[k];
+            }
+        }
+        s.map(|x| x / w)
+    }
+
+    #[test]
+    fn the_running_sums_agree_with_the_mean_summed_afresh() {
+        // Irregular ticks, runs of exact zeros, a window many samples long, an hour of ticks.
+        let mut rng = 0x2545_F491_4F6C_DD1Du64;
+        let mut uniform = || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            (rng >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for window in [0.05, 1.0 / 3.0] {
+            let mut m = MovingAverage::new(window);
+            let mut history: Vec<(f64, f64, [f64; 3])> = Vec::new();
+            let mut t = 0.0;
+            for i in 0..200_000 {
+                let dt = if uniform() < 0.01 {
+                    0.2 * uniform()
+                } else {
+                    0.004 * (0.5 + uniform())
+                };
+                t += dt;
+                let zero = (i / 500) % 3 == 1;
+                let v = if zero {
+                    [0.0, 0.0, 0.0]
+                } else {
+                    [
+                        2.0 * uniform() - 1.0,
+                        uniform(),
+                        if i % 7 == 0 { 0.0 } else { -uniform() },
+                    ]
+                };
+                if history.len() == 1 {
+                    history[0].1 = dt;
+                }
+                history.push((t, dt, v));
+                let got = m.push(t, dt, v);
+                let want = direct(&history, t, window);
+                for k in 0..3 {
+                    assert!(
+                        (got[k] - want[k]).abs() <= 1e-13,
+                        "{i}: {got:?} vs {want:?}"
+                    );
+                    if want[k] == 0.0 {
+                        assert_eq!(got[k], 0.0, "{i}");
+                    }
+                }
+                // Keep the reference short: what has left the window never counts again.
+                let keep = history
+                    .iter()
+                    .position(|&(end, _, _)| end > t - window + EDGE);
+                history.drain(..keep.unwrap_or(0));
+            }
+        }
+    }
+
+    #[test]
+    fn a_clock_too_coarse_for_the_window_gives_the_sample_itself() {
+        // At t = 1e300, t - window == t: even the new sample is outside its own window.
+        let mut m = MovingAverage::new(1.0 / 3.0);
+        m.push(1.0, 0.01, [0.5, 0.0, 0.0]);
+        assert_eq!(m.push(1e300, 0.01, [0.2, -0.1, 0.0]), [0.2, -0.1, 0.0]);
+        assert_eq!(m.push(2e300, 0.01, [0.3, 0.0, 0.1]), [0.3, 0.0, 0.1]);
     }
 
     #[test]

@@ -265,6 +265,12 @@ impl Runtime {
     }
 
     fn mapped(&self, c: [f64; 3]) -> [f64; 3] {
+        if self.fade.progress >= 1.0 {
+            // Settled: the target's weight is exactly 1 and every other's 0, so the mix below
+            // is 0 + v (which turns -0 into +0, as the mix does).
+            let v = self.contexts[self.fade.target].map.apply(c);
+            return v.map(|x| 0.0 + x);
+        }
         let mut out = [0.0; 3];
         for (i, ctx) in self.contexts.iter().enumerate() {
             let w = self.fade.weight(i);
