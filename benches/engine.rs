@@ -182,7 +182,7 @@ fn bench_stages(c: &mut Criterion) {
         b.iter(|| reach_hulls(black_box(&per_bin)))
     });
     g.bench_function("profile_part_vertex_support", |b| {
-        b.iter(|| vertex_support(black_box(&s), &kept, &bins, &p.hull, &p.bin_hulls))
+        b.iter(|| vertex_support(black_box(&per_bin), &p.hull, &p.bin_hulls))
     });
     g.bench_function("profile_part_speed_bound", |b| {
         b.iter(|| checked_speed_bound(black_box(&s), &kept))
@@ -482,7 +482,7 @@ fn print_stage_breakdown() {
         black_box(reach_hulls(&per_bin));
         lap(5, t0);
         let t0 = Mark::now();
-        black_box(vertex_support(&s, &kept, &bins, &p.hull, &p.bin_hulls));
+        black_box(vertex_support(&per_bin, &p.hull, &p.bin_hulls));
         lap(6, t0);
         let t0 = Mark::now();
         black_box(checked_speed_bound(&s, &kept).ok());

@@ -34,9 +34,11 @@ pub fn convex_hull_ccw(points: &[P2]) -> Vec<P2> {
 
 /// Andrew's monotone chain over the points (any order; sorted here).
 fn chain(mut pts: Vec<P2>) -> Vec<P2> {
-    // By value (-0.0 = 0.0, so equal points meet and are merged); the points are finite.
+    // By value (-0.0 = 0.0, so equal points meet and are merged); the points are finite. A
+    // stable sort finds the runs already in order (a sweep along the edge of the reach, the
+    // chains of hulls being merged), so the many-candidate cases cost little more than a pass.
     let by = |a: f64, b: f64| a.partial_cmp(&b).unwrap_or(std::cmp::Ordering::Equal);
-    pts.sort_unstable_by(|p, q| by(p[0], q[0]).then(by(p[1], q[1])));
+    pts.sort_by(|p, q| by(p[0], q[0]).then(by(p[1], q[1])));
     pts.dedup();
     if pts.len() < 3 {
         return pts;

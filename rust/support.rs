@@ -1,82 +1,71 @@
-//! Sample support of hull vertices: how many samples lie within a radius of each vertex.
+//! Sample support of polygon vertices: how many samples lie within a radius of each vertex.
 //!
 //! A hull can have as many vertices as there are samples (a slow sweep along the edge of the
-//! reach puts every sample on the hull), and then each sample lies near thousands of vertices,
-//! so counting vertex by vertex is quadratic. The vertices of a hull form a chain in which
-//! neighbours are close, so a tree of bounding boxes over runs of consecutive vertices answers
-//! each sample with a few box tests: a run whose box lies wholly inside the sample's disk is
-//! counted at once (a +1 on the run in a difference array), a run whose box lies wholly outside
-//! is skipped, and only runs that the disk's edge crosses are opened. Counts are exact: the box
-//! tests are monotone in the same squared distance that decides a single vertex.
+//! reach puts nearly every sample on the hull), and then each sample lies near hundreds of
+//! vertices, so counting pair by pair is quadratic. Here the work is a grid of cells over
+//! [-1, 1]² and runs of consecutive vertices:
 //!
-//! Most hulls are short (up to FEW vertices). For them the work moves from samples to grid
-//! cells: a cell wholly inside a vertex's disk counts its samples for that vertex at the end
-//! (one increment a sample), and only the vertices whose disk edge crosses the sample's cell
-//! are tested one by one.
+//! - per occupied cell, the vertices within the radius of some point of the cell, as runs of
+//!   consecutive indices;
+//! - a run whose vertices are within the radius of every point of the cell counts the cell's
+//!   samples at the end (one increment a sample, then one difference-array update per run);
+//! - the other runs are cut where the distance from the cell to the vertices may stop being
+//!   monotone along the run: the squared distance to consecutive vertices differs by a linear
+//!   function of the sample, so its sign over the cell is decided at the cell's corners. Along a
+//!   monotone run the vertices within the radius are a prefix or a suffix, found by bisection;
+//!   runs that are not monotone are tested vertex by vertex.
+//!
+//! Counts are exact: every decision is the same `dx² + dy² <= r²` a single pair gets, or a bound
+//! with room far beyond rounding. Cells and vertices are prepared only where samples are, so the
+//! work is linear in the samples (a bisection per crossing run) whatever the hull's shape.
 
 use crate::hull::P2;
 
-/// Vertices a leaf of the tree tests one by one.
-const LEAF: usize = 8;
-
-/// Up to this many vertices (most reach hulls) the grid of cells does the counting; beyond it,
-/// the tree over the chain.
-const FEW: usize = 256;
-
-/// Cells per radius in the short chains' grid: finer cells leave fewer vertices to test.
+/// Cells per radius: finer cells leave fewer vertices whose disk edge crosses a cell.
 const CELLS_PER_RADIUS: f64 = 2.0;
 
 /// Relative margin on the cell classification, far beyond the rounding of a squared distance:
 /// a cell counts as wholly inside (or outside) a disk only when it is so with room to spare.
 const MARGIN: f64 = 1e-12;
 
-/// Counts, for every vertex of a polygon, the samples within `radius` of it.
+/// Least difference of squared distances (over a cell) that counts as monotone: far beyond the
+/// rounding of the squared distances (below 1e-14 for points in [-1, 1]²), so the computed
+/// distances are strictly monotone along a run whenever the exact ones are by this much.
+const MONOTONE: f64 = 1e-12;
+
+/// The square grid over [-1, 1]² that support is counted on (points outside are clamped into
+/// the border cells, so every point must lie in [-1, 1]²).
 #[derive(Clone, Debug)]
-pub enum SupportCounter {
-    Cells(CellCounter),
-    Tree(TreeCounter),
-}
-
-impl SupportCounter {
-    pub fn new(vertices: &[P2], radius: f64) -> Self {
-        if vertices.len() <= FEW {
-            SupportCounter::Cells(CellCounter::new(vertices, radius))
-        } else {
-            SupportCounter::Tree(TreeCounter::new(vertices, radius))
-        }
-    }
-
-    /// Counts sample `p` toward every vertex within the radius.
-    #[inline]
-    pub fn add(&mut self, p: P2) {
-        match self {
-            SupportCounter::Cells(c) => c.add(p),
-            SupportCounter::Tree(t) => t.add(p),
-        }
-    }
-
-    /// The count for each vertex, in vertex order.
-    pub fn counts(&self) -> Vec<usize> {
-        match self {
-            SupportCounter::Cells(c) => c.counts(),
-            SupportCounter::Tree(t) => t.counts(),
-        }
-    }
-}
-
-/// A square grid over [-1, 1]²: cell of a point, and a cell's bounds.
-#[derive(Clone, Copy, Debug)]
-struct Grid {
+pub struct SupportGrid {
+    radius: f64,
     per_cell: f64,
     side: usize,
+    /// Bounds of each row (and column) of cells, widened well past the rounding of `index`.
+    bounds: Vec<(f64, f64)>,
 }
 
-impl Grid {
-    fn new(cell: f64) -> Self {
-        Grid {
+impl SupportGrid {
+    pub fn new(radius: f64) -> Self {
+        let cell = radius / CELLS_PER_RADIUS;
+        let side = (2.0 / cell).ceil().max(1.0) as usize;
+        let bounds = (0..side)
+            .map(|i| {
+                (
+                    i as f64 * cell - 1.0 - 1e-9,
+                    (i + 1) as f64 * cell - 1.0 + 1e-9,
+                )
+            })
+            .collect();
+        SupportGrid {
+            radius,
             per_cell: 1.0 / cell,
-            side: (2.0 / cell).ceil().max(1.0) as usize,
+            side,
+            bounds,
         }
+    }
+
+    pub fn cells(&self) -> usize {
+        self.side * self.side
     }
 
     /// Cell index along one axis (clamped into the grid).
@@ -87,117 +76,350 @@ impl Grid {
     }
 
     #[inline]
-    fn cell(&self, p: P2) -> usize {
+    pub fn cell(&self, p: P2) -> usize {
         self.index(p[0]) * self.side + self.index(p[1])
     }
 
-    /// Bounds of cell i along one axis, widened well past the rounding of `index`.
-    fn bounds(&self, i: usize) -> (f64, f64) {
-        let w = 1.0 / self.per_cell;
-        (i as f64 * w - 1.0 - 1e-9, (i + 1) as f64 * w - 1.0 + 1e-9)
+    /// Adds one to `hits[cell]` for every point.
+    pub fn count_into(&self, points: &[P2], hits: &mut [u32]) {
+        points.iter().for_each(|&p| hits[self.cell(p)] += 1);
+    }
+
+    /// The first row (or column) of cells q's disk reaches along one axis, and the squared
+    /// nearest and farthest distances from q to each row it reaches (at most REACHED).
+    #[inline]
+    fn reach(&self, q: f64) -> (usize, usize, [(f64, f64); REACHED]) {
+        let (from, to) = (self.index(q - self.radius), self.index(q + self.radius));
+        let mut out = [(0.0, 0.0); REACHED];
+        let rows = (to - from + 1).min(REACHED);
+        for (o, &(lo, hi)) in out.iter_mut().zip(&self.bounds[from..from + rows]) {
+            let (near, far) = axis_reach(q, lo, hi);
+            *o = (near * near, far * far);
+        }
+        (from, rows, out)
     }
 }
 
-/// Per-cell lists: cell c holds `members[starts[c]..starts[c + 1]]`.
-#[derive(Clone, Debug, Default)]
-struct CellLists {
-    starts: Vec<u32>,
-    members: Vec<u32>,
+/// Rows of cells a disk can reach along one axis: 2·CELLS_PER_RADIUS + 1, and one more where
+/// the disk's ends round into the next row.
+const REACHED: usize = 2 * CELLS_PER_RADIUS as usize + 2;
+
+/// How the squared distance from a cell's points changes along a run of vertices.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Order {
+    /// Not known to be monotone: test vertex by vertex.
+    Each,
+    Rising,
+    Falling,
 }
 
-impl CellLists {
-    fn from_pairs(cells: usize, mut pairs: Vec<(u32, u32)>) -> Self {
-        pairs.sort_unstable();
+/// Vertices lo..hi whose disk edge may cross a cell.
+#[derive(Clone, Copy, Debug)]
+struct Piece {
+    lo: u32,
+    hi: u32,
+    order: Order,
+    /// Where the near vertices ended (or began) for the last sample: consecutive samples of a
+    /// recording are close, so the search starts there.
+    last: u32,
+}
+
+/// No run or piece (an index no vertex has).
+const NONE: u32 = u32::MAX;
+
+impl Piece {
+    fn none() -> Self {
+        Piece::single(NONE)
+    }
+
+    fn single(v: u32) -> Self {
+        Piece {
+            lo: v,
+            hi: v.saturating_add(1),
+            order: Order::Each,
+            last: v,
+        }
+    }
+}
+
+/// Per-cell lists: cell c holds `items[starts[c]..starts[c + 1]]`.
+#[derive(Clone, Debug)]
+struct CellLists<T> {
+    starts: Vec<u32>,
+    items: Vec<T>,
+}
+
+impl<T: Copy> CellLists<T> {
+    /// From (cell, item) pairs in any order.
+    fn group(cells: usize, pairs: &[(u32, T)]) -> Self {
         let mut starts = vec![0u32; cells + 1];
         pairs.iter().for_each(|&(c, _)| starts[c as usize + 1] += 1);
         for c in 0..cells {
             starts[c + 1] += starts[c];
         }
-        CellLists {
-            starts,
-            members: pairs.into_iter().map(|(_, v)| v).collect(),
+        let mut fill = starts.clone();
+        let mut items = Vec::with_capacity(pairs.len());
+        // Every slot is written once below; the first item stands in until then.
+        if let Some(&(_, first)) = pairs.first() {
+            items.resize(pairs.len(), first);
         }
+        for &(c, item) in pairs {
+            items[fill[c as usize] as usize] = item;
+            fill[c as usize] += 1;
+        }
+        CellLists { starts, items }
     }
 
     #[inline]
-    fn of(&self, c: usize) -> &[u32] {
-        &self.members[self.starts[c] as usize..self.starts[c + 1] as usize]
+    fn of(&self, c: usize) -> &[T] {
+        &self.items[self.starts[c] as usize..self.starts[c + 1] as usize]
     }
 }
 
-/// The short chains' counter: per sample one cell increment, and exact tests only against the
-/// vertices whose disk edge crosses the sample's cell.
+/// Counts, for every vertex of a polygon, the samples within the grid's radius of it: built
+/// for the cells `hits` says hold samples, fed those samples with `add`, read with `counts`.
 #[derive(Clone, Debug)]
-pub struct CellCounter {
+pub struct SupportCounter {
     vertices: Vec<P2>,
     r2: f64,
-    grid: Grid,
-    /// Vertices whose disk wholly holds the cell, and those whose disk edge crosses it.
-    inside: CellLists,
-    crossing: CellLists,
-    hits: Vec<u32>,
-    counts: Vec<usize>,
+    /// Runs within the radius of every point of the cell, and runs whose disk edge crosses it.
+    inside: CellLists<(u32, u32)>,
+    crossing: CellLists<Piece>,
+    /// Difference array over vertex indices: the running sum is the count.
+    diff: Vec<i64>,
+    /// Squared distances computed one by one (the work `add` does beyond a cell look-up).
+    pub distance_tests: u64,
 }
 
-impl CellCounter {
-    fn new(vertices: &[P2], radius: f64) -> Self {
-        let grid = Grid::new(radius / CELLS_PER_RADIUS);
-        let r2 = radius * radius;
-        let (mut inside, mut crossing) = (Vec::new(), Vec::new());
+impl SupportCounter {
+    /// Prepares the cells with `hits[c] > 0` (samples per cell of `grid`).
+    pub fn new(vertices: &[P2], grid: &SupportGrid, hits: &[u32]) -> Self {
+        let r2 = grid.radius * grid.radius;
+        let cells = grid.cells();
+        // Occupied cells as bits, a row of cells to a run of words, so a vertex visits only
+        // the occupied cells near it.
+        let words = grid.side.div_ceil(64);
+        let mut occupied = vec![0u64; grid.side * words + 1];
+        for (c, _) in hits.iter().enumerate().filter(|(_, &h)| h > 0) {
+            let (x, y) = (c / grid.side, c % grid.side);
+            occupied[x * words + y / 64] |= 1 << (y % 64);
+        }
+        let centres: Vec<f64> = grid.bounds.iter().map(|b| 0.5 * (b.0 + b.1)).collect();
+        let half = 0.5 * (grid.bounds[0].1 - grid.bounds[0].0);
+        // Vertices arrive in order, so each cell's runs grow at their end: the open run and
+        // piece of every cell, and those already closed (with their cell).
+        let mut open_run = vec![(NONE, NONE); cells];
+        let mut open_piece = vec![Piece::none(); cells];
+        let mut runs: Vec<(u32, (u32, u32))> = Vec::new();
+        let mut pieces: Vec<(u32, Piece)> = Vec::new();
         for (v, q) in vertices.iter().enumerate() {
-            let (x0, x1) = (grid.index(q[0] - radius), grid.index(q[0] + radius));
-            let (y0, y1) = (grid.index(q[1] - radius), grid.index(q[1] + radius));
-            for x in x0..=x1 {
-                let (lo, hi) = grid.bounds(x);
-                let (nx, fx) = axis_reach(q[0], lo, hi);
-                for y in y0..=y1 {
-                    let (lo, hi) = grid.bounds(y);
-                    let (ny, fy) = axis_reach(q[1], lo, hi);
-                    let c = (x * grid.side + y) as u32;
-                    if fx * fx + fy * fy <= r2 * (1.0 - MARGIN) {
-                        inside.push((c, v as u32));
-                    } else if nx * nx + ny * ny <= r2 * (1.0 + MARGIN) {
-                        crossing.push((c, v as u32));
+            let v = v as u32;
+            let (x0, nxs, xs) = grid.reach(q[0]);
+            let (y0, nys, ys) = grid.reach(q[1]);
+            for (x, &(nx, fx)) in xs[..nxs].iter().enumerate() {
+                let row = x0 + x;
+                let at = row * words + y0 / 64;
+                let shift = y0 % 64;
+                let mut bits = occupied[at] >> shift;
+                if shift > 0 {
+                    bits |= occupied[at + 1] << (64 - shift);
+                }
+                bits &= (1u64 << nys) - 1;
+                while bits != 0 {
+                    let y = bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    let (ny, fy) = ys[y];
+                    let c = row * grid.side + y0 + y;
+                    if fx + fy <= r2 * (1.0 - MARGIN) {
+                        let run = &mut open_run[c];
+                        if run.1 == v {
+                            run.1 = v + 1;
+                        } else {
+                            if run.1 != NONE {
+                                runs.push((c as u32, *run));
+                            }
+                            *run = (v, v + 1);
+                        }
+                    } else if nx + ny <= r2 * (1.0 + MARGIN) {
+                        let piece = &mut open_piece[c];
+                        if piece.hi == v {
+                            let centre = [centres[row], centres[y0 + y]];
+                            let step = order(vertices[v as usize - 1], *q, centre, half);
+                            if piece.hi - piece.lo == 1 && step != Order::Each {
+                                piece.order = step;
+                            } else if step != piece.order {
+                                pieces.push((c as u32, *piece));
+                                *piece = Piece::single(v);
+                            }
+                            piece.hi = v + 1;
+                        } else {
+                            if piece.hi != NONE {
+                                pieces.push((c as u32, *piece));
+                            }
+                            *piece = Piece::single(v);
+                        }
                     }
                 }
             }
         }
-        let cells = grid.side * grid.side;
-        CellCounter {
+        for c in 0..cells {
+            if open_run[c].1 != NONE {
+                runs.push((c as u32, open_run[c]));
+            }
+            if open_piece[c].hi != NONE {
+                pieces.push((c as u32, open_piece[c]));
+            }
+        }
+        SupportCounter {
             vertices: vertices.to_vec(),
             r2,
-            grid,
-            inside: CellLists::from_pairs(cells, inside),
-            crossing: CellLists::from_pairs(cells, crossing),
-            hits: vec![0; cells],
-            counts: vec![0; vertices.len()],
+            inside: CellLists::group(cells, &runs),
+            crossing: CellLists::group(cells, &pieces),
+            diff: vec![0; vertices.len() + 1],
+            distance_tests: 0,
         }
     }
 
+    /// Counts sample `p` (in cell `cell` of the grid) toward the vertices whose disk edge
+    /// crosses its cell; the cell's wholly-inside runs count it in `counts`.
     #[inline]
-    fn add(&mut self, p: P2) {
-        let c = self.grid.cell(p);
-        self.hits[c] += 1;
-        for &v in self.crossing.of(c) {
-            let q = self.vertices[v as usize];
-            let (dx, dy) = (p[0] - q[0], p[1] - q[1]);
-            if dx * dx + dy * dy <= self.r2 {
-                self.counts[v as usize] += 1;
-            }
+    pub fn add(&mut self, p: P2, cell: usize) {
+        let (a, b) = (
+            self.crossing.starts[cell] as usize,
+            self.crossing.starts[cell + 1] as usize,
+        );
+        for k in a..b {
+            self.count_piece(p, k);
         }
     }
 
-    fn counts(&self) -> Vec<usize> {
-        let mut counts = self.counts.clone();
-        for (c, &h) in self.hits.iter().enumerate() {
+    fn count_piece(&mut self, p: P2, k: usize) {
+        let piece = self.crossing.items[k];
+        let (lo, hi) = (piece.lo as usize, piece.hi as usize);
+        let r2 = self.r2;
+        let run = &self.vertices[lo..hi];
+        let near = |v: usize| {
+            let (dx, dy) = (p[0] - run[v][0], p[1] - run[v][1]);
+            dx * dx + dy * dy <= r2
+        };
+        let guess = (piece.last - piece.lo) as usize;
+        let (from, to) = match piece.order {
+            Order::Each => {
+                self.distance_tests += run.len() as u64;
+                for v in 0..run.len() {
+                    if near(v) {
+                        self.diff[lo + v] += 1;
+                        self.diff[lo + v + 1] -= 1;
+                    }
+                }
+                return;
+            }
+            // The near vertices are a prefix (rising distance) or a suffix (falling).
+            Order::Rising => {
+                let (end, tests) = first_false(run.len(), guess, near);
+                self.distance_tests += tests;
+                self.crossing.items[k].last = (lo + end) as u32;
+                (lo, lo + end)
+            }
+            Order::Falling => {
+                let (start, tests) = first_false(run.len(), guess, |v| !near(v));
+                self.distance_tests += tests;
+                self.crossing.items[k].last = (lo + start) as u32;
+                (lo + start, hi)
+            }
+        };
+        if from < to {
+            self.diff[from] += 1;
+            self.diff[to] -= 1;
+        }
+    }
+
+    /// The count for each vertex, in vertex order; `hits` as given to `new`, counting the
+    /// samples that were added.
+    pub fn counts(&self, hits: &[u32]) -> Vec<usize> {
+        let mut diff = self.diff.clone();
+        for (c, &h) in hits.iter().enumerate() {
             if h > 0 {
-                self.inside
-                    .of(c)
-                    .iter()
-                    .for_each(|&v| counts[v as usize] += h as usize);
+                for &(lo, hi) in self.inside.of(c) {
+                    diff[lo as usize] += h as i64;
+                    diff[hi as usize] -= h as i64;
+                }
             }
         }
-        counts
+        let mut run = 0i64;
+        diff[..self.vertices.len()]
+            .iter()
+            .map(|d| {
+                run += d;
+                run as usize
+            })
+            .collect()
+    }
+}
+
+/// The first index in 0..len where `pred` is false, `pred` being true then false along it;
+/// with the number of `pred` calls. Gallops out from `guess` (the last answer), then halves.
+#[inline]
+fn first_false(len: usize, guess: usize, pred: impl Fn(usize) -> bool) -> (usize, u64) {
+    let mut tests = 1;
+    // pred is true below `lo` and false from `hi` on; the answer is in lo..=hi.
+    let (mut lo, mut hi) = if guess < len && pred(guess) {
+        let (mut lo, mut step) = (guess + 1, 1);
+        loop {
+            let probe = guess + step;
+            if probe >= len {
+                break (lo, len);
+            }
+            tests += 1;
+            if !pred(probe) {
+                break (lo, probe);
+            }
+            lo = probe + 1;
+            step *= 2;
+        }
+    } else {
+        let (mut hi, mut step) = (guess.min(len), 1);
+        loop {
+            if step > guess {
+                break (0, hi);
+            }
+            let probe = guess - step;
+            tests += 1;
+            if pred(probe) {
+                break (probe + 1, hi);
+            }
+            hi = probe;
+            step *= 2;
+        }
+    };
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        tests += 1;
+        if pred(mid) {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    (lo, tests)
+}
+
+/// How the squared distance from every point of a cell (centre, half width) changes from
+/// vertex a to vertex b: |b|² - |a|² - 2 p·(b - a), linear in p, so its extremes over the cell
+/// are at the corners.
+#[inline]
+fn order(a: P2, b: P2, centre: P2, half: f64) -> Order {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let at_centre = (b[0] * b[0] + b[1] * b[1])
+        - (a[0] * a[0] + a[1] * a[1])
+        - 2.0 * (centre[0] * d[0] + centre[1] * d[1]);
+    let span = 2.0 * half * (d[0].abs() + d[1].abs());
+    if at_centre - span > MONOTONE {
+        Order::Rising
+    } else if at_centre + span < -MONOTONE {
+        Order::Falling
+    } else {
+        Order::Each
     }
 }
 
@@ -208,134 +430,17 @@ fn axis_reach(q: f64, lo: f64, hi: f64) -> (f64, f64) {
     (near, (q - lo).abs().max((q - hi).abs()))
 }
 
-#[derive(Clone, Copy, Debug)]
-struct Node {
-    lo: u32,
-    hi: u32,
-    /// Children (0 for a leaf: the root is never a child).
-    left: u32,
-    right: u32,
-    min: P2,
-    max: P2,
-}
-
-/// The long chains' counter: a tree of bounding boxes over runs of consecutive vertices.
-#[derive(Clone, Debug)]
-pub struct TreeCounter {
-    vertices: Vec<P2>,
-    r2: f64,
-    nodes: Vec<Node>,
-    /// Coarse grid over [-1, 1]² (cells of `radius`): whether any vertex is within one cell, so
-    /// most samples, far from every vertex, stop at one look-up.
-    grid: Grid,
-    near_any: Vec<bool>,
-    /// Difference array over vertex indices: the running sum is the count.
-    diff: Vec<i64>,
-}
-
-impl TreeCounter {
-    fn new(vertices: &[P2], radius: f64) -> Self {
-        let grid = Grid::new(radius);
-        let side = grid.side;
-        let mut c = TreeCounter {
-            vertices: vertices.to_vec(),
-            r2: radius * radius,
-            nodes: Vec::new(),
-            grid,
-            near_any: vec![false; side * side],
-            diff: vec![0; vertices.len() + 1],
-        };
-        if !vertices.is_empty() {
-            c.build(0, vertices.len());
-        }
-        for p in vertices {
-            let (gx, gy) = (grid.index(p[0]), grid.index(p[1]));
-            for x in gx.saturating_sub(1)..=(gx + 1).min(side - 1) {
-                for y in gy.saturating_sub(1)..=(gy + 1).min(side - 1) {
-                    c.near_any[x * side + y] = true;
-                }
-            }
-        }
-        c
+/// How many of the samples (in any number of slices, all in [-1, 1]²) lie within `radius` of
+/// each of `vertices`: the counter's three steps at once.
+pub fn support(vertices: &[P2], radius: f64, samples: &[&[P2]]) -> Vec<usize> {
+    let grid = SupportGrid::new(radius);
+    let mut hits = vec![0u32; grid.cells()];
+    samples.iter().for_each(|s| grid.count_into(s, &mut hits));
+    let mut counter = SupportCounter::new(vertices, &grid, &hits);
+    for s in samples {
+        s.iter().for_each(|&p| counter.add(p, grid.cell(p)));
     }
-
-    /// Builds the node for vertices lo..hi and returns its index.
-    fn build(&mut self, lo: usize, hi: usize) -> u32 {
-        let at = self.nodes.len();
-        let run = &self.vertices[lo..hi];
-        let min = run
-            .iter()
-            .fold([f64::INFINITY; 2], |m, p| [m[0].min(p[0]), m[1].min(p[1])]);
-        let max = run.iter().fold([f64::NEG_INFINITY; 2], |m, p| {
-            [m[0].max(p[0]), m[1].max(p[1])]
-        });
-        self.nodes.push(Node {
-            lo: lo as u32,
-            hi: hi as u32,
-            left: 0,
-            right: 0,
-            min,
-            max,
-        });
-        if hi - lo > LEAF {
-            let mid = lo + (hi - lo) / 2;
-            let left = self.build(lo, mid);
-            let right = self.build(mid, hi);
-            self.nodes[at].left = left;
-            self.nodes[at].right = right;
-        }
-        at as u32
-    }
-
-    /// Counts sample `p` toward every vertex within the radius.
-    fn add(&mut self, p: P2) {
-        if self.nodes.is_empty() || !self.near_any[self.grid.cell(p)] {
-            return;
-        }
-        let r2 = self.r2;
-        let mut stack = [0u32; 64];
-        let mut depth = 1;
-        while depth > 0 {
-            depth -= 1;
-            let n = self.nodes[stack[depth] as usize];
-            // Nearest and farthest points of the box from p, per axis.
-            let near = |a: usize| p[a] - p[a].clamp(n.min[a], n.max[a]);
-            let far = |a: usize| (p[a] - n.min[a]).abs().max((p[a] - n.max[a]).abs());
-            let (nx, ny) = (near(0), near(1));
-            if nx * nx + ny * ny > r2 {
-                continue;
-            }
-            let (fx, fy) = (far(0), far(1));
-            if fx * fx + fy * fy <= r2 {
-                self.diff[n.lo as usize] += 1;
-                self.diff[n.hi as usize] -= 1;
-            } else if n.left == 0 {
-                for v in n.lo as usize..n.hi as usize {
-                    let q = self.vertices[v];
-                    let (dx, dy) = (p[0] - q[0], p[1] - q[1]);
-                    if dx * dx + dy * dy <= r2 {
-                        self.diff[v] += 1;
-                        self.diff[v + 1] -= 1;
-                    }
-                }
-            } else {
-                stack[depth] = n.left;
-                stack[depth + 1] = n.right;
-                depth += 2;
-            }
-        }
-    }
-
-    fn counts(&self) -> Vec<usize> {
-        let mut run = 0i64;
-        self.diff[..self.vertices.len()]
-            .iter()
-            .map(|d| {
-                run += d;
-                run as usize
-            })
-            .collect()
-    }
+    counter.counts(&hits)
 }
 
 #[cfg(test)]
@@ -373,13 +478,24 @@ mod tests {
             .collect()
     }
 
+    /// The counts, and the squared distances the counter computed one by one.
+    fn counted(vertices: &[P2], samples: &[P2], r: f64) -> (Vec<usize>, u64) {
+        let grid = SupportGrid::new(r);
+        let mut hits = vec![0u32; grid.cells()];
+        grid.count_into(samples, &mut hits);
+        let mut c = SupportCounter::new(vertices, &grid, &hits);
+        samples.iter().for_each(|&p| c.add(p, grid.cell(p)));
+        (c.counts(&hits), c.distance_tests)
+    }
+
     #[test]
     fn counts_equal_brute_force_on_scattered_vertices() {
         let vertices = spiral(300, 1.0);
         let samples = spiral(2000, 0.99);
-        let mut c = SupportCounter::new(&vertices, 0.05);
-        samples.iter().for_each(|&p| c.add(p));
-        assert_eq!(c.counts(), brute(&vertices, &samples, 0.05));
+        assert_eq!(
+            support(&vertices, 0.05, &[&samples]),
+            brute(&vertices, &samples, 0.05)
+        );
     }
 
     #[test]
@@ -389,22 +505,40 @@ mod tests {
         let mut samples = circle(3000, 0.6);
         samples.extend(circle(1000, 0.57));
         samples.extend(circle(500, 0.05)); // near the origin: far from every vertex
-        let mut c = SupportCounter::new(&vertices, 0.05);
-        samples.iter().for_each(|&p| c.add(p));
-        let counts = c.counts();
+        let (counts, tests) = counted(&vertices, &samples, 0.05);
         assert_eq!(counts, brute(&vertices, &samples, 0.05));
         assert!(counts.iter().all(|&k| k > 0));
+        // Bisection along monotone runs: a few dozen distances a sample, not hundreds.
+        assert!(tests < 60 * samples.len() as u64, "{tests}");
     }
 
     #[test]
-    fn short_and_long_chains_count_alike() {
+    fn samples_split_across_slices_count_as_one_set() {
+        let vertices = circle(700, 0.62);
         let samples = spiral(3000, 0.9);
-        for n in [3, FEW, FEW + 1, 500] {
-            let vertices = circle(n, 0.62);
-            let mut c = SupportCounter::new(&vertices, 0.05);
-            samples.iter().for_each(|&p| c.add(p));
-            assert_eq!(c.counts(), brute(&vertices, &samples, 0.05), "{n} vertices");
+        let (a, b) = samples.split_at(1234);
+        assert_eq!(
+            support(&vertices, 0.05, &[a, b]),
+            brute(&vertices, &samples, 0.05)
+        );
+    }
+
+    #[test]
+    fn counts_are_exact_in_any_vertex_order() {
+        // Vertices in scrambled order: few monotone runs, so most are tested one by one.
+        let mut vertices = circle(600, 0.6);
+        let n = vertices.len();
+        for i in 0..n {
+            vertices.swap(i, (i * 7919) % n);
         }
+        let samples: Vec<P2> = circle(4000, 0.6)
+            .into_iter()
+            .chain(spiral(2000, 0.8))
+            .collect();
+        assert_eq!(
+            support(&vertices, 0.05, &[&samples]),
+            brute(&vertices, &samples, 0.05)
+        );
     }
 
     #[test]
@@ -423,24 +557,48 @@ mod tests {
         let samples: Vec<P2> = (0..60)
             .flat_map(|i| (0..60).map(move |j| [i as f64 * step - 0.4, j as f64 * step - 0.4]))
             .collect();
-        let mut c = SupportCounter::new(&vertices, 0.05);
-        samples.iter().for_each(|&p| c.add(p));
-        assert!(matches!(c, SupportCounter::Cells(_)));
-        assert_eq!(c.counts(), brute(&vertices, &samples, 0.05));
+        assert_eq!(
+            support(&vertices, 0.05, &[&samples]),
+            brute(&vertices, &samples, 0.05)
+        );
+        // A dense lattice chain: consecutive vertices one lattice step apart, with radius ties.
+        let chain: Vec<P2> = (0..200)
+            .map(|i| [-0.4 + i as f64 * step / 4.0, -0.3 + i as f64 * step / 8.0])
+            .collect();
+        assert_eq!(
+            support(&chain, 0.05, &[&samples]),
+            brute(&chain, &samples, 0.05)
+        );
     }
 
     #[test]
     fn a_sample_exactly_at_the_radius_counts() {
-        let mut c = SupportCounter::new(&[[0.5, 0.0], [0.0, 0.5], [-0.5, 0.0]], 0.25);
-        c.add([0.25, 0.0]);
-        c.add([0.0, 0.0]);
-        assert_eq!(c.counts(), vec![1, 0, 0]);
+        let vertices = [[0.5, 0.0], [0.0, 0.5], [-0.5, 0.0]];
+        assert_eq!(
+            support(&vertices, 0.25, &[&[[0.25, 0.0], [0.0, 0.0]]]),
+            vec![1, 0, 0]
+        );
     }
 
     #[test]
-    fn no_vertices_count_nothing() {
-        let mut c = SupportCounter::new(&[], 0.05);
-        c.add([0.0, 0.0]);
-        assert!(c.counts().is_empty());
+    fn no_vertices_or_no_samples_count_nothing() {
+        assert!(support(&[], 0.05, &[&[[0.0, 0.0]]]).is_empty());
+        assert_eq!(support(&[[0.1, 0.1]], 0.05, &[]), vec![0]);
+    }
+
+    #[test]
+    fn work_on_a_dense_circle_grows_linearly_with_the_samples() {
+        // The hardest shape: every sample on the hull, near hundreds of vertices. Four times
+        // the samples (and vertices) may cost four times the distance tests and a little more
+        // for the longer bisections, never the sixteen times of pair-by-pair counting.
+        let work = |n: usize| {
+            let ring = circle(n, 0.6);
+            let (counts, tests) = counted(&ring, &ring, 0.05);
+            assert!(counts.iter().all(|&k| k > 1));
+            tests as f64
+        };
+        let (small, large) = (work(20_000), work(80_000));
+        assert!(large / small < 5.0, "{small} → {large}");
+        assert!(large < 40.0 * 80_000.0, "{large} distance tests");
     }
 }

@@ -3,13 +3,15 @@
 
 use super::omission::Omission;
 use super::options::Options;
-use super::reach::{bin_reach, BinReach, ReachModel, MIN_HULL_AREA, VERTEX_SUPPORT_RADIUS};
+use super::reach::{
+    bin_reach, split_by_bin, BinReach, ReachModel, MIN_HULL_AREA, VERTEX_SUPPORT_RADIUS,
+};
 use super::samples::Samples;
 use crate::hull::{polygon_area, polygon_centroid, P2};
 use crate::mapping::Bins;
 use crate::radial::{Gate, Reach};
 use crate::stats::{mean_std, quantile};
-use crate::support::SupportCounter;
+use crate::support::{SupportCounter, SupportGrid};
 
 /// Quantile of the kept speed that bounds plausible motion for the guard.
 pub const SPEED_QUANTILE: f64 = 0.999;
@@ -61,27 +63,49 @@ pub fn reach_ratios(poly: &[P2], gate: Gate) -> Vec<f64> {
 }
 
 /// Support of each vertex: how many kept samples lie within VERTEX_SUPPORT_RADIUS of it, for the
-/// pooled hull (all kept samples) and for each bin's hull (that bin's samples). One pass over
-/// the samples; linear however many vertices the hulls have.
+/// pooled hull (all kept samples) and for each bin's hull (that bin's samples). `per_bin` is
+/// `split_by_bin`'s (each list starts with the origin, which is not a sample). Two passes over
+/// the samples on one grid (cells, then the runs that cells cross); linear however many
+/// vertices the hulls have.
 pub fn vertex_support(
-    s: &Samples,
-    kept: &[usize],
-    bins: &Bins,
+    per_bin: &[Vec<P2>],
     pooled: &[P2],
     bin_hulls: &[Vec<P2>],
 ) -> (Vec<usize>, Vec<Vec<usize>>) {
-    let mut pooled_counter = SupportCounter::new(pooled, VERTEX_SUPPORT_RADIUS);
+    let grid = SupportGrid::new(VERTEX_SUPPORT_RADIUS);
+    let samples: Vec<&[P2]> = per_bin.iter().map(|p| &p[1.min(p.len())..]).collect();
+    let bin_hits: Vec<Vec<u32>> = samples
+        .iter()
+        .map(|s| {
+            let mut hits = vec![0u32; grid.cells()];
+            grid.count_into(s, &mut hits);
+            hits
+        })
+        .collect();
+    let mut pooled_hits = vec![0u32; grid.cells()];
+    for hits in &bin_hits {
+        pooled_hits.iter_mut().zip(hits).for_each(|(a, &b)| *a += b);
+    }
+    let mut pooled_counter = SupportCounter::new(pooled, &grid, &pooled_hits);
     let mut bin_counters: Vec<SupportCounter> = bin_hulls
         .iter()
-        .map(|h| SupportCounter::new(h, VERTEX_SUPPORT_RADIUS))
+        .zip(&bin_hits)
+        .map(|(h, hits)| SupportCounter::new(h, &grid, hits))
         .collect();
-    for &i in kept {
-        pooled_counter.add(s.xy[i]);
-        bin_counters[bins.index(s.z[i])].add(s.xy[i]);
+    for (s, counter) in samples.iter().zip(&mut bin_counters) {
+        for &p in *s {
+            let cell = grid.cell(p);
+            pooled_counter.add(p, cell);
+            counter.add(p, cell);
+        }
     }
     (
-        pooled_counter.counts(),
-        bin_counters.iter().map(|c| c.counts()).collect(),
+        pooled_counter.counts(&pooled_hits),
+        bin_counters
+            .iter()
+            .zip(&bin_hits)
+            .map(|(c, hits)| c.counts(hits))
+            .collect(),
     )
 }
 
@@ -163,6 +187,7 @@ impl Profile {
             blend: o.blend,
         };
 
+        let per_bin = split_by_bin(s, &kept, &bins);
         let BinReach {
             model,
             pooled: hull,
@@ -170,7 +195,7 @@ impl Profile {
             fallback_bins,
             convex_pooled,
             convex_bins,
-        } = bin_reach(s, &kept, &bins, o.reach, o.min_bin_samples);
+        } = bin_reach(s, &kept, &bins, &per_bin, o.reach, o.min_bin_samples);
         let convex_area = polygon_area(&convex_pooled);
         if convex_area < MIN_HULL_AREA {
             return Err(too_few(format!(
@@ -186,7 +211,7 @@ impl Profile {
             )));
         }
 
-        let (pooled_weights, mut bin_weights) = vertex_support(s, &kept, &bins, &hull, &bin_hulls);
+        let (pooled_weights, mut bin_weights) = vertex_support(&per_bin, &hull, &bin_hulls);
         for &b in &fallback_bins {
             // A fallback bin's hull is the pooled one, with the pooled support.
             bin_weights[b] = pooled_weights.clone();

@@ -8,7 +8,6 @@ use crate::hull::{convex_hull_ccw, polygon_area, P2};
 use crate::mapping::Bins;
 use crate::radial::Reach;
 use crate::star::{polar, star_polygon, Track};
-use crate::support::SupportCounter;
 
 /// Area below which a hull counts as degenerate.
 pub const MIN_HULL_AREA: f64 = 1e-6;
@@ -76,9 +75,7 @@ pub const VERTEX_SUPPORT_RADIUS: f64 = 0.05;
 /// How many of `samples` lie within VERTEX_SUPPORT_RADIUS of each target (one pass over the
 /// samples).
 pub fn support(targets: &[P2], samples: &[P2]) -> Vec<usize> {
-    let mut counter = SupportCounter::new(targets, VERTEX_SUPPORT_RADIUS);
-    samples.iter().for_each(|&p| counter.add(p));
-    counter.counts()
+    crate::support::support(targets, VERTEX_SUPPORT_RADIUS, &[samples])
 }
 
 /// The robust hull: the convex hull of the origin and the samples that have at least
@@ -163,16 +160,17 @@ pub struct BinReach {
 }
 
 /// Each bin's reach polygon under `model`, falling back to the pooled one where the bin has
-/// fewer than `min_bin_samples` kept samples or its polygon is degenerate.
+/// fewer than `min_bin_samples` kept samples or its polygon is degenerate. `per_bin` is
+/// `split_by_bin(s, kept, bins)`.
 pub fn bin_reach(
     s: &Samples,
     kept: &[usize],
     bins: &Bins,
+    per_bin: &[Vec<P2>],
     model: ReachModel,
     min_bin_samples: usize,
 ) -> BinReach {
-    let per_bin = split_by_bin(s, kept, bins);
-    let (convex, convex_pooled) = reach_hulls(&per_bin);
+    let (convex, convex_pooled) = reach_hulls(per_bin);
     let (own, pooled) = match model {
         ReachModel::Hull => (convex.clone(), convex_pooled.clone()),
         ReachModel::RobustHull => {

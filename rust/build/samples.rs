@@ -28,22 +28,20 @@ impl Samples {
         })?;
         let n = xyz.len() / cols;
         check(n > 0, || "xyz has no samples".to_string())?;
-        let axis = ["x", "y", "z"];
-        let mut xy = Vec::with_capacity(n);
-        let mut z = Vec::with_capacity(n);
-        for (i, row) in xyz.chunks_exact(cols).enumerate() {
-            for (c, &v) in row.iter().enumerate() {
-                check(v.is_finite(), || {
-                    format!("xyz row {i} is not finite: {} = {v}", axis[c])
-                })?;
-                check(v.abs() <= 1.0 + RANGE_SLACK, || {
-                    format!("xyz row {i} is outside [-1, 1]: {} = {v}", axis[c])
-                })?;
-            }
-            let clip = |v: f64| v.clamp(-1.0, 1.0);
-            xy.push([clip(row[0]), clip(row[1])]);
-            z.push(if cols == 3 { clip(row[2]) } else { 0.0 });
+        // One comparison a value finds NaN, infinities and values out of range alike (and
+        // vectorises); the loop that names the first bad value runs only when there is one.
+        let xyz = &xyz[..n * cols];
+        if !xyz.iter().fold(true, |ok, &v| ok & in_range(v)) {
+            return Err(first_bad_value(xyz, cols));
         }
+        let clip = |v: f64| v.clamp(-1.0, 1.0);
+        let rows = xyz.chunks_exact(cols);
+        let xy: Vec<P2> = rows.clone().map(|r| [clip(r[0]), clip(r[1])]).collect();
+        let z: Vec<f64> = if cols == 3 {
+            rows.map(|r| clip(r[2])).collect()
+        } else {
+            vec![0.0; n]
+        };
         let t = match t {
             None => {
                 let last = (n - 1) as f64 / sample_rate;
@@ -61,17 +59,11 @@ impl Samples {
                 check(t.len() == n, || {
                     format!("t has {} values but xyz has {n} rows", t.len())
                 })?;
-                for (i, &v) in t.iter().enumerate() {
-                    check(v.is_finite(), || format!("t[{i}] is not finite: {v}"))?;
-                    if i > 0 {
-                        let p = t[i - 1];
-                        check(v > p, || {
-                            format!(
-                                "t must increase: t[{i}] = {v:.6} s is not after t[{}] = {p:.6} s",
-                                i - 1
-                            )
-                        })?;
-                    }
+                // Increasing times between two finite ends are all finite; the loop that names
+                // the first bad one runs only when the check fails.
+                let ordered = t.windows(2).fold(true, |ok, w| ok & increasing(w[0], w[1]));
+                if !(ordered && t[0].is_finite() && t[n - 1].is_finite()) {
+                    return Err(first_bad_time(t));
                 }
                 t.to_vec()
             }
@@ -93,6 +85,51 @@ impl Samples {
     }
 }
 
+/// Finite and within [-1, 1] up to rounding (false for NaN).
+#[inline]
+fn in_range(v: f64) -> bool {
+    v.abs() <= 1.0 + RANGE_SLACK
+}
+
+/// b comes after a (false when either is NaN).
+#[inline]
+fn increasing(a: f64, b: f64) -> bool {
+    b > a
+}
+
+/// The message for the first value of `xyz` that is not finite or is outside [-1, 1].
+fn first_bad_value(xyz: &[f64], cols: usize) -> String {
+    let axis = ["x", "y", "z"];
+    let (k, &v) = xyz
+        .iter()
+        .enumerate()
+        .find(|(_, &v)| !in_range(v))
+        .expect("a value failed the range check");
+    let (i, c) = (k / cols, axis[k % cols]);
+    if v.is_finite() {
+        format!("xyz row {i} is outside [-1, 1]: {c} = {v}")
+    } else {
+        format!("xyz row {i} is not finite: {c} = {v}")
+    }
+}
+
+/// The message for the first time that is not finite or not after the one before it.
+fn first_bad_time(t: &[f64]) -> String {
+    for (i, &v) in t.iter().enumerate() {
+        if !v.is_finite() {
+            return format!("t[{i}] is not finite: {v}");
+        }
+        if i > 0 && !increasing(t[i - 1], v) {
+            let p = t[i - 1];
+            return format!(
+                "t must increase: t[{i}] = {v:.6} s is not after t[{}] = {p:.6} s",
+                i - 1
+            );
+        }
+    }
+    unreachable!("a time failed the check")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -111,6 +148,28 @@ mod tests {
         // Rounding excess is clipped, not refused.
         let s = Samples::new(&[1.0 + 1e-12, 0.0, 0.0], 3, None, 60.0).unwrap();
         assert_eq!(s.xy[0][0], 1.0);
+    }
+
+    #[test]
+    fn the_first_bad_value_or_time_is_named_whatever_comes_after_it() {
+        let err = Samples::new(&[0.0, 0.5, f64::INFINITY, 2.0], 2, None, 60.0).unwrap_err();
+        assert_eq!(err, "xyz row 1 is not finite: x = inf");
+        let err = Samples::new(&[0.0, -1.5, f64::NAN, 0.0], 2, None, 60.0).unwrap_err();
+        assert_eq!(err, "xyz row 0 is outside [-1, 1]: y = -1.5");
+        let t = [0.0, 1.0, f64::NAN, 0.5];
+        let err = Samples::new(&[0.0; 8], 2, Some(&t), 60.0).unwrap_err();
+        assert_eq!(err, "t[2] is not finite: NaN");
+        let t = [0.0, 1.0, 2.0, f64::INFINITY];
+        let err = Samples::new(&[0.0; 8], 2, Some(&t), 60.0).unwrap_err();
+        assert_eq!(err, "t[3] is not finite: inf");
+        let t = [0.0, 1.0, 1.0, 3.0];
+        let err = Samples::new(&[0.0; 8], 2, Some(&t), 60.0).unwrap_err();
+        assert!(err.starts_with("t must increase: t[2]"), "{err}");
+        // A trailing partial row is not a sample, and is not checked.
+        assert_eq!(
+            Samples::new(&[0.1, 0.2, 9.0], 2, None, 60.0).unwrap().len(),
+            1
+        );
     }
 
     #[test]
