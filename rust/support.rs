@@ -85,24 +85,29 @@ impl SupportGrid {
         points.iter().for_each(|&p| hits[self.cell(p)] += 1);
     }
 
-    /// The first row (or column) of cells q's disk reaches along one axis, and the squared
-    /// nearest and farthest distances from q to each row it reaches (at most REACHED).
+    /// The first row (or column) of cells that disks around [q0, q1] reach along one axis,
+    /// how many, and the squared nearest and farthest distances from [q0, q1] to each.
     #[inline]
-    fn reach(&self, q: f64) -> (usize, usize, [(f64, f64); REACHED]) {
-        let (from, to) = (self.index(q - self.radius), self.index(q + self.radius));
+    fn reach(&self, q0: f64, q1: f64) -> (usize, usize, [(f64, f64); REACHED]) {
+        let (from, to) = (self.index(q0 - self.radius), self.index(q1 + self.radius));
         let mut out = [(0.0, 0.0); REACHED];
         let rows = (to - from + 1).min(REACHED);
         for (o, &(lo, hi)) in out.iter_mut().zip(&self.bounds[from..from + rows]) {
-            let (near, far) = axis_reach(q, lo, hi);
+            let near = (lo - q1).max(q0 - hi).max(0.0);
+            let far = (q1 - lo).abs().max((q0 - hi).abs());
             *o = (near * near, far * far);
         }
         (from, rows, out)
     }
 }
 
-/// Rows of cells a disk can reach along one axis: 2·CELLS_PER_RADIUS + 1, and one more where
-/// the disk's ends round into the next row.
-const REACHED: usize = 2 * CELLS_PER_RADIUS as usize + 2;
+/// Rows of cells the disks of a block can reach along one axis: 2·CELLS_PER_RADIUS + 1, one
+/// more where the disks' ends round into the next row, one more for the block's width.
+const REACHED: usize = 2 * CELLS_PER_RADIUS as usize + 3;
+
+/// A block of consecutive vertices is at most this many, within BLOCK_SPAN of a cell side.
+const BLOCK: usize = 32;
+const BLOCK_SPAN: f64 = 0.25;
 
 /// How the squared distance from a cell's points changes along a run of vertices.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -208,14 +213,35 @@ impl SupportCounter {
         let half = 0.5 * (grid.bounds[0].1 - grid.bounds[0].0);
         // Vertices arrive in order, so each cell's runs grow at their end: the open run and
         // piece of every cell, and those already closed (with their cell).
-        let mut open_run = vec![(NONE, NONE); cells];
-        let mut open_piece = vec![Piece::none(); cells];
-        let mut runs: Vec<(u32, (u32, u32))> = Vec::new();
-        let mut pieces: Vec<(u32, Piece)> = Vec::new();
-        for (v, q) in vertices.iter().enumerate() {
-            let v = v as u32;
-            let (x0, nxs, xs) = grid.reach(q[0]);
-            let (y0, nys, ys) = grid.reach(q[1]);
+        let mut b = Builder {
+            open_run: vec![(NONE, NONE); cells],
+            open_piece: vec![Piece::none(); cells],
+            runs: Vec::new(),
+            pieces: Vec::new(),
+        };
+        // Blocks of consecutive vertices that lie close together (a dense chain) are placed in
+        // a cell at once when the cell is wholly within reach of all of them, or wholly out of
+        // reach, or the distance is monotone over the cell along the whole block; otherwise,
+        // and for lone vertices, vertex by vertex.
+        let span = BLOCK_SPAN / grid.per_cell;
+        let mut lo = 0;
+        while lo < vertices.len() {
+            let (mut min, mut max) = (vertices[lo], vertices[lo]);
+            let mut hi = lo + 1;
+            while hi < vertices.len() && hi - lo < BLOCK {
+                let q = vertices[hi];
+                let (a, z) = (
+                    [min[0].min(q[0]), min[1].min(q[1])],
+                    [max[0].max(q[0]), max[1].max(q[1])],
+                );
+                if z[0] - a[0] > span || z[1] - a[1] > span {
+                    break;
+                }
+                (min, max) = (a, z);
+                hi += 1;
+            }
+            let (x0, nxs, xs) = grid.reach(min[0], max[0]);
+            let (y0, nys, ys) = grid.reach(min[1], max[1]);
             for (x, &(nx, fx)) in xs[..nxs].iter().enumerate() {
                 let row = x0 + x;
                 let at = row * words + y0 / 64;
@@ -231,37 +257,26 @@ impl SupportCounter {
                     let (ny, fy) = ys[y];
                     let c = row * grid.side + y0 + y;
                     if fx + fy <= r2 * (1.0 - MARGIN) {
-                        let run = &mut open_run[c];
-                        if run.1 == v {
-                            run.1 = v + 1;
-                        } else {
-                            if run.1 != NONE {
-                                runs.push((c as u32, *run));
-                            }
-                            *run = (v, v + 1);
-                        }
+                        b.inside(c, lo as u32, hi as u32);
                     } else if nx + ny <= r2 * (1.0 + MARGIN) {
-                        let piece = &mut open_piece[c];
-                        if piece.hi == v {
-                            let centre = [centres[row], centres[y0 + y]];
-                            let step = order(vertices[v as usize - 1], *q, centre, half);
-                            if piece.hi - piece.lo == 1 && step != Order::Each {
-                                piece.order = step;
-                            } else if step != piece.order {
-                                pieces.push((c as u32, *piece));
-                                *piece = Piece::single(v);
-                            }
-                            piece.hi = v + 1;
-                        } else {
-                            if piece.hi != NONE {
-                                pieces.push((c as u32, *piece));
-                            }
-                            *piece = Piece::single(v);
-                        }
+                        let cell = Cell {
+                            index: c,
+                            bounds: [grid.bounds[row], grid.bounds[y0 + y]],
+                            centre: [centres[row], centres[y0 + y]],
+                            half,
+                        };
+                        b.crossing_block(vertices, lo, hi, &cell, r2);
                     }
                 }
             }
+            lo = hi;
         }
+        let Builder {
+            open_run,
+            open_piece,
+            mut runs,
+            mut pieces,
+        } = b;
         for c in 0..cells {
             if open_run[c].1 != NONE {
                 runs.push((c as u32, open_run[c]));
@@ -404,6 +419,110 @@ fn first_false(len: usize, guess: usize, pred: impl Fn(usize) -> bool) -> (usize
     (lo, tests)
 }
 
+/// One cell as a block of vertices meets it.
+struct Cell {
+    index: usize,
+    bounds: [(f64, f64); 2],
+    centre: P2,
+    half: f64,
+}
+
+/// The runs and pieces of every cell while the vertices are placed in order.
+struct Builder {
+    open_run: Vec<(u32, u32)>,
+    open_piece: Vec<Piece>,
+    runs: Vec<(u32, (u32, u32))>,
+    pieces: Vec<(u32, Piece)>,
+}
+
+impl Builder {
+    /// Vertices lo..hi are within reach of every point of cell c.
+    fn inside(&mut self, c: usize, lo: u32, hi: u32) {
+        let run = &mut self.open_run[c];
+        if run.1 == lo {
+            run.1 = hi;
+        } else {
+            if run.1 != NONE {
+                self.runs.push((c as u32, *run));
+            }
+            *run = (lo, hi);
+        }
+    }
+
+    /// Vertex v may be within reach of some points of cell c; `step` is how the distance
+    /// changes from vertex v - 1 to v over the cell.
+    fn crossing(&mut self, c: usize, v: u32, step: impl FnOnce() -> Order) {
+        let piece = &mut self.open_piece[c];
+        if piece.hi == v {
+            let step = step();
+            if piece.hi - piece.lo == 1 && step != Order::Each {
+                piece.order = step;
+            } else if step != piece.order {
+                self.pieces.push((c as u32, *piece));
+                *piece = Piece::single(v);
+            }
+            piece.hi = v + 1;
+        } else {
+            if piece.hi != NONE {
+                self.pieces.push((c as u32, *piece));
+            }
+            *piece = Piece::single(v);
+        }
+    }
+
+    /// The block lo..hi meets the cell but is not wholly within or out of reach of it: placed
+    /// at once when the distance changes the same way at every step inside the block (the
+    /// same pieces as vertex by vertex, since every vertex of a monotone piece may be in it),
+    /// or else vertex by vertex.
+    fn crossing_block(&mut self, vertices: &[P2], lo: usize, hi: usize, cell: &Cell, r2: f64) {
+        let c = cell.index;
+        let step = |v: usize| order(vertices[v - 1], vertices[v], cell.centre, cell.half);
+        let common = if hi - lo >= 3 {
+            let first = step(lo + 1);
+            let same = first != Order::Each && (lo + 2..hi).all(|v| step(v) == first);
+            same.then_some(first)
+        } else {
+            None
+        };
+        if let Some(along) = common {
+            // Vertex by vertex until the open piece runs this way, then the rest at once.
+            for v in lo..hi {
+                self.crossing(c, v as u32, || {
+                    if v == lo {
+                        step_or_each(v, &step)
+                    } else {
+                        along
+                    }
+                });
+                let piece = &mut self.open_piece[c];
+                if piece.order == along && piece.hi == v as u32 + 1 {
+                    piece.hi = hi as u32;
+                    return;
+                }
+            }
+            return;
+        }
+        for (v, q) in vertices.iter().enumerate().take(hi).skip(lo) {
+            let (nx, fx) = axis_reach(q[0], cell.bounds[0].0, cell.bounds[0].1);
+            let (ny, fy) = axis_reach(q[1], cell.bounds[1].0, cell.bounds[1].1);
+            if fx * fx + fy * fy <= r2 * (1.0 - MARGIN) {
+                self.inside(c, v as u32, v as u32 + 1);
+            } else if nx * nx + ny * ny <= r2 * (1.0 + MARGIN) {
+                self.crossing(c, v as u32, || step(v));
+            }
+        }
+    }
+}
+
+/// The order of the step into vertex v (none into vertex 0).
+fn step_or_each(v: usize, step: &impl Fn(usize) -> Order) -> Order {
+    if v == 0 {
+        Order::Each
+    } else {
+        step(v)
+    }
+}
+
 /// How the squared distance from every point of a cell (centre, half width) changes from
 /// vertex a to vertex b: |b|² - |a|² - 2 p·(b - a), linear in p, so its extremes over the cell
 /// are at the corners.
@@ -510,6 +629,20 @@ mod tests {
         assert!(counts.iter().all(|&k| k > 0));
         // Bisection along monotone runs: a few dozen distances a sample, not hundreds.
         assert!(tests < 60 * samples.len() as u64, "{tests}");
+    }
+
+    #[test]
+    fn dense_blocks_count_like_single_vertices() {
+        // A chain far denser than the cells (blocks of vertices placed at once), a small one
+        // whose curvature turns the distance within a cell, and samples on, inside and around.
+        for (n, radius) in [(20_000, 0.3), (3000, 0.04)] {
+            let vertices = circle(n, radius);
+            let mut samples = spiral(5000, 0.5);
+            samples.extend(circle(3000, radius * 1.03));
+            samples.extend(circle(1000, radius * 0.9));
+            let (counts, _) = counted(&vertices, &samples, 0.05);
+            assert_eq!(counts, brute(&vertices, &samples, 0.05), "{n} on {radius}");
+        }
     }
 
     #[test]
