@@ -104,12 +104,26 @@ impl Track {
     }
 }
 
+/// The nearest whole number to f ≥ 0, halves away from zero (`f64::round`, without a libm
+/// call: f - ⌊f⌋ is exact).
+#[inline]
+fn nearest(f: f64) -> usize {
+    let whole = f as usize;
+    if f - whole as f64 >= 0.5 {
+        whole + 1
+    } else {
+        whole
+    }
+}
+
 /// Every ray's observations: the nearest-ray distance of each sample and the crossings of each
 /// joined segment.
 fn observations(track: &Track, rays: usize) -> Vec<Vec<f64>> {
     let dirs: Vec<P2> = (0..rays).map(|k| ray(k, rays)).collect();
     let per_radian = rays as f64 / TAU;
-    let mut obs: Vec<Vec<f64>> = vec![Vec::new(); rays];
+    // Each ray sees about its share of the samples, and as many crossings again.
+    let share = 2 * track.len() / rays + 4;
+    let mut obs: Vec<Vec<f64>> = (0..rays).map(|_| Vec::with_capacity(share)).collect();
     // The previous sample, when it is past the rest radius: point, position in rays.
     let mut prev: Option<(P2, f64)> = None;
     for ((&p, &joined), &(r, a)) in track.points.iter().zip(&track.joined).zip(&track.polar) {
@@ -118,13 +132,14 @@ fn observations(track: &Track, rays: usize) -> Vec<Vec<f64>> {
             continue;
         }
         let f = a * per_radian; // in [0, K]
-        obs[(f.round() as usize) % rays].push(r);
+        obs[nearest(f) % rays].push(r);
         if let (true, Some((q, fq))) = (joined, prev) {
             // Rays strictly between the two ends, walked the short way round; the exact
             // crossing test decides (the positions only choose which rays to test).
             let turn = cross(q, p);
             let (from, to) = if turn > 0.0 { (fq, f) } else { (f, fq) };
-            let (first, last) = (from.floor() as usize, to.floor() as usize);
+            // Truncation is the floor of these non-negative positions, without a libm call.
+            let (first, last) = (from as usize, to as usize);
             if turn != 0.0 && first != last {
                 let steps = (last + rays - first) % rays;
                 for s in 1..=steps.min(rays - 1) {
@@ -238,6 +253,21 @@ mod tests {
             })
             .find(|&d| d > 0.0)
             .unwrap_or(0.0)
+    }
+
+    #[test]
+    fn nearest_rounds_like_f64_round() {
+        for f in [
+            0.0,
+            0.49999999999999994,
+            0.5,
+            1.5,
+            2.4999999999999996,
+            359.5,
+            1e9 + 0.5,
+        ] {
+            assert_eq!(nearest(f), f.round() as usize, "{f}");
+        }
     }
 
     #[test]
