@@ -430,7 +430,7 @@ fn print_stage_breakdown() {
         "Profile::new",
         "  part: split kept samples into bins",
         "  part: 5 bin hulls + pooled hull",
-        "  part: vertex support (one pass over the samples)",
+        "  part: vertex support (two passes over the samples on one grid)",
         "  part: speed bound (speeds + quantile)",
         "  part: polar reach (360 ray distances)",
         "map_from_hulls (5 reaches + 160×160×5 table)",
