@@ -14,7 +14,7 @@ use numpy::{
 };
 use pyo3::exceptions::{PyOverflowError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyInt, PyList};
+use pyo3::types::{PyBool, PyDict, PyInt, PyList, PyTuple};
 
 use crate::build::{self, Omission, Options, Profile, ReachModel, Samples};
 use crate::coverage::{self, PolarCoverage};
@@ -469,6 +469,12 @@ impl MapEngine {
     /// Raises TypeError for anything that is not a float64 NumPy array.
     fn apply<'py>(&self, py: Python<'py>, u: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let cols = self.columns();
+        // One sample, the common call of a control loop: read its values in place and hand
+        // back a new NumPy-owned array, with no intermediate Vec, shape or borrow bookkeeping.
+        if let Some(c) = single_sample(u, cols) {
+            let out = self.model.apply(c);
+            return Ok(numpy::PyArray1::from_slice(py, &out[..cols]).into_any());
+        }
         let arr: PyReadonlyArrayDyn<'py, f64> = match u.extract() {
             Ok(a) => a,
             Err(_) => {
@@ -533,6 +539,37 @@ impl MapEngine {
             self.options.lookup.name()
         )
     }
+}
+
+/// The values of one sample given as a 1-D float64 array, a list or a tuple of `cols` numbers
+/// (z = 0 for 2 columns); None for anything else, which the general path then judges.
+fn single_sample(u: &Bound<'_, PyAny>, cols: usize) -> Option<[f64; 3]> {
+    let mut c = [0.0; 3];
+    if let Ok(a) = u.cast::<numpy::PyArray1<f64>>() {
+        if a.len() != cols {
+            return None;
+        }
+        for (k, v) in c.iter_mut().take(cols).enumerate() {
+            *v = a.get_owned(k)?;
+        }
+    } else if let Ok(l) = u.cast::<PyList>() {
+        if l.len() != cols {
+            return None;
+        }
+        for (k, v) in c.iter_mut().take(cols).enumerate() {
+            *v = l.get_item(k).ok()?.extract().ok()?;
+        }
+    } else if let Ok(t) = u.cast::<PyTuple>() {
+        if t.len() != cols {
+            return None;
+        }
+        for (k, v) in c.iter_mut().take(cols).enumerate() {
+            *v = t.get_borrowed_item(k).ok()?.extract().ok()?;
+        }
+    } else {
+        return None;
+    }
+    Some(c)
 }
 
 /// Reads one sample: None is missing; a float64 array or a sequence of `cols` numbers.
