@@ -30,10 +30,14 @@ def cpu_model() -> str:
     return platform.processor() or platform.machine() or "unknown CPU"
 
 
-def live_signal(n: int, rate: float = 250.0) -> tuple[np.ndarray, np.ndarray]:
+#: The control loop's rate; the maps are built from a recording at the same rate.
+RATE = 250.0
+
+
+def live_signal(n: int, rate: float = RATE) -> tuple[np.ndarray, np.ndarray]:
     """A replay of the example person's play (reaches, rests, tremor bursts), n ticks at `rate`,
     starting at neutral so the interlock lets go at once."""
-    xyz, _ = synthetic_recording(seconds=60.0, rate=rate)
+    xyz, _ = synthetic_recording(seconds=60.0, rate=rate, seed=7)
     reps = -(-n // len(xyz))
     rows = np.tile(xyz, (reps, 1))[:n]
     return np.ascontiguousarray(rows), np.arange(n) / rate
@@ -83,6 +87,17 @@ def run_throughput(
     return float(np.median(wall)), float(np.median(cpu))
 
 
+def fault_share(remap: adr.RemapSet, options: dict, xyz: np.ndarray, t: np.ndarray) -> float:
+    """Share of ticks the guard did not pass to the map (faults and interlock): a replay that
+    the guard mostly refuses would time the fault path, not the runtime."""
+    r = adr.Remapper(remap, **options)
+    refused = 0
+    for u, ti in zip(xyz, t):
+        r.step(u, ti)
+        refused += r.state.fault or r.state.interlocked
+    return refused / len(t)
+
+
 #: `Remapper.run` samples/s for ADR_s with the guard, and the median `step` in µs.
 TARGET_RUN = 30e6
 TARGET_STEP_US = 10.0
@@ -96,7 +111,9 @@ def main() -> None:
     ap.add_argument("--samples", type=int, default=2_000_000, help="samples per run() call")
     args = ap.parse_args()
 
-    xyz, t = synthetic_recording(seconds=180.0)
+    # A map built from a 60 Hz recording has a speed bound that the same sensor noise at 250 Hz
+    # exceeds (noise over a shorter tick is a faster move): most ticks would be refused.
+    xyz, t = synthetic_recording(seconds=180.0, rate=RATE)
     maps = {lookup: adr.build_map(xyz, t, lookup=lookup) for lookup in ("nearest", "exact")}
     configs = [
         ("ADR_s + guard", dict(smoothing=True, guard=True)),
@@ -107,6 +124,7 @@ def main() -> None:
     ]
     live = live_signal(args.calls)
     replay = live_signal(args.samples)
+    xyz_check, t_check = live_signal(15_000)
 
     load = f"; load average {os.getloadavg()[0]:.1f}" if hasattr(os, "getloadavg") else ""
     print(
@@ -115,22 +133,25 @@ def main() -> None:
     )
     print(
         f"step: {args.calls:,} calls per row, each timed alone; run: {args.samples:,} samples per call, "
-        f"median of 5"
+        f"median of 5; {RATE:.0f} Hz replay of the example person, maps built at the same rate"
     )
     print()
     print(
         "| runtime | lookup | step median (µs) | step p99 (µs) | step loop mean (µs) "
-        "| run, wall (M samples/s) | run, CPU time (M samples/s) |"
+        "| run, wall (M samples/s) | run, CPU time (M samples/s) | run, CPU ns a sample "
+        "| refused ticks |"
     )
-    print("|---|---|---:|---:|---:|---:|---:|")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
     measured: dict[tuple[str, str], tuple[float, float, float]] = {}
     for lookup, remap in maps.items():
         for name, options in configs:
             median, p99, loop = step_latency(remap, options, *live)
             wall, cpu = run_throughput(remap, options, *replay)
+            refused = fault_share(remap, options, xyz_check, t_check)
             measured[name, lookup] = (median, wall, cpu)
             print(
-                f"| {name} | {lookup} | {median:.2f} | {p99:.2f} | {loop:.2f} | {wall / 1e6:.1f} | {cpu / 1e6:.1f} |"
+                f"| {name} | {lookup} | {median:.2f} | {p99:.2f} | {loop:.2f} | {wall / 1e6:.1f} "
+                f"| {cpu / 1e6:.1f} | {1e9 / cpu:.0f} | {refused:.1%} |"
             )
     print()
     print("| target | measured | target | met |")
@@ -140,7 +161,8 @@ def main() -> None:
         met = "yes" if cpu >= TARGET_RUN else "**no**"
         print(
             f"| `Remapper.run`, ADR_s + guard, {lookup} (CPU; wall) "
-            f"| {cpu / 1e6:.1f} M/s; {wall / 1e6:.1f} M/s | ≥ {TARGET_RUN / 1e6:.0f} M/s | {met} |"
+            f"| {cpu / 1e6:.1f} M/s ({1e9 / cpu:.0f} ns a sample); {wall / 1e6:.1f} M/s "
+            f"| ≥ {TARGET_RUN / 1e6:.0f} M/s ({1e9 / TARGET_RUN:.0f} ns) | {met} |"
         )
     worst = max(m[0] for m in measured.values())
     met = "yes" if worst <= TARGET_STEP_US else "**no**"

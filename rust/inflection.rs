@@ -83,6 +83,10 @@ pub struct InflectionCounter {
     /// Indices (resampled instant numbers) of the inflections among the last `window` steps:
     /// memory grows with inflections found, never with the window or the time skipped.
     inflections: VecDeque<u64>,
+    /// `inflections.len()` when `frequency` was last worked out, and that frequency: it
+    /// changes only with the count, so most pushes need no division for it.
+    counted: usize,
+    freq: f64,
 }
 
 impl InflectionCounter {
@@ -106,6 +110,8 @@ impl InflectionCounter {
             last_resampled: [0.0, 0.0],
             last_step: None,
             inflections: VecDeque::new(),
+            counted: 0,
+            freq: 0.0,
         }
     }
 
@@ -134,7 +140,7 @@ impl InflectionCounter {
 
     /// The inflection frequency (Hz) at the latest resampled instant.
     pub fn frequency(&self) -> f64 {
-        self.inflections.len() as f64 * self.p.f_rate / self.p.window as f64
+        self.freq
     }
 
     /// Feeds one raw sample and returns the frequency at the latest resampled instant at or
@@ -187,7 +193,11 @@ impl InflectionCounter {
             self.inflections.pop_front();
         }
         self.last_raw = Some((t, xy));
-        self.frequency()
+        if self.inflections.len() != self.counted {
+            self.counted = self.inflections.len();
+            self.freq = self.counted as f64 * self.p.f_rate / self.p.window as f64;
+        }
+        self.freq
     }
 
     /// The step to resampled instant `j` at position `q`.

@@ -56,6 +56,8 @@ pub struct Saturation {
     at_edge: Vec<f64>,
     beyond: Vec<f64>,
     last_t: Option<f64>,
+    /// The last tick length and its decay factor exp(-dt / tau).
+    decay: (f64, f64),
 }
 
 impl Saturation {
@@ -67,6 +69,7 @@ impl Saturation {
             at_edge: vec![0.0; n],
             beyond: vec![0.0; n],
             last_t: None,
+            decay: (0.0, 1.0),
         }
     }
 
@@ -86,14 +89,14 @@ impl Saturation {
         };
         self.last_t = Some(t);
         if dt > 0.0 {
-            let keep = (-dt / self.p.tau).exp();
-            for v in self
-                .active
-                .iter_mut()
-                .chain(&mut self.at_edge)
-                .chain(&mut self.beyond)
-            {
-                *v *= keep;
+            // A steady loop repeats the same few tick lengths: reuse the last decay factor.
+            if dt != self.decay.0 {
+                self.decay = (dt, (-dt / self.p.tau).exp());
+            }
+            let keep = self.decay.1;
+            // One loop per array, which the compiler vectorises (a chain of them it does not).
+            for times in [&mut self.active, &mut self.at_edge, &mut self.beyond] {
+                times.iter_mut().for_each(|v| *v *= keep);
             }
         }
         let r = u[0].hypot(u[1]);
@@ -115,7 +118,7 @@ impl Saturation {
         if s < self.p.moving {
             return;
         }
-        let k = sector_of(d[0], d[1], self.active.len());
+        let k = sector(d, self.active.len());
         self.active[k] += dt;
         if s >= self.p.edge {
             self.at_edge[k] += dt;
@@ -155,6 +158,30 @@ impl Saturation {
     }
 }
 
+/// `sector_of(d)`, without its atan2 for the usual 8 sectors when d is clearly inside one: an
+/// angle's octant follows from the signs of x, y and |y| - |x|. Near a boundary (within a
+/// relative 1e-9, far beyond atan2's rounding) it asks `sector_of`, so the answer is the same.
+#[inline]
+fn sector(d: [f64; 2], sectors: usize) -> usize {
+    let [x, y] = d;
+    let (ax, ay) = (x.abs(), y.abs());
+    let margin = 1e-9 * (ax + ay);
+    if sectors != 8 || ax <= margin || ay <= margin || (ax - ay).abs() <= margin {
+        return sector_of(x, y, sectors);
+    }
+    // Counter-clockwise from +x, 45° each.
+    match (y > 0.0, x > 0.0, ay > ax) {
+        (true, true, false) => 0,
+        (true, true, true) => 1,
+        (true, false, true) => 2,
+        (true, false, false) => 3,
+        (false, false, false) => 4,
+        (false, false, true) => 5,
+        (false, true, true) => 6,
+        (false, true, false) => 7,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -185,6 +212,41 @@ mod tests {
             2,
             false,
         )
+    }
+
+    #[test]
+    fn the_octant_shortcut_agrees_with_sector_of() {
+        // Every direction on a fine circle, and the boundaries themselves and next to them.
+        let mut dirs: Vec<[f64; 2]> = (0..100_000)
+            .map(|i| {
+                let a = i as f64 * std::f64::consts::TAU / 100_000.0;
+                [a.cos(), a.sin()]
+            })
+            .collect();
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        for b in [
+            [1.0, 0.0],
+            [h, h],
+            [0.0, 1.0],
+            [-h, h],
+            [-1.0, 0.0],
+            [-h, -h],
+            [0.0, -1.0],
+        ] {
+            for e in [
+                0.0, 1e-300, 1e-15, 1e-12, 1e-9, 1e-8, -1e-300, -1e-15, -1e-12, -1e-9,
+            ] {
+                dirs.push([b[0] + e, b[1] - e]);
+                dirs.push([b[0] - e, b[1] + e]);
+            }
+        }
+        dirs.push([h, -0.0]);
+        dirs.push([-1.0, -0.0]);
+        for d in dirs {
+            for n in [8, 6] {
+                assert_eq!(sector(d, n), sector_of(d[0], d[1], n), "{d:?}, {n} sectors");
+            }
+        }
     }
 
     fn feed(s: &mut Saturation, map: &MapModel, u: [f64; 3], seconds: f64, t0: f64) -> f64 {
