@@ -10,7 +10,7 @@
 //! from their supported neighbours, as a hull would; one light circular smoothing pass follows. See docs/definitions.md for the exact rule.
 
 use crate::hull::P2;
-use std::f64::consts::TAU;
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 /// Fewest and most rays; K grows with the square root of the bin's sample count between them.
 pub const MIN_RAYS: usize = 32;
@@ -65,14 +65,79 @@ pub struct Track {
 }
 
 /// Length and angle in [0, 2π) of a point in [-1, 1]² (where the squares cannot overflow).
-/// Within REST of neutral, where no ray learns from the point, the angle is left at 0 (it is
-/// the costly part, and most of a recording rests there).
+/// Within REST of neutral, where no ray learns from the point, the angle is left at 0. The
+/// angle is `fast_angle`'s, within ANGLE_ERROR of `exact_angle`; `position` turns it into the
+/// exact rule's ray and floor.
 pub fn polar(p: P2) -> (f64, f64) {
     let r = (p[0] * p[0] + p[1] * p[1]).sqrt();
     if r <= REST {
         return (r, 0.0);
     }
-    (r, p[1].atan2(p[0]).rem_euclid(TAU))
+    (r, fast_angle(p))
+}
+
+/// The angle that defines a sample's rays: atan2 taken into [0, 2π).
+fn exact_angle(p: P2) -> f64 {
+    p[1].atan2(p[0]).rem_euclid(TAU)
+}
+
+/// A bound on |fast_angle(p) - exact_angle(p)|: the polynomial's 2e-8 (Abramowitz & Stegun
+/// 4.4.49) with room for rounding; `fast_angle_is_within_its_bound` checks it.
+const ANGLE_ERROR: f64 = 1e-7;
+
+/// atan2(y, x) in [0, 2π) for p ≠ 0 to within ANGLE_ERROR, without a libm call (the libm
+/// call was most of the cost of splitting the samples): an odd polynomial for atan on [0, 1],
+/// unfolded to the octant of p.
+fn fast_angle(p: P2) -> f64 {
+    const C: [f64; 8] = [
+        -0.333_331_452_8,
+        0.199_935_508_5,
+        -0.142_088_994_4,
+        0.106_562_639_3,
+        -0.075_289_640_0,
+        0.042_909_613_8,
+        -0.016_165_736_7,
+        0.002_866_225_7,
+    ];
+    let (ax, ay) = (p[0].abs(), p[1].abs());
+    let steep = ay > ax;
+    let t = if steep { ax / ay } else { ay / ax };
+    let t2 = t * t;
+    let mut poly = 0.0;
+    for c in C.iter().rev() {
+        poly = poly * t2 + c;
+    }
+    let mut a = t + t * t2 * poly; // atan(t) in [0, π/4]
+    if steep {
+        a = FRAC_PI_2 - a;
+    }
+    if p[0] < 0.0 {
+        a = PI - a;
+    }
+    if p[1] < 0.0 {
+        a = TAU - a;
+    }
+    a
+}
+
+/// The nearest ray (mod K) and ⌊position in rays⌋ of a point past REST whose `fast_angle` is
+/// `a`: exactly those of `exact_angle(p) · K / 2π`. Rounding and the floor are monotone, so
+/// when both ends of a's error interval give the same answers, so does the exact angle;
+/// otherwise (a within ANGLE_ERROR of a ray or of a half-way line, or near the wrap at 0) the
+/// exact angle decides.
+fn position(p: P2, a: f64, per_radian: f64, rays: usize) -> (usize, usize) {
+    let (lo, hi) = (
+        (a - ANGLE_ERROR) * per_radian,
+        (a + ANGLE_ERROR) * per_radian,
+    );
+    if lo >= 0.0 && hi < rays as f64 {
+        let (near, floor) = (nearest(lo), lo as usize);
+        if near == nearest(hi) && floor == hi as usize {
+            return (near % rays, floor);
+        }
+    }
+    let f = exact_angle(p) * per_radian; // in [0, K]
+    (nearest(f) % rays, f as usize)
 }
 
 impl Track {
@@ -116,30 +181,28 @@ fn nearest(f: f64) -> usize {
     }
 }
 
-/// Every ray's observations: the nearest-ray distance of each sample and the crossings of each
+/// Every ray's observations (`dirs` are the K ray directions): the nearest-ray distance of each sample and the crossings of each
 /// joined segment.
-fn observations(track: &Track, rays: usize) -> Vec<Vec<f64>> {
-    let dirs: Vec<P2> = (0..rays).map(|k| ray(k, rays)).collect();
+fn observations(track: &Track, dirs: &[P2]) -> Vec<Vec<f64>> {
+    let rays = dirs.len();
     let per_radian = rays as f64 / TAU;
     // Each ray sees about its share of the samples, and as many crossings again.
     let share = 2 * track.len() / rays + 4;
     let mut obs: Vec<Vec<f64>> = (0..rays).map(|_| Vec::with_capacity(share)).collect();
-    // The previous sample, when it is past the rest radius: point, position in rays.
-    let mut prev: Option<(P2, f64)> = None;
+    // The previous sample, when it is past the rest radius: point, ⌊position in rays⌋.
+    let mut prev: Option<(P2, usize)> = None;
     for ((&p, &joined), &(r, a)) in track.points.iter().zip(&track.joined).zip(&track.polar) {
         if r <= REST {
             prev = None;
             continue;
         }
-        let f = a * per_radian; // in [0, K]
-        obs[nearest(f) % rays].push(r);
+        let (near, f) = position(p, a, per_radian, rays);
+        obs[near].push(r);
         if let (true, Some((q, fq))) = (joined, prev) {
             // Rays strictly between the two ends, walked the short way round; the exact
             // crossing test decides (the positions only choose which rays to test).
             let turn = cross(q, p);
-            let (from, to) = if turn > 0.0 { (fq, f) } else { (f, fq) };
-            // Truncation is the floor of these non-negative positions, without a libm call.
-            let (first, last) = (from as usize, to as usize);
+            let (first, last) = if turn > 0.0 { (fq, f) } else { (f, fq) };
             if turn != 0.0 && first != last {
                 let steps = (last + rays - first) % rays;
                 for s in 1..=steps.min(rays - 1) {
@@ -174,7 +237,8 @@ fn bridge(rays: usize, radii: &[f64], a: usize, k: usize, b: usize) -> f64 {
 /// The star polygon of one bin: K counter-clockwise vertices, vertex k at angle 2πk/K.
 pub fn star_polygon(track: &Track) -> Vec<P2> {
     let rays = ray_count(track.len());
-    let obs = observations(track, rays);
+    let dirs: Vec<P2> = (0..rays).map(|k| ray(k, rays)).collect();
+    let obs = observations(track, &dirs);
     let mut radii = vec![0.0; rays];
     let mut supported = vec![false; rays];
     let total: usize = obs.iter().map(Vec::len).sum();
@@ -210,7 +274,7 @@ pub fn star_polygon(track: &Track) -> Vec<P2> {
             let r = 0.25 * filled[(k + rays - 1) % rays]
                 + 0.5 * filled[k]
                 + 0.25 * filled[(k + 1) % rays];
-            let e = ray(k, rays);
+            let e = dirs[k];
             [r * e[0], r * e[1]]
         })
         .collect()
@@ -267,6 +331,94 @@ mod tests {
             1e9 + 0.5,
         ] {
             assert_eq!(nearest(f), f.round() as usize, "{f}");
+        }
+    }
+
+    /// The exact rule's nearest ray and floor, from atan2.
+    fn exact_position(p: P2, rays: usize) -> (usize, usize) {
+        let f = exact_angle(p) * (rays as f64 / TAU);
+        (nearest(f) % rays, f as usize)
+    }
+
+    /// The neighbours of x within `ulps` units in the last place.
+    fn around(x: f64, ulps: i64) -> impl Iterator<Item = f64> {
+        (-ulps..=ulps).map(move |d| {
+            if x == 0.0 {
+                d as f64 * f64::from_bits(1)
+            } else {
+                f64::from_bits((x.to_bits() as i64 + d) as u64)
+            }
+        })
+    }
+
+    #[test]
+    fn fast_angle_is_within_its_bound() {
+        let mut worst: f64 = 0.0;
+        let n = 200_000;
+        for i in 0..n {
+            for r in [0.06, 0.5, 1.0] {
+                let t = TAU * i as f64 / n as f64 + 1e-7 * (i % 7) as f64;
+                let p = [r * t.cos(), r * t.sin()];
+                let d = (fast_angle(p) - exact_angle(p)).abs();
+                worst = worst.max(d.min(TAU - d)); // either side of the wrap at 0
+            }
+        }
+        assert!(worst < ANGLE_ERROR / 4.0, "{worst}");
+    }
+
+    #[test]
+    fn positions_at_and_next_to_ray_and_half_way_boundaries_follow_the_exact_rule() {
+        // Every ray and every half-way line between rays, for K from the smallest to the
+        // largest, with points exactly on them (as near as f64 gets) and a few ulps either
+        // side in x and in y, and the axes' signed zeros.
+        let mut checked = 0;
+        for rays in [MIN_RAYS, 96, 216, MAX_RAYS] {
+            let per_radian = rays as f64 / TAU;
+            for half in 0..2 * rays {
+                let t = TAU * half as f64 / (2 * rays) as f64;
+                for r in [0.06, 0.7, 1.0] {
+                    let (x, y) = (r * t.cos(), r * t.sin());
+                    for x in around(x, 3) {
+                        for y in around(y, 3) {
+                            let p = [x, y];
+                            let (_, a) = polar(p);
+                            assert_eq!(
+                                position(p, a, per_radian, rays),
+                                exact_position(p, rays),
+                                "K = {rays}, boundary {half}/2, p = {p:?}"
+                            );
+                            checked += 1;
+                        }
+                    }
+                }
+            }
+        }
+        for p in [
+            [0.5, 0.0],
+            [0.5, -0.0],
+            [-0.5, 0.0],
+            [-0.5, -0.0],
+            [0.0, 0.5],
+            [-0.0, -0.5],
+        ] {
+            let (_, a) = polar(p);
+            assert_eq!(position(p, a, 1.0 / TAU * 32.0, 32), exact_position(p, 32));
+        }
+        assert!(checked > 100_000);
+    }
+
+    #[test]
+    fn positions_of_scattered_points_follow_the_exact_rule() {
+        // A golden-angle spiral: positions everywhere between the boundaries too.
+        for i in 0..100_000 {
+            let t = i as f64 * 2.399_963_229_728_653;
+            let r = 0.06 + 0.94 * (i as f64 / 100_000.0);
+            let p = [r * t.cos(), r * t.sin()];
+            let (_, a) = polar(p);
+            for rays in [MIN_RAYS, 216, MAX_RAYS] {
+                let per_radian = rays as f64 / TAU;
+                assert_eq!(position(p, a, per_radian, rays), exact_position(p, rays));
+            }
         }
     }
 
