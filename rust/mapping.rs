@@ -186,22 +186,37 @@ impl Bins {
     /// The bin that holds raw z (clipped to the range).
     #[inline]
     pub fn index(&self, z: f64) -> usize {
-        let w = self.width();
+        self.index_in(z, self.width())
+    }
+
+    /// `index` with the width already worked out (a batch does that once).
+    #[inline(always)]
+    fn index_in(&self, z: f64, w: f64) -> usize {
         if w <= 0.0 {
             return 0;
         }
         // The clamp makes the quotient >= 0, where truncation is floor (f64::floor is a library
-        // call on baseline x86-64).
-        (((z.clamp(self.z_lo, self.z_hi) - self.z_lo) / w) as usize).min(self.count - 1)
+        // call on baseline x86-64); the cast goes through i32, one instruction on x86-64, and
+        // count is far below its range.
+        (((z.clamp(self.z_lo, self.z_hi) - self.z_lo) / w) as i32 as usize).min(self.count - 1)
+    }
+
+    /// Half the width of the blend around each inner edge.
+    fn half_blend(&self) -> f64 {
+        self.blend * self.width() / 2.0
     }
 
     /// The bins and weights that make up the output at raw z: (lower, upper, weight of upper).
     /// Away from inner edges both bins are the same and the weight is 0.
     #[inline]
     pub fn weights(&self, z: f64) -> (usize, usize, f64) {
-        let b = self.index(z);
-        let w = self.width();
-        let h = self.blend * w / 2.0;
+        self.weights_in(z, self.width(), self.half_blend())
+    }
+
+    /// `weights` with the width and half-blend h already worked out.
+    #[inline(always)]
+    fn weights_in(&self, z: f64, w: f64, h: f64) -> (usize, usize, f64) {
+        let b = self.index_in(z, w);
         if h <= 0.0 {
             return (b, b, 0.0);
         }
@@ -217,6 +232,54 @@ impl Bins {
             }
         }
         (b, b, 0.0)
+    }
+}
+
+/// What `prepare` needs of a map, with the parts that depend on the map alone worked out once
+/// per call (a batch shares them over every row).
+#[derive(Clone, Copy, Debug)]
+struct Prep {
+    bins: Bins,
+    width: f64,
+    half_blend: f64,
+    deadzone: f64,
+    twist: TwistMap,
+    two_axis: bool,
+}
+
+impl Prep {
+    /// Everything about one input that comes before reading a table: finiteness, clipping, the
+    /// deadzone, the bins and their blend weight, and the twist. None for non-finite input.
+    #[inline(always)]
+    fn prepare(&self, u: [f64; 3]) -> Option<Prepared> {
+        if !(u[0].is_finite() && u[1].is_finite() && u[2].is_finite()) {
+            return None;
+        }
+        let c = [
+            u[0].clamp(-1.0, 1.0),
+            u[1].clamp(-1.0, 1.0),
+            u[2].clamp(-1.0, 1.0),
+        ];
+        let xy = [c[0], c[1]];
+        let neutral = if self.deadzone > 0.0 {
+            radius(xy) <= self.deadzone
+        } else {
+            xy == [0.0, 0.0]
+        };
+        let (lo, hi, lam) = self.bins.weights_in(c[2], self.width, self.half_blend);
+        let z = if self.two_axis {
+            0.0
+        } else {
+            self.twist.apply(c[2])
+        };
+        Some(Prepared {
+            xy,
+            lo,
+            hi,
+            lam,
+            neutral,
+            z,
+        })
     }
 }
 
@@ -278,14 +341,17 @@ impl MapModel {
     /// The map applied to one raw sample (x, y, z); never leaves U, neutral for non-finite input.
     #[inline]
     pub fn apply(&self, u: [f64; 3]) -> [f64; 3] {
+        let prep = self.prep();
         match self.lookup {
-            Lookup::Exact => self.apply_with(u, |b, xy| self.phi(b, xy), |v| v),
-            Lookup::Nearest => self.apply_with(
+            Lookup::Exact => Self::apply_with(&prep, u, |b, xy| self.phi(b, xy), |v| v),
+            Lookup::Nearest => Self::apply_with(
+                &prep,
                 u,
                 |b, xy| self.tables.nearest_at(b, xy),
                 |at| self.tables.value(at),
             ),
-            Lookup::Bilinear => self.apply_with(
+            Lookup::Bilinear => Self::apply_with(
+                &prep,
                 u,
                 |b, xy| self.tables.bilinear_at(b, xy),
                 |at| self.tables.bilinear_value(at),
@@ -293,38 +359,17 @@ impl MapModel {
         }
     }
 
-    /// Everything about one input that comes before reading a table: finiteness, clipping, the
-    /// deadzone, the bins and their blend weight, and the twist. None for non-finite input.
+    /// The map-only parts of `prepare`, worked out once per call.
     #[inline(always)]
-    fn prepare(&self, u: [f64; 3]) -> Option<Prepared> {
-        if !(u[0].is_finite() && u[1].is_finite() && u[2].is_finite()) {
-            return None;
+    fn prep(&self) -> Prep {
+        Prep {
+            bins: self.bins,
+            width: self.bins.width(),
+            half_blend: self.bins.half_blend(),
+            deadzone: self.curve.deadzone,
+            twist: self.twist,
+            two_axis: self.two_axis,
         }
-        let c = [
-            u[0].clamp(-1.0, 1.0),
-            u[1].clamp(-1.0, 1.0),
-            u[2].clamp(-1.0, 1.0),
-        ];
-        let xy = [c[0], c[1]];
-        let neutral = if self.curve.deadzone > 0.0 {
-            radius(xy) <= self.curve.deadzone
-        } else {
-            xy == [0.0, 0.0]
-        };
-        let (lo, hi, lam) = self.bins.weights(c[2]);
-        let z = if self.two_axis {
-            0.0
-        } else {
-            self.twist.apply(c[2])
-        };
-        Some(Prepared {
-            xy,
-            lo,
-            hi,
-            lam,
-            neutral,
-            z,
-        })
     }
 
     /// The output from a prepared input and the values its bins gave.
@@ -349,12 +394,12 @@ impl MapModel {
     /// it. A batch matches the mode once, not per row.
     #[inline(always)]
     fn apply_with<L: Copy>(
-        &self,
+        prep: &Prep,
         u: [f64; 3],
         locate: impl Fn(usize, P2) -> L,
         read: impl Fn(L) -> P2,
     ) -> [f64; 3] {
-        let Some(p) = self.prepare(u) else {
+        let Some(p) = prep.prepare(u) else {
             return [0.0; 3];
         };
         if p.neutral {
@@ -417,49 +462,27 @@ impl MapModel {
         }
     }
 
-    /// Rows of C columns, a run at a time: first every row of the run is prepared and its cells
-    /// located, then the cells are read. Reading a table is a random memory access; done in a
-    /// tight second loop, many of them are in flight at once instead of one per row.
-    fn rows_with<const C: usize, L: Copy + Default>(
+    /// Rows of C columns, each mapped as `apply` maps it and written straight to `out`. The loop
+    /// body is short and branch-light, so the out-of-order core keeps many table reads in
+    /// flight without help.
+    #[inline(always)]
+    fn rows_with<const C: usize, L: Copy>(
         &self,
         input: &[f64],
         out: &mut [f64],
         locate: impl Fn(usize, P2) -> L,
         read: impl Fn(L) -> P2,
     ) {
-        const RUN: usize = 64;
-        let mut prepared = [None::<Prepared>; RUN];
-        let mut at = [(L::default(), L::default()); RUN];
-        for (src, dst) in input.chunks(C * RUN).zip(out.chunks_mut(C * RUN)) {
-            let rows = src.len() / C;
-            for (k, row) in src.chunks_exact(C).enumerate() {
-                let p = self.prepare([row[0], row[1], if C == 3 { row[2] } else { 0.0 }]);
-                if let Some(p) = &p {
-                    if !p.neutral {
-                        let a = locate(p.lo, p.xy);
-                        at[k] = (a, if p.lam == 0.0 { a } else { locate(p.hi, p.xy) });
-                    }
-                }
-                prepared[k] = p;
-            }
-            for k in 0..rows {
-                let v = match &prepared[k] {
-                    None => [0.0; 3],
-                    Some(p) if p.neutral => Self::finish(p, [0.0; 2], [0.0; 2]),
-                    Some(p) => {
-                        let (a, b) = at[k];
-                        let a = read(a);
-                        let b = if p.lam == 0.0 { a } else { read(b) };
-                        Self::finish(p, a, b)
-                    }
-                };
-                dst[k * C..(k + 1) * C].copy_from_slice(&v[..C]);
-            }
+        let prep = self.prep();
+        for (row, dst) in input.chunks_exact(C).zip(out.chunks_exact_mut(C)) {
+            let u = [row[0], row[1], if C == 3 { row[2] } else { 0.0 }];
+            let v = Self::apply_with(&prep, u, &locate, &read);
+            dst.copy_from_slice(&v[..C]);
         }
     }
 }
 
-/// One input after `MapModel::prepare`: clipped x–y, its bins and blend weight, whether it is
+/// One input after `Prep::prepare`: clipped x–y, its bins and blend weight, whether it is
 /// neutral, and the mapped twist.
 #[derive(Clone, Copy, Debug)]
 struct Prepared {

@@ -59,18 +59,20 @@ impl Gate {
 /// the origin spans (the polygon touches the origin there) have distance 0.
 #[derive(Clone, Debug)]
 pub struct Reach {
-    /// n / c for each edge clear of the origin: the ray leaves through the edge where
-    /// (n / c)·d is largest, at distance 1 / that (one division a query, not one an edge).
-    scaled: Vec<P2>,
     /// Outward normals of edges through the origin: they bound the directions the polygon does
     /// not reach at all.
     through_origin: Vec<P2>,
-    /// Bucket b lists `listed[starts[b]..starts[b + 1]]` (indices into `scaled`).
+    /// Bucket b lists its edges as `listed[starts[b]..starts[b + 1]]`: each edge clear of the
+    /// origin as n / c, so the ray leaves through the listed edge where (n / c)·d is largest, at
+    /// distance 1 / that (one division a query, not one an edge). The edges are copied into
+    /// every bucket they list in, so a query reads one short contiguous run.
     starts: Vec<u32>,
-    listed: Vec<u32>,
-    /// For a polygon that is not convex: each entry of `scaled`'s angular span (pseudo-angles of
-    /// its ends, counter-clockwise).
+    listed: Vec<P2>,
+    /// For a polygon that is not convex: the angular span of each entry of `listed`
+    /// (pseudo-angles of its ends, counter-clockwise).
     star_spans: Option<Vec<(f64, f64)>>,
+    /// buckets / 4: a pseudo-angle times this is its bucket.
+    per_pseudo: f64,
 }
 
 /// Slack (in pseudo-angle) on an edge's span, so a direction exactly at a vertex belongs to both
@@ -137,35 +139,54 @@ impl Reach {
                 spans.push((pseudo_angle(a), pseudo_angle(b)));
             }
         }
-        let buckets = (2 * n).clamp(64, 1 << 16);
-        let bucket = |p: f64| ((p * buckets as f64 / 4.0) as usize).min(buckets - 1);
-        let mut members: Vec<Vec<u32>> = vec![Vec::new(); buckets];
-        for (e, &(pa, pb)) in spans.iter().enumerate() {
-            // One bucket of slack on each side absorbs rounding in the pseudo-angles.
+        // About four buckets an edge: a bucket then lists one or two edges besides the slack.
+        let buckets = (4 * n).clamp(128, 1 << 17);
+        let per_pseudo = buckets as f64 / 4.0;
+        let bucket = |p: f64| ((p * per_pseudo) as usize).min(buckets - 1);
+        // The buckets an edge is listed in: its span's, with one bucket of slack on each side to
+        // absorb rounding in the pseudo-angles, as a run first..=last taken modulo `buckets`.
+        let run = |&(pa, pb): &(f64, f64)| {
             let first = bucket(pa) + buckets - 1;
             let mut last = bucket(pb) + buckets + 1;
             if pb < pa {
                 last += buckets; // the span wraps past angle 0
             }
-            for k in first..=last.min(first + buckets - 1) {
-                members[k % buckets].push(e as u32);
-            }
+            first..=last.min(first + buckets - 1)
+        };
+        // Counting pass, then fill: no list per bucket (a hull can have 10⁵ vertices).
+        let mut starts = vec![0u32; buckets + 1];
+        for k in spans.iter().flat_map(run) {
+            starts[k % buckets + 1] += 1;
         }
-        let mut starts = Vec::with_capacity(buckets + 1);
-        let mut listed = Vec::new();
-        starts.push(0);
-        for m in members {
-            listed.extend(m);
-            starts.push(listed.len() as u32);
+        for b in 0..buckets {
+            starts[b + 1] += starts[b];
         }
         let star = !is_convex(hull);
+        let total = starts[buckets] as usize;
+        let mut listed = vec![[0.0; 2]; total];
+        let mut listed_spans = if star {
+            vec![(0.0, 0.0); total]
+        } else {
+            Vec::new()
+        };
+        let mut next: Vec<u32> = starts[..buckets].to_vec();
+        for (e, span) in spans.iter().enumerate() {
+            for k in run(span) {
+                let at = next[k % buckets] as usize;
+                next[k % buckets] += 1;
+                listed[at] = scaled[e];
+                if star {
+                    listed_spans[at] = *span;
+                }
+            }
+        }
         Reach {
-            scaled,
             // A star polygon's edges through the origin do not bound it to one side.
             through_origin: if star { Vec::new() } else { through_origin },
             starts,
             listed,
-            star_spans: star.then_some(spans),
+            star_spans: star.then_some(listed_spans),
+            per_pseudo,
         }
     }
 
@@ -185,25 +206,21 @@ impl Reach {
         {
             return 0.0;
         }
-        let buckets = self.starts.len() - 1;
-        // pseudo ≥ 0, so truncation is floor (and much cheaper than f64::floor).
-        let k = ((pseudo * buckets as f64 / 4.0) as usize).min(buckets - 1);
-        let listed = &self.listed[self.starts[k] as usize..self.starts[k + 1] as usize];
-        let mut most = 0.0f64;
-        if let Some(spans) = &self.star_spans {
-            for &e in listed {
-                let (from, to) = spans[e as usize];
-                if on_arc(pseudo, from, to) {
-                    let q = self.scaled[e as usize];
-                    most = most.max(q[0] * d[0] + q[1] * d[1]);
-                }
-            }
-        } else {
-            for &e in listed {
-                let q = self.scaled[e as usize];
-                most = most.max(q[0] * d[0] + q[1] * d[1]);
-            }
-        }
+        let last = self.starts.len() - 2;
+        // pseudo ≥ 0, so truncation is floor (and much cheaper than f64::floor); through i32,
+        // which x86-64 converts in one instruction, unlike usize.
+        let k = ((pseudo * self.per_pseudo) as i32 as usize).min(last);
+        let (from, to) = (self.starts[k] as usize, self.starts[k + 1] as usize);
+        let dot = |q: &P2| q[0] * d[0] + q[1] * d[1];
+        let most = match &self.star_spans {
+            None => self.listed[from..to].iter().map(dot).fold(0.0, f64::max),
+            Some(spans) => self.listed[from..to]
+                .iter()
+                .zip(&spans[from..to])
+                .filter(|(_, &(a, b))| on_arc(pseudo, a, b))
+                .map(|(q, _)| dot(q))
+                .fold(0.0, f64::max),
+        };
         if most > 0.0 {
             1.0 / most
         } else {

@@ -122,8 +122,9 @@ impl Tables {
     #[inline]
     fn cell_index(&self, v: f64) -> usize {
         let m = self.resolution;
-        // v >= -1, so truncation is floor (and a cast, where f64::floor is a library call).
-        (((v + 1.0) / 2.0 * m as f64) as usize).min(m - 1)
+        // v >= -1, so truncation is floor (and a cast, where f64::floor is a library call); the
+        // cast goes through i32, which x86-64 converts in one instruction, unlike usize.
+        (((v + 1.0) / 2.0 * m as f64) as i32 as usize).min(m - 1)
     }
 
     /// Where the nearest lookup of u reads: the offset of the cell that holds it. Lookups are
@@ -144,7 +145,7 @@ impl Tables {
     fn between_centres(&self, v: f64) -> (usize, f64) {
         let m = self.resolution;
         let p = (v + 1.0) / 2.0 * m as f64 - 0.5;
-        let i0 = (p.max(0.0) as usize).min(m - 2); // the cast truncates: floor for p >= 0
+        let i0 = (p.max(0.0) as i32 as usize).min(m - 2); // truncation: floor for p >= 0
         (i0, (p - i0 as f64).clamp(0.0, 1.0))
     }
 
