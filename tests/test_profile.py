@@ -441,3 +441,25 @@ def test_profile_with_a_field_missing_is_refused_naming_it():
     del d["speed_bound"]
     with pytest.raises(ValueError, match="speed_bound"):
         adr.BiasProfile.from_dict(d)
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    seed=st.integers(0, 10_000),
+    reach=st.sampled_from(["hull", "robust_hull", "star"]),
+    gate=st.sampled_from(["square", "circle"]),
+    two_axis=st.booleans(),
+    deadzone=st.sampled_from([0.0, 0.05]),
+)
+def test_engine_profiles_pass_the_checks_a_file_gets(seed, reach, gate, two_axis, deadzone):
+    """A build takes the engine's profile without re-checking it, so every profile it gives must
+    pass the checks a profile read from a file gets."""
+    xyz, t = random_cloud(seed, two_axis=two_axis), None
+    try:
+        remap = adr.build_map(xyz, t, reach=reach, gate=gate, deadzone=deadzone)
+    except ValueError as e:
+        assert "too few usable samples" in str(e)
+        return
+    for p in (remap.profile, adr.bias_profile(xyz, t, reach=reach, gate=gate, deadzone=deadzone)):
+        checked = adr.BiasProfile.from_dict(p.to_dict())  # checked=True: every field
+        assert checked.to_dict().keys() == p.to_dict().keys()

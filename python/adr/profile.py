@@ -86,8 +86,12 @@ class BiasProfile:
             object.__setattr__(self, "bin_convex_hulls", self.bin_hulls)
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> BiasProfile:
-        """Builds a profile from `to_dict()` output (or the engine's dict); checks every field."""
+    def from_dict(cls, d: dict[str, Any], *, checked: bool = True) -> BiasProfile:
+        """Builds a profile from `to_dict()` output (or the engine's dict); checks every field.
+
+        ``checked=False`` is for the engine's own dict, whose values a build guarantees (the
+        tests hold it to the same checks); every dict from a file is checked.
+        """
         names = {f.name for f in fields(cls) if f.name not in _OPTIONAL}
         missing = sorted(names - set(d))
         if missing:
@@ -125,7 +129,8 @@ class BiasProfile:
             )
         except (TypeError, ValueError, OverflowError) as e:
             raise ValueError(f"profile has a malformed field: {e}") from None
-        profile._check()
+        if checked:
+            profile._check()
         return profile
 
     def _check(self) -> None:
@@ -244,4 +249,4 @@ def bias_profile(
     """
     # The options go to the engine by name; it fills in the defaults and refuses bad values.
     x, tt = as_samples(xyz, t)
-    return BiasProfile.from_dict(_core.bias_profile(x, tt, dict(options)))
+    return BiasProfile.from_dict(_core.bias_profile(x, tt, dict(options)), checked=False)

@@ -199,4 +199,4 @@ def build_map(
     # The options go to the engine by name; it fills in the defaults and refuses bad values.
     x, tt = as_samples(xyz, t)
     engine, profile = _core.build_map(x, tt, dict(options))
-    return RemapSet(engine, BiasProfile.from_dict(profile))
+    return RemapSet(engine, BiasProfile.from_dict(profile, checked=False))
