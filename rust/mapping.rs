@@ -201,16 +201,18 @@ impl Bins {
         (((z.clamp(self.z_lo, self.z_hi) - self.z_lo) / w) as i32 as usize).min(self.count - 1)
     }
 
-    /// Half the width of the blend around each inner edge.
-    fn half_blend(&self) -> f64 {
-        self.blend * self.width() / 2.0
-    }
-
     /// The bins and weights that make up the output at raw z: (lower, upper, weight of upper).
     /// Away from inner edges both bins are the same and the weight is 0.
     #[inline]
     pub fn weights(&self, z: f64) -> (usize, usize, f64) {
-        self.weights_in(z, self.width(), self.half_blend())
+        let w = self.width();
+        self.weights_in(z, w, self.half_blend(w))
+    }
+
+    /// Half the width of the blend around each inner edge, from the bins' width w.
+    #[inline(always)]
+    fn half_blend(&self, w: f64) -> f64 {
+        self.blend * w / 2.0
     }
 
     /// `weights` with the width and half-blend h already worked out.
@@ -362,10 +364,11 @@ impl MapModel {
     /// The map-only parts of `prepare`, worked out once per call.
     #[inline(always)]
     fn prep(&self) -> Prep {
+        let width = self.bins.width();
         Prep {
             bins: self.bins,
-            width: self.bins.width(),
-            half_blend: self.bins.half_blend(),
+            width,
+            half_blend: self.bins.half_blend(width),
             deadzone: self.curve.deadzone,
             twist: self.twist,
             two_axis: self.two_axis,
