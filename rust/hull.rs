@@ -37,9 +37,17 @@ fn chain(mut pts: Vec<P2>) -> Vec<P2> {
     // By value (-0.0 = 0.0, so equal points meet and are merged); the points are finite. A
     // stable sort finds the runs already in order (a sweep along the edge of the reach, the
     // chains of hulls being merged), so the many-candidate cases cost little more than a pass.
-    let by = |a: f64, b: f64| a.partial_cmp(&b).unwrap_or(std::cmp::Ordering::Equal);
-    pts.sort_by(|p, q| by(p[0], q[0]).then(by(p[1], q[1])));
-    pts.dedup();
+    let mut keys: Vec<u128> = pts
+        .iter()
+        .map(|p| (order_key(p[0]) as u128) << 64 | order_key(p[1]) as u128)
+        .collect();
+    keys.sort();
+    keys.dedup();
+    pts.clear();
+    pts.extend(
+        keys.iter()
+            .map(|&k| [from_order_key((k >> 64) as u64), from_order_key(k as u64)]),
+    );
     if pts.len() < 3 {
         return pts;
     }
@@ -63,6 +71,28 @@ fn chain(mut pts: Vec<P2>) -> Vec<P2> {
         hull.pop(); // each chain's last point starts the other chain
     }
     hull
+}
+
+/// An integer that orders finite doubles as their values do (-0.0 and 0.0 alike), so the sort
+/// compares integers: a point's two keys make one u128.
+#[inline]
+fn order_key(v: f64) -> u64 {
+    let bits = (v + 0.0).to_bits(); // -0.0 + 0.0 is 0.0
+    if bits >> 63 == 1 {
+        !bits
+    } else {
+        bits | 1 << 63
+    }
+}
+
+/// The double `order_key` came from.
+#[inline]
+fn from_order_key(key: u64) -> f64 {
+    f64::from_bits(if key >> 63 == 1 {
+        key & !(1 << 63)
+    } else {
+        !key
+    })
 }
 
 /// The points that can be hull vertices: all but those well inside Q, the hull of a sparse
@@ -90,9 +120,11 @@ fn candidates(points: &[P2]) -> Vec<P2> {
     ];
     let per = SECTORS as f64 / 4.0;
     let sector =
-        |v: P2| ((pseudo_angle([v[0] - c[0], v[1] - c[1]]) * per) as usize).min(SECTORS - 1);
+        |v: P2| ((pseudo_angle([v[0] - c[0], v[1] - c[1]]) * per) as i32 as usize).min(SECTORS - 1);
     let rays: Vec<P2> = (0..=SECTORS).map(|s| direction(s as f64 / per)).collect();
     let mut radius = [f64::INFINITY; SECTORS];
+    // The edges of Q that cross each sector (as seen from c).
+    let mut crossing: Vec<Vec<usize>> = vec![Vec::new(); SECTORS];
     for i in 0..q.len() {
         let (a, b) = (q[i], q[(i + 1) % q.len()]);
         let len = (b[0] - a[0]).hypot(b[1] - a[1]);
@@ -110,36 +142,55 @@ fn candidates(points: &[P2]) -> Vec<P2> {
                 line / cos(rays[s]).max(cos(rays[s + 1])).max(1e-300)
             };
             radius[s] = radius[s].min(r);
+            crossing[s].push(i);
             if s == to {
                 break;
             }
             s = (s + 1) % SECTORS;
         }
     }
+    // Neighbouring sectors' radii and edges are folded in, so rounding of an angle near a
+    // sector's edge (a point's, or a vertex's) cannot give a point a larger radius or leave out
+    // the edge its ray from c crosses.
+    let around = |s: usize| [(s + SECTORS - 1) % SECTORS, s, (s + 1) % SECTORS];
     let inner: Vec<f64> = (0..SECTORS)
         .map(|s| {
-            let r = radius[(s + SECTORS - 1) % SECTORS]
-                .min(radius[s])
-                .min(radius[(s + 1) % SECTORS]);
+            let r = around(s)
+                .iter()
+                .map(|&t| radius[t])
+                .fold(f64::INFINITY, f64::min);
             let r = (r * (1.0 - 1e-9) - INSIDE).max(0.0);
             r * r
         })
         .collect();
-    // Strictly inside a fan triangle (q0, q[k], q[k + 1]) by a margin: strictly inside Q. The
-    // exact test, for the points the sectors leave open (samples crowd at Q's corners).
-    let (q0, last) = (q[0], q.len() - 1);
-    let in_fan = |p: P2| {
-        let k = q[1..last].partition_point(|&v| cross(q0, v, p) > 0.0);
-        cross(q0, q[1], p) > INSIDE
-            && cross(q[last], q0, p) > INSIDE
-            && cross(q0, q[k], p) > INSIDE
-            && cross(q[k], q[k + 1], p) > INSIDE
-            && cross(q[k + 1], q0, p) > INSIDE
+    let mut starts = Vec::with_capacity(SECTORS + 1);
+    let mut edges: Vec<(P2, P2)> = Vec::new();
+    let mut listed: Vec<usize> = Vec::new();
+    for s in 0..SECTORS {
+        starts.push(edges.len());
+        listed.clear();
+        for t in around(s) {
+            for &i in &crossing[t] {
+                if !listed.contains(&i) {
+                    listed.push(i);
+                    edges.push((q[i], q[(i + 1) % q.len()]));
+                }
+            }
+        }
+    }
+    starts.push(edges.len());
+    // Q is convex and c strictly inside it, so a point on the inner side of the edge its ray
+    // from c crosses is inside Q; this asks it of every edge that ray may cross, with a margin.
+    let in_q = |p: P2, s: usize| {
+        edges[starts[s]..starts[s + 1]]
+            .iter()
+            .all(|&(a, b)| cross(a, b, p) > INSIDE)
     };
     let mut out = Vec::with_capacity(n / 8);
     for &p in points {
         let d = [p[0] - c[0], p[1] - c[1]];
-        if d[0] * d[0] + d[1] * d[1] >= inner[sector(p)] && !in_fan(p) {
+        let s = sector(p);
+        if d[0] * d[0] + d[1] * d[1] >= inner[s] && !in_q(p, s) {
             out.push(p);
         }
     }

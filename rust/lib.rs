@@ -17,6 +17,7 @@ pub mod lowpass;
 pub mod mapping;
 pub mod moving_average;
 pub mod one_euro;
+pub mod parallel;
 pub mod radial;
 pub mod runtime;
 pub mod saturation;

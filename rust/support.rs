@@ -71,8 +71,9 @@ impl SupportGrid {
     /// Cell index along one axis (clamped into the grid).
     #[inline]
     fn index(&self, v: f64) -> usize {
-        // Saturating: a negative value gives cell 0.
-        (((v + 1.0) * self.per_cell) as usize).min(self.side - 1)
+        // Through i32 (one instruction on x86-64, where a cast to usize is a dozen), after
+        // max(0) so a value left of the grid (a disk's reach past -1) gives cell 0.
+        ((((v + 1.0) * self.per_cell).max(0.0) as i32) as usize).min(self.side - 1)
     }
 
     #[inline]
@@ -190,9 +191,13 @@ pub struct SupportCounter {
     /// Runs within the radius of every point of the cell, and runs whose disk edge crosses it.
     inside: CellLists<(u32, u32)>,
     crossing: CellLists<Piece>,
+    /// Bounding boxes of aligned blocks of consecutive vertices, for the pieces whose order
+    /// is not known.
+    boxes: ChainBoxes,
     /// Difference array over vertex indices: the running sum is the count.
     diff: Vec<i64>,
-    /// Squared distances computed one by one (the work `add` does beyond a cell look-up).
+    /// Squared distances computed one by one, to vertices or boxes (the work `add` does
+    /// beyond a cell look-up).
     pub distance_tests: u64,
 }
 
@@ -290,6 +295,7 @@ impl SupportCounter {
             r2,
             inside: CellLists::group(cells, &runs),
             crossing: CellLists::group(cells, &pieces),
+            boxes: ChainBoxes::new(vertices),
             diff: vec![0; vertices.len() + 1],
             distance_tests: 0,
         }
@@ -320,13 +326,10 @@ impl SupportCounter {
         let guess = (piece.last - piece.lo) as usize;
         let (from, to) = match piece.order {
             Order::Each => {
-                self.distance_tests += run.len() as u64;
-                for v in 0..run.len() {
-                    if near(v) {
-                        self.diff[lo + v] += 1;
-                        self.diff[lo + v + 1] -= 1;
-                    }
-                }
+                let (vertices, boxes) = (&self.vertices, &self.boxes);
+                let level = boxes.levels_within(hi - lo);
+                let tests = boxes.count_near(vertices, p, r2, lo, hi, level, &mut self.diff);
+                self.distance_tests += tests;
                 return;
             }
             // The near vertices are a prefix (rising distance) or a suffix (falling).
@@ -369,6 +372,117 @@ impl SupportCounter {
                 run as usize
             })
             .collect()
+    }
+}
+
+/// Vertices per block at the finest level of `ChainBoxes`, and the factor between levels
+/// (a power of two, so a block index is a shift).
+const FAN_BITS: u32 = 3;
+const FAN: usize = 1 << FAN_BITS;
+
+/// Bounding boxes of aligned blocks of FAN, FAN², … consecutive vertices. A piece whose
+/// distance to a cell is not monotone (near the foot of a dense chain, it can hold hundreds of
+/// vertices) is searched through them: a block wholly out of or within reach of the sample is
+/// decided at once, the others are opened, so the work is logarithmic in the piece's length
+/// where the disk edge meets the chain and nothing elsewhere.
+#[derive(Clone, Debug)]
+struct ChainBoxes {
+    /// levels[l][b]: [min x, min y, max x, max y] of vertices b·FAN^(l+1) .. (b + 1)·FAN^(l+1).
+    levels: Vec<Vec<[f64; 4]>>,
+}
+
+impl ChainBoxes {
+    fn new(vertices: &[P2]) -> Self {
+        let mut levels: Vec<Vec<[f64; 4]>> = Vec::new();
+        let mut below: Vec<[f64; 4]> = vertices.iter().map(|v| [v[0], v[1], v[0], v[1]]).collect();
+        while below.len() > FAN {
+            let level: Vec<[f64; 4]> = below
+                .chunks(FAN)
+                .map(|c| {
+                    c.iter().fold(c[0], |a, b| {
+                        [
+                            a[0].min(b[0]),
+                            a[1].min(b[1]),
+                            a[2].max(b[2]),
+                            a[3].max(b[3]),
+                        ]
+                    })
+                })
+                .collect();
+            levels.push(level.clone());
+            below = level;
+        }
+        ChainBoxes { levels }
+    }
+
+    /// How many levels a range of `len` vertices can use: those whose blocks fit in it.
+    fn levels_within(&self, len: usize) -> usize {
+        let (mut levels, mut size) = (0, FAN);
+        while levels < self.levels.len() && size <= len {
+            levels += 1;
+            size *= FAN;
+        }
+        levels
+    }
+
+    /// Adds one to `diff` over every vertex of lo..hi within sqrt(r2) of p, through the first
+    /// `levels` levels of boxes; returns the distances computed. A box is decided at once only
+    /// with room (MARGIN) to spare, so every vertex gets the answer its own distance gives.
+    #[allow(clippy::too_many_arguments)]
+    fn count_near(
+        &self,
+        vertices: &[P2],
+        p: P2,
+        r2: f64,
+        lo: usize,
+        hi: usize,
+        levels: usize,
+        diff: &mut [i64],
+    ) -> u64 {
+        if levels == 0 {
+            for (v, q) in vertices.iter().enumerate().take(hi).skip(lo) {
+                let (dx, dy) = (p[0] - q[0], p[1] - q[1]);
+                if dx * dx + dy * dy <= r2 {
+                    diff[v] += 1;
+                    diff[v + 1] -= 1;
+                }
+            }
+            return (hi - lo) as u64;
+        }
+        let shift = FAN_BITS * levels as u32;
+        let size = 1 << shift;
+        let boxes = &self.levels[levels - 1];
+        let mut tests = 0;
+        let mut v = lo;
+        while v < hi {
+            let b = v >> shift;
+            let end = ((b + 1) * size).min(hi);
+            if v != b * size || end != (b + 1) * size {
+                // Part of a block: the finer levels.
+                tests += self.count_near(vertices, p, r2, v, end, levels - 1, diff);
+            } else {
+                let [x0, y0, x1, y1] = boxes[b];
+                let (nx, ny) = (
+                    (x0 - p[0]).max(p[0] - x1).max(0.0),
+                    (y0 - p[1]).max(p[1] - y1).max(0.0),
+                );
+                let (fx, fy) = (
+                    (p[0] - x0).abs().max((p[0] - x1).abs()),
+                    (p[1] - y0).abs().max((p[1] - y1).abs()),
+                );
+                tests += 1;
+                if nx * nx + ny * ny > r2 * (1.0 + MARGIN) {
+                    // Out of reach.
+                } else if fx * fx + fy * fy <= r2 * (1.0 - MARGIN) {
+                    diff[v] += 1;
+                    diff[end] -= 1;
+                } else {
+                    tests += self.count_near(vertices, p, r2, v, end, levels - 1, diff);
+                }
+            }
+            v = end;
+        }
+        tests
     }
 }
 
@@ -717,6 +831,25 @@ mod tests {
     fn no_vertices_or_no_samples_count_nothing() {
         assert!(support(&[], 0.05, &[&[[0.0, 0.0]]]).is_empty());
         assert_eq!(support(&[[0.1, 0.1]], 0.05, &[]), vec![0]);
+    }
+
+    #[test]
+    fn samples_one_radius_inside_a_dense_rim_cost_few_distance_tests() {
+        // A slow sweep: samples at about the radius inside a dense hull, where the distance
+        // to the rim turns within a cell, so the vertices there have no order over the cell
+        // (hundreds in a piece). Boxes of vertices keep that to dozens of tests a sample.
+        let rim = circle(40_000, 0.6);
+        let samples: Vec<P2> = (0..2000)
+            .map(|i| {
+                let a = i as f64 * 2.399_963_229_728_653;
+                let r = 0.54 + 0.02 * (i as f64 / 2000.0);
+                [r * a.cos(), r * a.sin()]
+            })
+            .collect();
+        let (counts, tests) = counted(&rim, &samples, 0.05);
+        assert_eq!(counts, brute(&rim, &samples, 0.05));
+        assert!(counts.iter().any(|&k| k > 0));
+        assert!(tests < 150 * samples.len() as u64, "{tests} distance tests");
     }
 
     #[test]

@@ -9,9 +9,10 @@ use super::reach::{
 use super::samples::Samples;
 use crate::hull::{polygon_area, polygon_centroid, P2};
 use crate::mapping::Bins;
+use crate::parallel::map_by_size;
 use crate::radial::{Gate, Reach};
 use crate::stats::{mean_std, quantile};
-use crate::support::{SupportCounter, SupportGrid};
+use crate::support::support;
 
 /// Quantile of the kept speed that bounds plausible motion for the guard.
 pub const SPEED_QUANTILE: f64 = 0.999;
@@ -64,49 +65,31 @@ pub fn reach_ratios(poly: &[P2], gate: Gate) -> Vec<f64> {
 
 /// Support of each vertex: how many kept samples lie within VERTEX_SUPPORT_RADIUS of it, for the
 /// pooled hull (all kept samples) and for each bin's hull (that bin's samples). `per_bin` is
-/// `split_by_bin`'s (each list starts with the origin, which is not a sample). Two passes over
-/// the samples on one grid (cells, then the runs that cells cross); linear however many
-/// vertices the hulls have.
+/// `split_by_bin`'s (each list starts with the origin, which is not a sample). Each count is
+/// linear in its samples however many vertices the hull has (`crate::support`); the pooled
+/// count and the bins' are separate jobs for the cores.
 pub fn vertex_support(
     per_bin: &[Vec<P2>],
     pooled: &[P2],
     bin_hulls: &[Vec<P2>],
 ) -> (Vec<usize>, Vec<Vec<usize>>) {
-    let grid = SupportGrid::new(VERTEX_SUPPORT_RADIUS);
     let samples: Vec<&[P2]> = per_bin.iter().map(|p| &p[1.min(p.len())..]).collect();
-    let bin_hits: Vec<Vec<u32>> = samples
-        .iter()
-        .map(|s| {
-            let mut hits = vec![0u32; grid.cells()];
-            grid.count_into(s, &mut hits);
-            hits
-        })
-        .collect();
-    let mut pooled_hits = vec![0u32; grid.cells()];
-    for hits in &bin_hits {
-        pooled_hits.iter_mut().zip(hits).for_each(|(a, &b)| *a += b);
-    }
-    let mut pooled_counter = SupportCounter::new(pooled, &grid, &pooled_hits);
-    let mut bin_counters: Vec<SupportCounter> = bin_hulls
-        .iter()
-        .zip(&bin_hits)
-        .map(|(h, hits)| SupportCounter::new(h, &grid, hits))
-        .collect();
-    for (s, counter) in samples.iter().zip(&mut bin_counters) {
-        for &p in *s {
-            let cell = grid.cell(p);
-            pooled_counter.add(p, cell);
-            counter.add(p, cell);
-        }
-    }
-    (
-        pooled_counter.counts(&pooled_hits),
-        bin_counters
-            .iter()
-            .zip(&bin_hits)
-            .map(|(c, hits)| c.counts(hits))
-            .collect(),
-    )
+    // Jobs 0..nb are the bins, job nb the pooled hull against every sample.
+    let nb = samples.len();
+    let all = samples.iter().map(|s| s.len()).sum::<usize>();
+    let mut counts = map_by_size(
+        nb + 1,
+        |j| if j < nb { samples[j].len() } else { all },
+        |j| {
+            if j < nb {
+                support(&bin_hulls[j], VERTEX_SUPPORT_RADIUS, &samples[j..=j])
+            } else {
+                support(pooled, VERTEX_SUPPORT_RADIUS, &samples)
+            }
+        },
+    );
+    let pooled_counts = counts.pop().unwrap_or_default();
+    (pooled_counts, counts)
 }
 
 /// Largest speed bound a profile may hold (units of U per second): far beyond any hand. A

@@ -6,6 +6,7 @@
 use super::samples::Samples;
 use crate::hull::{convex_hull_ccw, polygon_area, P2};
 use crate::mapping::Bins;
+use crate::parallel::map_by_size;
 use crate::radial::Reach;
 use crate::star::{polar, star_polygon, Track};
 
@@ -29,9 +30,72 @@ pub fn split_by_bin(s: &Samples, kept: &[usize], bins: &Bins) -> Vec<Vec<P2>> {
 /// Each bin's hull, and the pooled hull: since the bins partition the kept samples, the hull
 /// of the bins' hulls.
 pub fn reach_hulls(per_bin: &[Vec<P2>]) -> (Vec<Vec<P2>>, Vec<P2>) {
-    let hulls: Vec<Vec<P2>> = per_bin.iter().map(|p| convex_hull_ccw(p)).collect();
-    let pooled = convex_hull_ccw(&hulls.concat());
+    let jobs = HullJobs::new(per_bin);
+    let parts = map_by_size(jobs.len(), |j| jobs.size(j), |j| jobs.run(j));
+    let hulls = jobs.merge(parts);
+    let pooled = hull_of_hulls(&hulls);
     (hulls, pooled)
+}
+
+/// Samples per job when hulls (and support) are split for the cores. Fixed, so the polygons
+/// never depend on the machine; a list this long or shorter is one job, as on one core.
+pub const CHUNK: usize = 1 << 18;
+
+/// The convex hulls of some point lists as jobs of at most CHUNK points: a list's hull is the
+/// hull of its chunks' hulls.
+pub struct HullJobs<'a> {
+    lists: usize,
+    chunks: Vec<(usize, &'a [P2])>,
+}
+
+impl<'a> HullJobs<'a> {
+    pub fn new(lists: &'a [Vec<P2>]) -> Self {
+        let chunks = lists
+            .iter()
+            .enumerate()
+            .flat_map(|(l, points)| points.chunks(CHUNK).map(move |c| (l, c)))
+            .collect();
+        HullJobs {
+            lists: lists.len(),
+            chunks,
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.chunks.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.chunks.is_empty()
+    }
+
+    pub fn size(&self, job: usize) -> usize {
+        self.chunks[job].1.len()
+    }
+
+    pub fn run(&self, job: usize) -> Vec<P2> {
+        convex_hull_ccw(self.chunks[job].1)
+    }
+
+    /// One hull per list from the jobs' results (in job order).
+    pub fn merge(&self, parts: Vec<Vec<P2>>) -> Vec<Vec<P2>> {
+        let mut per_list: Vec<Vec<Vec<P2>>> = vec![Vec::new(); self.lists];
+        for (&(l, _), hull) in self.chunks.iter().zip(parts) {
+            per_list[l].push(hull);
+        }
+        per_list
+            .into_iter()
+            .map(|mut hulls| match hulls.len() {
+                1 => hulls.pop().unwrap_or_default(),
+                _ => hull_of_hulls(&hulls),
+            })
+            .collect()
+    }
+}
+
+/// The hull of a partition's points, from the hulls of its parts.
+fn hull_of_hulls(hulls: &[Vec<P2>]) -> Vec<P2> {
+    convex_hull_ccw(&hulls.concat())
 }
 
 /// Which polygon models a bin's reach.
@@ -170,29 +234,56 @@ pub fn bin_reach(
     model: ReachModel,
     min_bin_samples: usize,
 ) -> BinReach {
-    let (convex, convex_pooled) = reach_hulls(per_bin);
-    let (own, pooled) = match model {
-        ReachModel::Hull => (convex.clone(), convex_pooled.clone()),
+    // Within a model the polygons are independent jobs, spread over the cores biggest first.
+    let nb = per_bin.len();
+    let (convex, convex_pooled, own, pooled) = match model {
+        ReachModel::Hull => {
+            let (convex, pooled) = reach_hulls(per_bin);
+            (convex.clone(), pooled.clone(), convex, pooled)
+        }
         ReachModel::RobustHull => {
-            let own = per_bin
-                .iter()
-                .zip(&convex)
-                .map(|(pts, h)| robust_hull(pts, h))
-                .collect();
+            let (convex, convex_pooled) = reach_hulls(per_bin);
             let mut all = Vec::with_capacity(kept.len() + 1);
             all.push([0.0, 0.0]);
             all.extend(kept.iter().map(|&i| s.xy[i]));
-            (own, robust_hull(&all, &convex_pooled))
+            // Jobs 0..nb are the bins, job nb the pooled samples.
+            let points = |j: usize| if j < nb { &per_bin[j] } else { &all };
+            let mut own = map_by_size(
+                nb + 1,
+                |j| points(j).len(),
+                |j| robust_hull(points(j), convex.get(j).unwrap_or(&convex_pooled)),
+            );
+            let pooled = own.pop().unwrap_or_default();
+            (convex, convex_pooled, own, pooled)
         }
         ReachModel::Star => {
-            let mut stars: Vec<Vec<P2>> = split_tracks(s, kept, bins)
-                .iter()
-                .map(star_polygon)
-                .collect();
+            // The convex hulls' jobs and the star polygons (one job a track) do not wait for
+            // each other: one list for the cores.
+            let tracks = split_tracks(s, kept, bins);
+            let hulls = HullJobs::new(per_bin);
+            let nh = hulls.len();
+            let size = |j: usize| {
+                if j < nh {
+                    hulls.size(j)
+                } else {
+                    tracks[j - nh].len()
+                }
+            };
+            let mut parts = map_by_size(nh + tracks.len(), size, |j| {
+                if j < nh {
+                    hulls.run(j)
+                } else {
+                    star_polygon(&tracks[j - nh])
+                }
+            });
+            let mut stars = parts.split_off(nh);
+            let convex = hulls.merge(parts);
             let pooled = stars.pop().unwrap_or_default();
-            (stars, pooled)
+            let convex_pooled = hull_of_hulls(&convex);
+            (convex, convex_pooled, stars, pooled)
         }
     };
+
     let mut fallback_bins = Vec::new();
     let mut polys = Vec::with_capacity(per_bin.len());
     let mut convex_bins = Vec::with_capacity(per_bin.len());
@@ -253,6 +344,31 @@ mod tests {
     fn sorted(mut v: Vec<P2>) -> Vec<P2> {
         v.sort_by(|p, q| p[0].total_cmp(&q[0]).then(p[1].total_cmp(&q[1])));
         v
+    }
+
+    #[test]
+    fn hulls_in_chunks_are_the_hulls_of_the_whole_lists() {
+        // Lists longer than CHUNK are hulled as several jobs and merged; short ones are one.
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let long: Vec<P2> = (0..CHUNK * 2 + 1000)
+            .map(|_| {
+                let (a, r) = (std::f64::consts::TAU * next(), 0.7 * next().sqrt());
+                [r * a.cos(), 0.5 * r * a.sin()]
+            })
+            .collect();
+        let lists = vec![long, ring(3000)];
+        let (hulls, pooled) = reach_hulls(&lists);
+        assert_eq!(HullJobs::new(&lists).len(), 4);
+        for (hull, list) in hulls.iter().zip(&lists) {
+            assert_eq!(sorted(hull.clone()), sorted(convex_hull_ccw(list)));
+        }
+        assert_eq!(sorted(pooled), sorted(convex_hull_ccw(&lists.concat())));
     }
 
     #[test]
