@@ -148,11 +148,19 @@ def lookup_rates(xyz: np.ndarray, t: np.ndarray, n: int, repeats: int) -> dict[s
 
 
 def shape_cloud(shape: str, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """n samples at 1 kHz: uniform over a square of reach, or slow sweeps along a circle of
-    reach (nearly every sample a hull vertex: the hardest case for the hull and its support)."""
+    """n samples at 1 kHz: uniform over a square of reach; slow sweeps along a circle of reach
+    (nearly every sample a hull vertex: the hardest case for the hull); or a slow sweep whose
+    radius swells and shrinks over an ellipse (samples crowd one support radius inside a dense
+    rim: the hardest case for the vertex support)."""
     t = np.arange(n) / 1000.0
     if shape == "uniform":
         return np.random.default_rng(SEED).uniform(-0.6, 0.6, (n, 3)), t
+    if shape == "sweep":
+        r = 0.5 + 0.5 * np.abs(np.sin(0.037 * t))
+        a = 0.08 * t
+        return np.column_stack(
+            [0.6 * r * np.cos(a), 0.4 * r * np.sin(a), 0.1 + 0.4 * np.sin(0.023 * t)]
+        ), t
     a = np.linspace(0.0, 2 * np.pi * 5, n)
     return np.column_stack([0.6 * np.cos(a), 0.6 * np.sin(a), 0.3 * np.sin(a / 7)]), t
 
@@ -161,9 +169,10 @@ def shape_builds(counts: tuple[int, ...], repeats: int) -> list[dict[str, Any]]:
     """Build time (160×160×5) per sample count and shape: linear whatever the shape."""
     out = []
     for n in counts:
-        for shape in ("uniform", "circle"):
+        for shape in ("uniform", "circle", "sweep"):
             xyz, t = shape_cloud(shape, n)
-            options = {"omit_unstable": shape == "circle"}
+            # Uniform jumps would all be omitted as unstable: keep them, to build from all n.
+            options = {"omit_unstable": shape != "uniform"}
             cpu: list[float] = []
             build = partial(adr.build_map, xyz, t, **options)
             times = [timed(build, cpu) for _ in range(repeats)]

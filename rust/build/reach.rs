@@ -17,24 +17,29 @@ pub const MIN_HULL_AREA: f64 = 1e-6;
 /// spring always brings it back to neutral, so neutral is always reachable).
 pub fn split_by_bin(s: &Samples, kept: &[usize], bins: &Bins) -> Vec<Vec<P2>> {
     let mut counts = vec![0usize; bins.count];
-    let index: Vec<usize> = kept.iter().map(|&i| bins.index(s.z[i])).collect();
-    index.iter().for_each(|&b| counts[b] += 1);
+    let index = bin_indices(s, kept, bins);
+    index.iter().for_each(|&b| counts[b as usize] += 1);
     let mut per_bin: Vec<Vec<P2>> = counts.iter().map(|&c| Vec::with_capacity(c + 1)).collect();
     per_bin.iter_mut().for_each(|p| p.push([0.0, 0.0]));
     for (&i, &b) in kept.iter().zip(&index) {
-        per_bin[b].push(s.xy[i]);
+        per_bin[b as usize].push(s.xy[i]);
     }
     per_bin
 }
 
+/// The twist bin of each kept sample, as a byte (there are at most MAX_Z_BINS = 256 bins): an
+/// eighth of the memory of an index a sample.
+fn bin_indices(s: &Samples, kept: &[usize], bins: &Bins) -> Vec<u8> {
+    debug_assert!(bins.count <= super::options::MAX_Z_BINS);
+    kept.iter().map(|&i| bins.index(s.z[i]) as u8).collect()
+}
+
 /// Each bin's hull, and the pooled hull: since the bins partition the kept samples, the hull
-/// of the bins' hulls.
+/// of the bins' hulls (of their chunks' hulls, in fact).
 pub fn reach_hulls(per_bin: &[Vec<P2>]) -> (Vec<Vec<P2>>, Vec<P2>) {
     let jobs = HullJobs::new(per_bin);
     let parts = map_by_size(jobs.len(), |j| jobs.size(j), |j| jobs.run(j));
-    let hulls = jobs.merge(parts);
-    let pooled = hull_of_hulls(&hulls);
-    (hulls, pooled)
+    jobs.merge(parts)
 }
 
 /// Samples per job when hulls (and support) are split for the cores. Fixed, so the polygons
@@ -77,19 +82,33 @@ impl<'a> HullJobs<'a> {
         convex_hull_ccw(self.chunks[job].1)
     }
 
-    /// One hull per list from the jobs' results (in job order).
-    pub fn merge(&self, parts: Vec<Vec<P2>>) -> Vec<Vec<P2>> {
+    /// One hull per list from the jobs' results (in job order), and the hull of every list
+    /// together (from all the chunks' hulls, so it need not wait for the lists'): merges that
+    /// are separate jobs for the cores.
+    pub fn merge(&self, parts: Vec<Vec<P2>>) -> (Vec<Vec<P2>>, Vec<P2>) {
         let mut per_list: Vec<Vec<Vec<P2>>> = vec![Vec::new(); self.lists];
         for (&(l, _), hull) in self.chunks.iter().zip(parts) {
             per_list[l].push(hull);
         }
-        per_list
-            .into_iter()
-            .map(|mut hulls| match hulls.len() {
-                1 => hulls.pop().unwrap_or_default(),
-                _ => hull_of_hulls(&hulls),
-            })
-            .collect()
+        let points = |l: usize| per_list[l].iter().map(Vec::len).sum::<usize>();
+        let all = (0..self.lists).map(points).sum::<usize>();
+        // Jobs 0..lists are the lists (a list of one chunk has its hull already), job `lists`
+        // the pooled hull.
+        let mut hulls = map_by_size(
+            self.lists + 1,
+            |l| match l {
+                l if l == self.lists => all,
+                l if per_list[l].len() == 1 => 0,
+                l => points(l),
+            },
+            |l| match l {
+                l if l == self.lists => hull_of_hulls(&per_list.concat()),
+                l if per_list[l].len() == 1 => per_list[l][0].clone(),
+                l => hull_of_hulls(&per_list[l]),
+            },
+        );
+        let pooled = hulls.pop().unwrap_or_default();
+        (hulls, pooled)
     }
 }
 
@@ -190,13 +209,14 @@ pub fn robust_hull(points: &[P2], hull: &[P2]) -> Vec<P2> {
 /// A sample is joined to the one before it when that one is kept too (and, in a bin's track,
 /// in the same bin).
 pub fn split_tracks(s: &Samples, kept: &[usize], bins: &Bins) -> Vec<Track> {
-    let index: Vec<usize> = kept.iter().map(|&i| bins.index(s.z[i])).collect();
+    let index = bin_indices(s, kept, bins);
     let mut counts = vec![0usize; bins.count + 1];
-    index.iter().for_each(|&b| counts[b] += 1);
+    index.iter().for_each(|&b| counts[b as usize] += 1);
     counts[bins.count] = kept.len();
     let mut tracks: Vec<Track> = counts.iter().map(|&c| Track::with_capacity(c)).collect();
     let mut prev: Option<(usize, usize)> = None;
     for (&i, &b) in kept.iter().zip(&index) {
+        let b = b as usize;
         let after = prev.is_some_and(|(j, _)| j + 1 == i);
         let same_bin = prev.is_some_and(|(_, c)| c == b);
         let p = s.xy[i];
@@ -277,9 +297,8 @@ pub fn bin_reach(
                 }
             });
             let mut stars = parts.split_off(nh);
-            let convex = hulls.merge(parts);
+            let (convex, convex_pooled) = hulls.merge(parts);
             let pooled = stars.pop().unwrap_or_default();
-            let convex_pooled = hull_of_hulls(&convex);
             (convex, convex_pooled, stars, pooled)
         }
     };
