@@ -50,6 +50,23 @@ pub fn map_jobs<R: Send>(n: usize, worth_it: bool, job: impl Fn(usize) -> R + Sy
         .collect()
 }
 
+/// `(a(), b())`, with `b` on another thread when `worth_it` and there is a core for it.
+pub fn join<A, B: Send>(
+    worth_it: bool,
+    a: impl FnOnce() -> A,
+    b: impl FnOnce() -> B + Send,
+) -> (A, B) {
+    if !worth_it || cores() < 2 {
+        let first = a();
+        return (first, b());
+    }
+    std::thread::scope(|scope| {
+        let other = scope.spawn(b);
+        let first = a();
+        (first, other.join().unwrap())
+    })
+}
+
 /// `[job(0), .., job(n - 1)]` for jobs whose work grows with `size(i)` (samples, say): spread
 /// over the cores, biggest first, when they hold PARALLEL_SAMPLES in all.
 pub fn map_by_size<R: Send>(
@@ -84,6 +101,13 @@ mod tests {
                 let out = map_jobs(n, worth_it, |i| i * i);
                 assert_eq!(out, (0..n).map(|i| i * i).collect::<Vec<_>>());
             }
+        }
+    }
+
+    #[test]
+    fn join_gives_both_results_in_order() {
+        for worth_it in [false, true] {
+            assert_eq!(join(worth_it, || 1, || "two"), (1, "two"));
         }
     }
 

@@ -9,7 +9,7 @@ use super::reach::{
 use super::samples::Samples;
 use crate::hull::{polygon_area, polygon_centroid, P2};
 use crate::mapping::Bins;
-use crate::parallel::map_by_size;
+use crate::parallel::{join, map_by_size, PARALLEL_SAMPLES};
 use crate::radial::{Gate, Reach};
 use crate::stats::{mean_std, quantile};
 use crate::support::support;
@@ -170,7 +170,41 @@ impl Profile {
             blend: o.blend,
         };
 
-        let per_bin = split_by_bin(s, &kept, &bins);
+        // The speed bound and the moments read only the kept samples: they run beside the
+        // reach polygons and their support.
+        let stat = |axis: usize| {
+            mean_std(
+                kept.iter()
+                    .map(move |&i| if axis < 2 { s.xy[i][axis] } else { s.z[i] }),
+            )
+        };
+        let beside = || (checked_speed_bound(s, &kept), [stat(0), stat(1), stat(2)]);
+        let (reached, (speed_bound, [(mx, sx), (my, sy), (mz, sz)])) = join(
+            kept.len() >= PARALLEL_SAMPLES,
+            || {
+                let per_bin = split_by_bin(s, &kept, &bins);
+                let reach = bin_reach(s, &kept, &bins, &per_bin, o.reach, o.min_bin_samples);
+                let convex_area = polygon_area(&reach.convex_pooled);
+                if convex_area < MIN_HULL_AREA {
+                    return Err(too_few(format!(
+                        "the kept samples span an area of {convex_area:.3e}, under \
+                         {MIN_HULL_AREA:.0e}"
+                    )));
+                }
+                let area = polygon_area(&reach.pooled);
+                if area < MIN_HULL_AREA {
+                    return Err(too_few(format!(
+                        "the {} reach model of the kept samples has an area of {area:.3e}, \
+                         under {MIN_HULL_AREA:.0e} (reach=\"hull\" needs the least data)",
+                        reach.model.name()
+                    )));
+                }
+                let weights = vertex_support(&per_bin, &reach.pooled, &reach.bins);
+                Ok((reach, area, weights))
+            },
+            beside,
+        );
+        let (reach, area, (pooled_weights, mut bin_weights)) = reached?;
         let BinReach {
             model,
             pooled: hull,
@@ -178,37 +212,11 @@ impl Profile {
             fallback_bins,
             convex_pooled,
             convex_bins,
-        } = bin_reach(s, &kept, &bins, &per_bin, o.reach, o.min_bin_samples);
-        let convex_area = polygon_area(&convex_pooled);
-        if convex_area < MIN_HULL_AREA {
-            return Err(too_few(format!(
-                "the kept samples span an area of {convex_area:.3e}, under {MIN_HULL_AREA:.0e}"
-            )));
-        }
-        let area = polygon_area(&hull);
-        if area < MIN_HULL_AREA {
-            return Err(too_few(format!(
-                "the {} reach model of the kept samples has an area of {area:.3e}, under \
-                 {MIN_HULL_AREA:.0e} (reach=\"hull\" needs the least data)",
-                model.name()
-            )));
-        }
-
-        let (pooled_weights, mut bin_weights) = vertex_support(&per_bin, &hull, &bin_hulls);
+        } = reach;
         for &b in &fallback_bins {
             // A fallback bin's hull is the pooled one, with the pooled support.
             bin_weights[b] = pooled_weights.clone();
         }
-
-        let stat = |axis: usize| {
-            mean_std(
-                kept.iter()
-                    .map(move |&i| if axis < 2 { s.xy[i][axis] } else { s.z[i] }),
-            )
-        };
-        let (mx, sx) = stat(0);
-        let (my, sy) = stat(1);
-        let (mz, sz) = stat(2);
 
         let reach = reach_ratios(&hull, o.gate);
         let convex_reach = if model == ReachModel::Hull {
@@ -238,7 +246,7 @@ impl Profile {
             fallback_bins,
             convex_hull: convex_pooled,
             bin_convex_hulls: convex_bins,
-            speed_bound: checked_speed_bound(s, &kept)?,
+            speed_bound: speed_bound?,
             gate: o.gate,
         })
     }
