@@ -42,19 +42,19 @@ pub fn reach_hulls(per_bin: &[Vec<P2>]) -> (Vec<Vec<P2>>, Vec<P2>) {
     jobs.merge(parts)
 }
 
-/// Samples per job when hulls (and support) are split for the cores. Fixed, so the polygons
-/// never depend on the machine; a list this long or shorter is one job, as on one core.
-pub const CHUNK: usize = 1 << 18;
+/// Points per job when hulls are split for the cores. Fixed, so the polygons never depend on
+/// the machine; a list this long or shorter is one job, as on one core.
+const CHUNK: usize = 1 << 18;
 
 /// The convex hulls of some point lists as jobs of at most CHUNK points: a list's hull is the
 /// hull of its chunks' hulls.
-pub struct HullJobs<'a> {
+struct HullJobs<'a> {
     lists: usize,
     chunks: Vec<(usize, &'a [P2])>,
 }
 
 impl<'a> HullJobs<'a> {
-    pub fn new(lists: &'a [Vec<P2>]) -> Self {
+    fn new(lists: &'a [Vec<P2>]) -> Self {
         let chunks = lists
             .iter()
             .enumerate()
@@ -66,26 +66,22 @@ impl<'a> HullJobs<'a> {
         }
     }
 
-    pub fn len(&self) -> usize {
+    fn len(&self) -> usize {
         self.chunks.len()
     }
 
-    pub fn is_empty(&self) -> bool {
-        self.chunks.is_empty()
-    }
-
-    pub fn size(&self, job: usize) -> usize {
+    fn size(&self, job: usize) -> usize {
         self.chunks[job].1.len()
     }
 
-    pub fn run(&self, job: usize) -> Vec<P2> {
+    fn run(&self, job: usize) -> Vec<P2> {
         convex_hull_ccw(self.chunks[job].1)
     }
 
     /// One hull per list from the jobs' results (in job order), and the hull of every list
     /// together (from all the chunks' hulls, so it need not wait for the lists'): merges that
     /// are separate jobs for the cores.
-    pub fn merge(&self, parts: Vec<Vec<P2>>) -> (Vec<Vec<P2>>, Vec<P2>) {
+    fn merge(&self, parts: Vec<Vec<P2>>) -> (Vec<Vec<P2>>, Vec<P2>) {
         let mut per_list: Vec<Vec<Vec<P2>>> = vec![Vec::new(); self.lists];
         for (&(l, _), hull) in self.chunks.iter().zip(parts) {
             per_list[l].push(hull);
