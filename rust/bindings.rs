@@ -260,17 +260,16 @@ fn c_order<'a, D: Dimension>(a: &'a PyReadonlyArray<'_, f64, D>) -> Cow<'a, [f64
     }
 }
 
-/// Copies (n, 2|3) samples and optional times out of NumPy and validates them.
+/// Validates (n, 2|3) samples and optional times read from NumPy (in place when they are in C
+/// order, which saves a copy of the whole recording).
 fn samples(
     xyz: &PyReadonlyArray2<'_, f64>,
     t: Option<&PyReadonlyArray1<'_, f64>>,
     sample_rate: f64,
 ) -> PyResult<Samples> {
-    let v = xyz.as_array();
-    let cols = v.ncols();
-    let flat: Vec<f64> = v.iter().copied().collect();
-    let t: Option<Vec<f64>> = t.map(|a| a.as_array().iter().copied().collect());
-    Samples::new(&flat, cols, t.as_deref(), sample_rate).map_err(value_error)
+    let cols = xyz.as_array().ncols();
+    let t = t.map(c_order);
+    Samples::new(&c_order(xyz), cols, t.as_deref(), sample_rate).map_err(value_error)
 }
 
 /// R_U: the distance from neutral to the gate's boundary ("square" or "circle") along each
