@@ -105,3 +105,22 @@ def test_bilinear_outputs_never_leave_u(example, resolution, seed):
     edge[1000:, 1] = np.sign(edge[1000:, 1])
     out = m(np.vstack([u, edge]))
     assert np.abs(out).max() <= 1.0
+
+
+def test_the_engine_builds_the_same_map_from_every_layout(example):
+    # The engine reads C-ordered samples and times in place and copies any other layout in
+    # row order; both must give the map a C-ordered copy gives.
+    from adr import _core
+
+    xyz, t = example
+    base = np.ascontiguousarray(xyz[:3000])
+    times = np.ascontiguousarray(t[:3000])
+    strided_t = np.zeros(2 * len(times))
+    strided_t[::2] = times
+    want_engine, want = _core.build_map(base, times, {})
+    u = np.random.default_rng(3).uniform(-1, 1, (200, 3))
+    for name, layout in _layouts(base):
+        engine, profile = _core.build_map(layout, strided_t[::2], {})
+        np.testing.assert_array_equal(profile["hull"], want["hull"], err_msg=name)
+        assert profile["speed_bound"] == want["speed_bound"], name
+        np.testing.assert_array_equal(engine.apply(u), want_engine.apply(u), err_msg=name)
