@@ -2,6 +2,7 @@
 //! between neighbouring bins; look up through tables or evaluate exactly.
 
 use crate::hull::P2;
+use crate::parallel::map_by_size;
 use crate::radial::{pseudo_angle, Gate, Reach};
 use crate::table::{Corners, Lookup, Tables};
 
@@ -310,7 +311,12 @@ impl MapModel {
         resolution: usize,
         two_axis: bool,
     ) -> Self {
-        let reaches: Vec<Reach> = hulls.iter().map(|h| Reach::from_hull(h)).collect();
+        // Hulls of 10⁵ vertices (a slow sweep along the edge of reach) are worth a core each.
+        let reaches = map_by_size(
+            hulls.len(),
+            |b| hulls[b].len(),
+            |b| Reach::from_hull(&hulls[b]),
+        );
         let tables = Tables::fill(resolution, reaches.len(), |u, out| match curve.ray(u) {
             None => out.fill([0.0, 0.0]),
             Some(ray) => out

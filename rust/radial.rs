@@ -153,10 +153,20 @@ impl Reach {
             }
             first..=last.min(first + buckets - 1)
         };
+        // k modulo `buckets` for k in a run (below 3·buckets), without a division.
+        let wrap = |k: usize| {
+            if k >= 2 * buckets {
+                k - 2 * buckets
+            } else if k >= buckets {
+                k - buckets
+            } else {
+                k
+            }
+        };
         // Counting pass, then fill: no list per bucket (a hull can have 10⁵ vertices).
         let mut starts = vec![0u32; buckets + 1];
         for k in spans.iter().flat_map(run) {
-            starts[k % buckets + 1] += 1;
+            starts[wrap(k) + 1] += 1;
         }
         for b in 0..buckets {
             starts[b + 1] += starts[b];
@@ -172,8 +182,8 @@ impl Reach {
         let mut next: Vec<u32> = starts[..buckets].to_vec();
         for (e, span) in spans.iter().enumerate() {
             for k in run(span) {
-                let at = next[k % buckets] as usize;
-                next[k % buckets] += 1;
+                let at = next[wrap(k)] as usize;
+                next[wrap(k)] += 1;
                 listed[at] = scaled[e];
                 if star {
                     listed_spans[at] = *span;
