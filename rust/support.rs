@@ -13,7 +13,8 @@
 //!   monotone along the run: the squared distance to consecutive vertices differs by a linear
 //!   function of the sample, so its sign over the cell is decided at the cell's corners. Along a
 //!   monotone run the vertices within the radius are a prefix or a suffix, found by bisection;
-//!   runs that are not monotone are tested vertex by vertex.
+//!   runs that are not monotone (near the foot of a dense rim, hundreds of vertices) are
+//!   searched through bounding boxes of aligned blocks of vertices.
 //!
 //! Counts are exact: every decision is the same `dx² + dy² <= r²` a single pair gets, or a bound
 //! with room far beyond rounding. Cells and vertices are prepared only where samples are, so the
@@ -393,9 +394,13 @@ struct ChainBoxes {
 
 impl ChainBoxes {
     fn new(vertices: &[P2]) -> Self {
+        let points: Vec<[f64; 4]> = vertices.iter().map(|v| [v[0], v[1], v[0], v[1]]).collect();
         let mut levels: Vec<Vec<[f64; 4]>> = Vec::new();
-        let mut below: Vec<[f64; 4]> = vertices.iter().map(|v| [v[0], v[1], v[0], v[1]]).collect();
-        while below.len() > FAN {
+        loop {
+            let below = levels.last().unwrap_or(&points);
+            if below.len() <= FAN {
+                break;
+            }
             let level: Vec<[f64; 4]> = below
                 .chunks(FAN)
                 .map(|c| {
@@ -409,8 +414,7 @@ impl ChainBoxes {
                     })
                 })
                 .collect();
-            levels.push(level.clone());
-            below = level;
+            levels.push(level);
         }
         ChainBoxes { levels }
     }
