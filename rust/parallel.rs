@@ -5,8 +5,8 @@
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::OnceLock;
 
-/// Samples a build stage needs before its jobs go to other cores: below this, starting the
-/// threads costs more than it saves (measured on a 2-core machine: `benches/engine.rs`).
+/// Samples a build stage needs before its jobs go to other cores. Chosen, not tuned: at this
+/// size a stage's work is about a millisecond, against tens of µs to start a thread.
 pub const PARALLEL_SAMPLES: usize = 20_000;
 
 /// Cores this process may use, looked up once (the lookup reads cgroup files).
