@@ -120,7 +120,8 @@ mod tests {
 
     #[test]
     fn jobs_by_size_come_back_in_order_and_the_biggest_start_first() {
-        let sizes = [3, 90_000, 3, 0, 90_000];
+        // Below PARALLEL_SAMPLES in all, so on this thread: the start order is exact.
+        let sizes = [3, 900, 3, 0, 900];
         let started = AtomicUsize::new(0);
         let out = map_by_size(
             5,
@@ -131,9 +132,13 @@ mod tests {
             out.iter().map(|r| r.0).collect::<Vec<_>>(),
             vec![0, 1, 2, 3, 4]
         );
-        // The two big jobs are the first two taken, whatever the cores.
-        let mut first_two: Vec<usize> = out.iter().filter(|r| r.1 < 2).map(|r| r.0).collect();
-        first_two.sort();
-        assert_eq!(first_two, vec![1, 4]);
+        assert_eq!(
+            out.iter().map(|r| r.1).collect::<Vec<_>>(),
+            vec![2, 0, 3, 4, 1]
+        );
+        // Above it, on the cores: the same results in the same order.
+        let big = [30_000, 5, 30_000];
+        let out = map_by_size(3, |i| big[i], |i| i * 10);
+        assert_eq!(out, vec![0, 10, 20]);
     }
 }
