@@ -116,7 +116,7 @@ def test_buttons_pass_through_and_the_deadman_gates_the_axes():
         assert axes_of(dev) == (0, 0, 0)
 
 
-def events_until_gone(dev, timeout=10.0):
+def events_until_gone(dev, timeout=30.0):
     """Every (type, code, value) the device delivers until it disappears."""
     out = []
     end = time.monotonic() + timeout
@@ -154,13 +154,17 @@ def test_close_sends_neutral_before_the_device_goes():
     assert (evdev.ecodes.EV_KEY, button_codes(1)[0], 0) in events
 
 
+# The child waits in short sleeps, as the drive loop does between ticks. One long sleep would
+# race the signal: SIGTERM arriving after Python's last check for signals but before the sleep
+# starts leaves the handler waiting for the whole sleep (it happened once in CI).
 CHILD = """
 import sys, time
 from adr.output import UInputSink
 sink = UInputSink(name={name!r})
 sink.send((0.6, 0.6, -0.6), 1.0, buttons=(True, True))
 print(sink.devnode, flush=True)
-time.sleep(60)
+for _ in range(6000):
+    time.sleep(0.01)
 """
 
 

@@ -9,6 +9,11 @@ A sink receives every command the runtime delivers. The shared rules, in :class:
   SIGHUP (the handler closes the sinks, then exits with status 128 + the signal number, or
   hands over to a handler that was installed before). Ctrl-C raises ``KeyboardInterrupt``,
   which closes the sinks on the way out through ``with``/``finally`` or at the latest at exit.
+
+Python runs a signal handler in the main thread when that thread next runs Python code. A
+signal that lands just as the main thread enters a blocking call (a sleep, a read) waits until
+that call returns, so a program that drives a sink should block in short steps: the drive loop
+blocks for at most one tick.
 """
 
 from __future__ import annotations
