@@ -68,9 +68,9 @@ pub struct Reach {
     /// every bucket they list in, so a query reads one short contiguous run.
     starts: Vec<u32>,
     listed: Vec<P2>,
-    /// For a polygon that is not convex: the angular span of each entry of `listed`
-    /// (pseudo-angles of its ends, counter-clockwise).
-    star_spans: Option<Vec<(f64, f64)>>,
+    /// For a polygon that is not convex, instead of `listed`: each entry with the angular span
+    /// of its edge (one record, so a query reads one run).
+    star_listed: Option<Vec<(P2, Arc)>>,
     /// buckets / 4: a pseudo-angle times this is its bucket.
     per_pseudo: f64,
 }
@@ -79,13 +79,39 @@ pub struct Reach {
 /// of its edges despite rounding.
 const SPAN_SLACK: f64 = 1e-12;
 
-/// Whether pseudo-angle p lies on the counter-clockwise arc from `from` to `to`.
+/// A difference of two pseudo-angles in [0, 4), brought into [0, 4) by one wrap (no fmod).
 #[inline]
-fn on_arc(p: f64, from: f64, to: f64) -> bool {
-    // All three lie in [0, 4), so one wrap brings a difference into [0, 4) (no fmod).
-    let wrap = |v: f64| if v < 0.0 { v + 4.0 } else { v };
-    let (span, w) = (wrap(to - from), wrap(p - from));
-    w <= span + SPAN_SLACK || w >= 4.0 - SPAN_SLACK
+fn wrap(v: f64) -> f64 {
+    if v < 0.0 {
+        v + 4.0
+    } else {
+        v
+    }
+}
+
+/// The counter-clockwise arc of pseudo-angles from `from` to `to`, with SPAN_SLACK at both
+/// ends; its width is worked out once, when the polygon is indexed.
+#[derive(Clone, Copy, Debug)]
+struct Arc {
+    from: f64,
+    /// The width plus SPAN_SLACK.
+    width: f64,
+}
+
+impl Arc {
+    fn new(from: f64, to: f64) -> Self {
+        Arc {
+            from,
+            width: wrap(to - from) + SPAN_SLACK,
+        }
+    }
+
+    /// Whether pseudo-angle p lies on the arc.
+    #[inline]
+    fn holds(&self, p: f64) -> bool {
+        let w = wrap(p - self.from);
+        w <= self.width || w >= 4.0 - SPAN_SLACK
+    }
 }
 
 /// Whether counter-clockwise vertices make a convex polygon (collinear runs allowed).
@@ -140,7 +166,10 @@ impl Reach {
             }
         }
         // About four buckets an edge: a bucket then lists one or two edges besides the slack.
-        let buckets = (4 * n).clamp(128, 1 << 17);
+        // A star polygon's query tests each listed edge's span too, so it gets sixteen, and a
+        // bucket lists little more than the one edge the ray leaves through.
+        let star = !is_convex(hull);
+        let buckets = (if star { 16 * n } else { 4 * n }).clamp(128, 1 << 17);
         let per_pseudo = buckets as f64 / 4.0;
         let bucket = |p: f64| ((p * per_pseudo) as usize).min(buckets - 1);
         // The buckets an edge is listed in: its span's, with one bucket of slack on each side to
@@ -171,22 +200,21 @@ impl Reach {
         for b in 0..buckets {
             starts[b + 1] += starts[b];
         }
-        let star = !is_convex(hull);
         let total = starts[buckets] as usize;
-        let mut listed = vec![[0.0; 2]; total];
-        let mut listed_spans = if star {
-            vec![(0.0, 0.0); total]
+        let (mut listed, mut star_listed) = if star {
+            (Vec::new(), vec![([0.0; 2], Arc::new(0.0, 0.0)); total])
         } else {
-            Vec::new()
+            (vec![[0.0; 2]; total], Vec::new())
         };
         let mut next: Vec<u32> = starts[..buckets].to_vec();
         for (e, span) in spans.iter().enumerate() {
             for k in run(span) {
                 let at = next[wrap(k)] as usize;
                 next[wrap(k)] += 1;
-                listed[at] = scaled[e];
                 if star {
-                    listed_spans[at] = *span;
+                    star_listed[at] = (scaled[e], Arc::new(span.0, span.1));
+                } else {
+                    listed[at] = scaled[e];
                 }
             }
         }
@@ -195,7 +223,7 @@ impl Reach {
             through_origin: if star { Vec::new() } else { through_origin },
             starts,
             listed,
-            star_spans: star.then_some(listed_spans),
+            star_listed: star.then_some(star_listed),
             per_pseudo,
         }
     }
@@ -222,12 +250,11 @@ impl Reach {
         let k = ((pseudo * self.per_pseudo) as i32 as usize).min(last);
         let (from, to) = (self.starts[k] as usize, self.starts[k + 1] as usize);
         let dot = |q: &P2| q[0] * d[0] + q[1] * d[1];
-        let most = match &self.star_spans {
+        let most = match &self.star_listed {
             None => self.listed[from..to].iter().map(dot).fold(0.0, f64::max),
-            Some(spans) => self.listed[from..to]
+            Some(listed) => listed[from..to]
                 .iter()
-                .zip(&spans[from..to])
-                .filter(|(_, &(a, b))| on_arc(pseudo, a, b))
+                .filter(|(_, arc)| arc.holds(pseudo))
                 .map(|(q, _)| dot(q))
                 .fold(0.0, f64::max),
         };
