@@ -16,7 +16,7 @@ pub use profile::{
     checked_speed_bound, reach_ratios, vertex_support, Profile, REACH_ANGLES, SPEED_QUANTILE,
 };
 pub use reach::{
-    bin_reach, reach_hulls, robust_hull, split_by_bin, split_tracks, support, BinReach, ReachModel,
+    bin_reach, reach_hulls, robust_hull, split_by_bin, support, BinReach, ReachModel, Tracks,
     MIN_HULL_AREA, ROBUST_MIN_SUPPORT, VERTEX_SUPPORT_RADIUS,
 };
 pub use samples::Samples;

@@ -54,14 +54,14 @@ fn crossing(e: P2, p: P2, q: P2) -> Option<f64> {
     (along > 0.0).then_some(along)
 }
 
-/// Samples of one bin in recording order; `joined[i]` says sample i - 1 → i is a movement to
-/// learn from (both kept, adjacent in the recording, in this bin). Each sample's length and
-/// angle (in [0, 2π)) are kept beside it, computed once for every track it is in.
-#[derive(Clone, Debug, Default)]
-pub struct Track {
-    pub points: Vec<P2>,
-    pub joined: Vec<bool>,
-    polar: Vec<(f64, f64)>,
+/// One sample of a bin's track (its samples in recording order): the point, `polar(p)`
+/// (computed once for every track the sample is in), and whether the movement from the visit
+/// before is one to learn from (both kept, adjacent in the recording, in this bin).
+#[derive(Clone, Copy, Debug)]
+pub struct Visit {
+    pub p: P2,
+    pub polar: (f64, f64),
+    pub joined: bool,
 }
 
 /// Length and angle in [0, 2π) of a point in [-1, 1]² (where the squares cannot overflow).
@@ -121,77 +121,61 @@ fn fast_angle(p: P2) -> f64 {
 }
 
 /// The nearest ray (mod K) and ⌊position in rays⌋ of a point past REST whose `fast_angle` is
-/// `a`: exactly those of `exact_angle(p) · K / 2π`. Rounding and the floor are monotone, so
-/// when both ends of a's error interval give the same answers, so does the exact angle;
-/// otherwise (a within ANGLE_ERROR of a ray or of a half-way line, or near the wrap at 0) the
-/// exact angle decides.
+/// `a`: exactly those of `exact_angle(p) · K / 2π`. That exact position lies within `margin`
+/// of f = a · K / 2π (the angle's error, scaled); when no whole number or half lies that close
+/// to f, f has the same answers. Otherwise (f near a ray, a half-way line or the wrap at 0)
+/// the exact angle decides.
 fn position(p: P2, a: f64, per_radian: f64, rays: usize) -> (usize, usize) {
-    let (lo, hi) = (
-        (a - ANGLE_ERROR) * per_radian,
-        (a + ANGLE_ERROR) * per_radian,
-    );
-    if lo >= 0.0 && hi < rays as f64 {
-        let (near, floor) = (nearest(lo), lo as usize);
-        if near == nearest(hi) && floor == hi as usize {
-            return (near % rays, floor);
+    let f = a * per_radian;
+    let margin = ANGLE_ERROR * per_radian;
+    if f >= margin && f + margin < rays as f64 {
+        let floor = whole(f);
+        let frac = f - floor as f64;
+        if frac >= margin && frac <= 1.0 - margin && (frac - 0.5).abs() >= margin {
+            let near = floor + usize::from(frac >= 0.5);
+            return (if near == rays { 0 } else { near }, floor);
         }
     }
     let f = exact_angle(p) * per_radian; // in [0, K]
-    (nearest(f) % rays, f as usize)
+    (nearest(f) % rays, whole(f))
 }
 
-impl Track {
-    pub fn with_capacity(n: usize) -> Self {
-        Track {
-            points: Vec::with_capacity(n),
-            joined: Vec::with_capacity(n),
-            polar: Vec::with_capacity(n),
-        }
-    }
-
-    pub fn push(&mut self, p: P2, joined: bool) {
-        self.push_polar(p, polar(p), joined);
-    }
-
-    /// `push` with the point's `polar(p)` already at hand.
-    pub fn push_polar(&mut self, p: P2, polar: (f64, f64), joined: bool) {
-        self.joined.push(joined && !self.points.is_empty());
-        self.points.push(p);
-        self.polar.push(polar);
-    }
-
-    pub fn len(&self) -> usize {
-        self.points.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.points.is_empty()
-    }
+/// ⌊f⌋ for a position f in [0, MAX_RAYS]: through i32, which x86-64 converts in one
+/// instruction (a saturating cast to usize takes about ten).
+#[inline]
+fn whole(f: f64) -> usize {
+    debug_assert!((0.0..=MAX_RAYS as f64).contains(&f));
+    f as i32 as usize
 }
 
-/// The nearest whole number to f ≥ 0, halves away from zero (`f64::round`, without a libm
-/// call: f - ⌊f⌋ is exact).
+/// The nearest whole number to a position f in [0, MAX_RAYS], halves away from zero
+/// (`f64::round`, without a libm call: f - ⌊f⌋ is exact).
 #[inline]
 fn nearest(f: f64) -> usize {
-    let whole = f as usize;
-    if f - whole as f64 >= 0.5 {
-        whole + 1
+    let w = whole(f);
+    if f - w as f64 >= 0.5 {
+        w + 1
     } else {
-        whole
+        w
     }
 }
 
 /// Every ray's observations (`dirs` are the K ray directions): the nearest-ray distance of each sample and the crossings of each
 /// joined segment.
-fn observations(track: &Track, dirs: &[P2]) -> Vec<Vec<f64>> {
+fn observations(track: impl Iterator<Item = Visit>, len: usize, dirs: &[P2]) -> Vec<Vec<f64>> {
     let rays = dirs.len();
     let per_radian = rays as f64 / TAU;
     // Each ray sees about its share of the samples, and as many crossings again.
-    let share = 2 * track.len() / rays + 4;
+    let share = 2 * len / rays + 4;
     let mut obs: Vec<Vec<f64>> = (0..rays).map(|_| Vec::with_capacity(share)).collect();
     // The previous sample, when it is past the rest radius: point, ⌊position in rays⌋.
     let mut prev: Option<(P2, usize)> = None;
-    for ((&p, &joined), &(r, a)) in track.points.iter().zip(&track.joined).zip(&track.polar) {
+    for Visit {
+        p,
+        polar: (r, a),
+        joined,
+    } in track
+    {
         if r <= REST {
             prev = None;
             continue;
@@ -219,6 +203,21 @@ fn observations(track: &Track, dirs: &[P2]) -> Vec<Vec<f64>> {
     obs
 }
 
+/// The (trim + 1)-th largest of `values` (more than trim positive distances), selected from a
+/// few of them: trim + 1 disjoint blocks each hold a value at least as large as the smallest of
+/// their maxima, so the answer is at least that, and only values that large are selected from.
+fn trimmed_max(mut values: Vec<f64>, trim: usize) -> f64 {
+    let size = values.len() / (trim + 1);
+    let floor = values
+        .chunks(size)
+        .take(trim + 1)
+        .map(|block| block.iter().copied().fold(0.0, f64::max))
+        .fold(f64::INFINITY, f64::min);
+    values.retain(|&v| v >= floor);
+    let top = values.len() - 1 - trim;
+    *values.select_nth_unstable_by(top, f64::total_cmp).1
+}
+
 /// The radius along ray k from the segment between supported rays a and b (a before k before b,
 /// counter-clockwise, less than a half-turn apart): the polygon's own piecewise-linear boundary.
 fn bridge(rays: usize, radii: &[f64], a: usize, k: usize, b: usize) -> f64 {
@@ -235,22 +234,21 @@ fn bridge(rays: usize, radii: &[f64], a: usize, k: usize, b: usize) -> f64 {
 }
 
 /// The star polygon of one bin: K counter-clockwise vertices, vertex k at angle 2πk/K.
-pub fn star_polygon(track: &Track) -> Vec<P2> {
-    let rays = ray_count(track.len());
+pub fn star_polygon(track: impl ExactSizeIterator<Item = Visit>) -> Vec<P2> {
+    let len = track.len();
+    let rays = ray_count(len);
     let dirs: Vec<P2> = (0..rays).map(|k| ray(k, rays)).collect();
-    let obs = observations(track, &dirs);
+    let obs = observations(track, len, &dirs);
     let mut radii = vec![0.0; rays];
     let mut supported = vec![false; rays];
     let total: usize = obs.iter().map(Vec::len).sum();
     let least = MIN_OBSERVATIONS.max(total.div_ceil(rays));
-    for (k, mut o) in obs.into_iter().enumerate() {
+    for (k, o) in obs.into_iter().enumerate() {
         let n = o.len();
         if n < least {
             continue;
         }
-        let trim = TRIM.max((TAIL * n as f64) as usize);
-        let (_, r, _) = o.select_nth_unstable_by(n - 1 - trim, f64::total_cmp);
-        radii[k] = *r;
+        radii[k] = trimmed_max(o, TRIM.max((TAIL * n as f64) as usize));
         supported[k] = true;
     }
     let own: Vec<usize> = (0..rays).filter(|&k| supported[k]).collect();
@@ -287,8 +285,17 @@ mod tests {
 
     /// A slow sweep around a circle of radius r with a bay: between 120° and 150° the reach dips
     /// to `bay`.
-    fn bay_sweep(n: usize, r: f64, bay: f64) -> Track {
-        let mut t = Track::default();
+    /// A track of every point, each joined to the one before.
+    fn track(points: &[P2]) -> impl ExactSizeIterator<Item = Visit> + '_ {
+        points.iter().map(|&p| Visit {
+            p,
+            polar: polar(p),
+            joined: true,
+        })
+    }
+
+    fn bay_sweep(n: usize, r: f64, bay: f64) -> Vec<P2> {
+        let mut t = Vec::new();
         for i in 0..n {
             let a = TAU * 3.0 * i as f64 / n as f64;
             let deg = a.to_degrees().rem_euclid(360.0);
@@ -297,7 +304,7 @@ mod tests {
             } else {
                 r
             };
-            t.push([rad * a.cos(), rad * a.sin()], true);
+            t.push([rad * a.cos(), rad * a.sin()]);
         }
         t
     }
@@ -328,7 +335,8 @@ mod tests {
             1.5,
             2.4999999999999996,
             359.5,
-            1e9 + 0.5,
+            359.99999999999994,
+            360.0,
         ] {
             assert_eq!(nearest(f), f.round() as usize, "{f}");
         }
@@ -423,6 +431,32 @@ mod tests {
     }
 
     #[test]
+    fn trimmed_max_is_the_value_a_full_selection_finds() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            0.05 + (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for n in [7, 8, 50, 401, 5000] {
+            let random: Vec<f64> = (0..n).map(|_| next()).collect();
+            let mut rising = random.clone();
+            rising.sort_by(f64::total_cmp);
+            let falling: Vec<f64> = rising.iter().rev().copied().collect();
+            let few: Vec<f64> = random.iter().map(|v| (v * 4.0).round() / 4.0).collect();
+            for values in [random, rising, falling, few, vec![0.5; n]] {
+                for trim in [3, n / 100, n / 3, n - 1] {
+                    let trim = trim.clamp(TRIM.min(n - 1), n - 1);
+                    let mut all = values.clone();
+                    let want = *all.select_nth_unstable_by(n - 1 - trim, f64::total_cmp).1;
+                    assert_eq!(trimmed_max(values.clone(), trim), want, "n {n} trim {trim}");
+                }
+            }
+        }
+    }
+
+    #[test]
     fn ray_count_follows_the_data_within_its_limits() {
         assert_eq!(ray_count(0), MIN_RAYS);
         assert_eq!(ray_count(100), MIN_RAYS);
@@ -433,7 +467,7 @@ mod tests {
 
     #[test]
     fn a_bay_stays_a_bay() {
-        let poly = star_polygon(&bay_sweep(6000, 0.8, 0.4));
+        let poly = star_polygon(track(&bay_sweep(6000, 0.8, 0.4)));
         assert!(radius_at(&poly, 135.0) < 0.5, "{}", radius_at(&poly, 135.0));
         for deg in [0.0, 45.0, 90.0, 200.0, 300.0] {
             assert!((radius_at(&poly, deg) - 0.8).abs() < 0.03, "{deg}");
@@ -443,10 +477,10 @@ mod tests {
     #[test]
     fn a_single_stray_sample_does_not_set_a_radius() {
         let mut t = bay_sweep(6000, 0.5, 0.5);
-        let calm = star_polygon(&t);
-        t.push([0.95, 0.0], true); // one spasm sample out along +x, and back
-        t.push([0.5, 0.0], true);
-        let poly = star_polygon(&t);
+        let calm = star_polygon(track(&t));
+        t.push([0.95, 0.0]); // one spasm sample out along +x, and back
+        t.push([0.5, 0.0]);
+        let poly = star_polygon(track(&t));
         assert_eq!(poly.len(), calm.len());
         assert!((radius_at(&poly, 0.0) - radius_at(&calm, 0.0)).abs() < 1e-3);
     }
@@ -455,14 +489,14 @@ mod tests {
     fn segments_fill_rays_that_no_sample_lands_near() {
         // Eight samples on a circle, far apart: only the crossings of the segments reach the
         // rays between them, so the polygon still spans the circle's inscribed octagon.
-        let mut t = Track::default();
+        let mut t = Vec::new();
         for lap in 0..8 {
             for i in 0..8 {
                 let a = TAU * (i as f64 + 0.5) / 8.0 + lap as f64 * 1e-3;
-                t.push([0.6 * a.cos(), 0.6 * a.sin()], true);
+                t.push([0.6 * a.cos(), 0.6 * a.sin()]);
             }
         }
-        let poly = star_polygon(&t);
+        let poly = star_polygon(track(&t));
         let octagon = 0.6 * (TAU / 16.0).cos();
         for deg in [0.0, 90.0, 180.0, 270.0] {
             assert!((radius_at(&poly, deg) - octagon).abs() < 0.02, "{deg}");
@@ -471,13 +505,13 @@ mod tests {
 
     #[test]
     fn no_usable_data_gives_no_polygon_and_one_sided_data_leaves_the_origin_on_the_boundary() {
-        assert!(star_polygon(&Track::default()).is_empty());
-        let mut t = Track::default();
+        assert!(star_polygon(track(&[])).is_empty());
+        let mut t = Vec::new();
         for i in 0..400 {
             let a = 0.3 * (i as f64 / 40.0).sin(); // only to the right
-            t.push([0.5 * a.cos(), 0.5 * a.sin()], true);
+            t.push([0.5 * a.cos(), 0.5 * a.sin()]);
         }
-        let poly = star_polygon(&t);
+        let poly = star_polygon(track(&t));
         assert!(polygon_area(&poly) > 0.0);
         assert_eq!(radius_at(&poly, 180.0), 0.0);
     }

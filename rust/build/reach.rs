@@ -8,7 +8,7 @@ use crate::hull::{convex_hull_ccw, polygon_area, P2};
 use crate::mapping::Bins;
 use crate::parallel::map_by_size;
 use crate::radial::Reach;
-use crate::star::{polar, star_polygon, Track};
+use crate::star::{polar, star_polygon, Visit};
 
 /// Area below which a hull counts as degenerate.
 pub const MIN_HULL_AREA: f64 = 1e-6;
@@ -201,27 +201,65 @@ pub fn robust_hull(points: &[P2], hull: &[P2]) -> Vec<P2> {
     convex_hull_ccw(&kept)
 }
 
-/// The kept samples as tracks in recording order: one per bin, and one of all of them (last).
-/// A sample is joined to the one before it when that one is kept too (and, in a bin's track,
-/// in the same bin).
-pub fn split_tracks(s: &Samples, kept: &[usize], bins: &Bins) -> Vec<Track> {
-    let index = bin_indices(s, kept, bins);
-    let mut counts = vec![0usize; bins.count + 1];
-    index.iter().for_each(|&b| counts[b as usize] += 1);
-    counts[bins.count] = kept.len();
-    let mut tracks: Vec<Track> = counts.iter().map(|&c| Track::with_capacity(c)).collect();
-    let mut prev: Option<(usize, usize)> = None;
-    for (&i, &b) in kept.iter().zip(&index) {
-        let b = b as usize;
-        let after = prev.is_some_and(|(j, _)| j + 1 == i);
-        let same_bin = prev.is_some_and(|(_, c)| c == b);
-        let p = s.xy[i];
-        let at = polar(p);
-        tracks[b].push_polar(p, at, after && same_bin);
-        tracks[bins.count].push_polar(p, at, after);
-        prev = Some((i, b));
+/// The star model's tracks, as positions in `kept` (no copies of the samples): each kept
+/// sample's `polar`, and each bin's kept positions in recording order.
+pub struct Tracks<'a> {
+    s: &'a Samples,
+    kept: &'a [usize],
+    polar: Vec<(f64, f64)>,
+    bins: Vec<Vec<u32>>,
+}
+
+impl<'a> Tracks<'a> {
+    pub fn new(s: &'a Samples, kept: &'a [usize], bins: &Bins) -> Self {
+        let index = bin_indices(s, kept, bins);
+        let mut counts = vec![0usize; bins.count];
+        index.iter().for_each(|&b| counts[b as usize] += 1);
+        let mut lists: Vec<Vec<u32>> = counts.iter().map(|&c| Vec::with_capacity(c)).collect();
+        // Positions fit in u32: a recording of 2³² samples would not fit in memory.
+        for (j, &b) in index.iter().enumerate() {
+            lists[b as usize].push(j as u32);
+        }
+        Tracks {
+            s,
+            kept,
+            polar: kept.iter().map(|&i| polar(s.xy[i])).collect(),
+            bins: lists,
+        }
     }
-    tracks
+
+    /// How many tracks: one a bin, and one more of all kept samples (the last).
+    pub fn count(&self) -> usize {
+        self.bins.len() + 1
+    }
+
+    /// How many samples track `t` visits.
+    pub fn size(&self, t: usize) -> usize {
+        self.bins.get(t).map_or(self.kept.len(), Vec::len)
+    }
+
+    /// Kept position j as a visit; `joined` when the sample before it in the recording is
+    /// kept and is the visit before it in the track.
+    #[inline]
+    fn visit(&self, j: usize, after: Option<usize>) -> Visit {
+        let i = self.kept[j];
+        Visit {
+            p: self.s.xy[i],
+            polar: self.polar[j],
+            joined: after.is_some_and(|a| self.kept[a] + 1 == i),
+        }
+    }
+
+    /// Track `t`'s star polygon.
+    pub fn star_polygon(&self, t: usize) -> Vec<P2> {
+        match self.bins.get(t) {
+            Some(list) => star_polygon((0..list.len()).map(|k| {
+                let before = k.checked_sub(1).map(|k| list[k] as usize);
+                self.visit(list[k] as usize, before)
+            })),
+            None => star_polygon((0..self.kept.len()).map(|j| self.visit(j, j.checked_sub(1)))),
+        }
+    }
 }
 
 /// The reach polygons of a build: the model's, one per bin and pooled, and the convex hulls
@@ -275,21 +313,21 @@ pub fn bin_reach(
         ReachModel::Star => {
             // The convex hulls' jobs and the star polygons (one job a track) do not wait for
             // each other: one list for the cores.
-            let tracks = split_tracks(s, kept, bins);
+            let tracks = Tracks::new(s, kept, bins);
             let hulls = HullJobs::new(per_bin);
             let nh = hulls.len();
             let size = |j: usize| {
                 if j < nh {
                     hulls.size(j)
                 } else {
-                    tracks[j - nh].len()
+                    tracks.size(j - nh)
                 }
             };
-            let mut parts = map_by_size(nh + tracks.len(), size, |j| {
+            let mut parts = map_by_size(nh + tracks.count(), size, |j| {
                 if j < nh {
                     hulls.run(j)
                 } else {
-                    star_polygon(&tracks[j - nh])
+                    tracks.star_polygon(j - nh)
                 }
             });
             let mut stars = parts.split_off(nh);
