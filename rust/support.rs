@@ -12,9 +12,11 @@
 //! - the other runs are cut where the distance from the cell to the vertices may stop being
 //!   monotone along the run: the squared distance to consecutive vertices differs by a linear
 //!   function of the sample, so its sign over the cell is decided at the cell's corners. Along a
-//!   monotone run the vertices within the radius are a prefix or a suffix, found by bisection;
-//!   runs that are not monotone (near the foot of a dense rim, hundreds of vertices) are
-//!   searched through bounding boxes of aligned blocks of vertices.
+//!   monotone run the vertices within the radius are a prefix or a suffix, found by bisection.
+//!   Runs that are not monotone (near the foot of a dense rim, hundreds of vertices) are mostly
+//!   valleys, the distance falling to the sample's foot and rising after it for every point of
+//!   the cell (decided at the corners too): the foot and both ends are found by bisection. The
+//!   rest are searched through bounding boxes of aligned blocks of vertices.
 //!
 //! Counts are exact: every decision is the same `dx² + dy² <= r²` a single pair gets, or a bound
 //! with room far beyond rounding. Cells and vertices are prepared only where samples are, so the
@@ -118,6 +120,8 @@ enum Order {
     Each,
     Rising,
     Falling,
+    /// Falls then rises along the run, for every point of the cell (see `Valleys`).
+    Valley,
 }
 
 /// Vertices lo..hi whose disk edge may cross a cell.
@@ -127,8 +131,8 @@ struct Piece {
     hi: u32,
     order: Order,
     /// Where the near vertices ended (or began) for the last sample: consecutive samples of a
-    /// recording are close, so the search starts there.
-    last: u32,
+    /// recording are close, so the search starts there. A valley keeps three (`Valley`).
+    last: [u32; 3],
 }
 
 /// No run or piece (an index no vertex has).
@@ -144,7 +148,7 @@ impl Piece {
             lo: v,
             hi: v.saturating_add(1),
             order: Order::Each,
-            last: v,
+            last: [v; 3],
         }
     }
 }
@@ -195,6 +199,7 @@ pub struct SupportCounter {
     /// Bounding boxes of aligned blocks of consecutive vertices, for the pieces whose order
     /// is not known.
     boxes: ChainBoxes,
+    valleys: Valleys,
     /// Difference array over vertex indices: the running sum is the count.
     diff: Vec<i64>,
     /// Squared distances computed one by one, to vertices or boxes (the work `add` does
@@ -291,12 +296,14 @@ impl SupportCounter {
                 pieces.push((c as u32, open_piece[c]));
             }
         }
+        let valleys = Valleys::new(vertices, grid, &mut pieces);
         SupportCounter {
             vertices: vertices.to_vec(),
             r2,
             inside: CellLists::group(cells, &runs),
             crossing: CellLists::group(cells, &pieces),
             boxes: ChainBoxes::new(vertices),
+            valleys,
             diff: vec![0; vertices.len() + 1],
             distance_tests: 0,
         }
@@ -324,8 +331,17 @@ impl SupportCounter {
             let (dx, dy) = (p[0] - run[v][0], p[1] - run[v][1]);
             dx * dx + dy * dy <= r2
         };
-        let guess = (piece.last - piece.lo) as usize;
+        let guess = (piece.last[0] - piece.lo) as usize;
         let (from, to) = match piece.order {
+            Order::Valley => {
+                let mut last = piece.last;
+                let tests = self
+                    .valleys
+                    .count(run, lo, p, r2, &mut last, &mut self.diff);
+                self.crossing.items[k].last = last;
+                self.distance_tests += tests;
+                return;
+            }
             Order::Each => {
                 let (vertices, boxes) = (&self.vertices, &self.boxes);
                 let level = boxes.levels_within(hi - lo);
@@ -337,13 +353,13 @@ impl SupportCounter {
             Order::Rising => {
                 let (end, tests) = first_false(run.len(), guess, near);
                 self.distance_tests += tests;
-                self.crossing.items[k].last = (lo + end) as u32;
+                self.crossing.items[k].last[0] = (lo + end) as u32;
                 (lo, lo + end)
             }
             Order::Falling => {
                 let (start, tests) = first_false(run.len(), guess, |v| !near(v));
                 self.distance_tests += tests;
-                self.crossing.items[k].last = (lo + start) as u32;
+                self.crossing.items[k].last[0] = (lo + start) as u32;
                 (lo + start, hi)
             }
         };
@@ -490,10 +506,139 @@ impl ChainBoxes {
     }
 }
 
+/// Each run without an order is this long at least before it is tried as a valley: shorter
+/// ones cost as little vertex by vertex.
+const VALLEY_MIN: usize = 16;
+
+/// Half width of the band of `h` (below) around 0 where a valley's vertices are tested one by
+/// one: outside it, for an edge at least VALLEY_EDGE long, the squared distance changes by more
+/// than MONOTONE along the edge.
+const VALLEY_BAND: f64 = 1e-6;
+const VALLEY_EDGE: f64 = MONOTONE / VALLEY_BAND;
+
+/// Runs without an order over a cell that are valleys: along a dense convex chain seen from
+/// within its curvature (a sample one radius inside the rim of a slow sweep), the squared
+/// distance falls to the foot of the sample and rises after it.
+///
+/// Along edge e (vertex e to e + 1, direction u_e, midpoint m_e) the squared distance from p
+/// changes by 2 |e| h_e(p), with h_e(p) = u_e·(m_e - p). A run is a valley over a cell when
+/// h_e(p) < h_(e+1)(p) by more than MONOTONE at every corner of the cell (it is linear in p),
+/// for every pair of consecutive edges of the run, so h is strictly increasing along the run as
+/// computed for every sample in the cell. Then, for each sample, the edges with h below
+/// -VALLEY_BAND make a prefix (found by bisection) along which the computed distance strictly
+/// falls, so the near vertices there are a suffix; the edges with h above VALLEY_BAND make a
+/// suffix along which it rises, so the near vertices are a prefix; the few between are tested
+/// one by one.
+#[derive(Clone, Debug, Default)]
+struct Valleys {
+    /// [u_e, u_e·m_e] of every edge, when some run is a valley.
+    edges: Vec<[f64; 3]>,
+}
+
+impl Valleys {
+    /// Marks the runs of `pieces` (cell, piece) that are valleys over their cells.
+    fn new(vertices: &[P2], grid: &SupportGrid, pieces: &mut [(u32, Piece)]) -> Self {
+        let long = |p: &Piece| p.order == Order::Each && (p.hi - p.lo) as usize >= VALLEY_MIN;
+        if !pieces.iter().any(|(_, p)| long(p)) {
+            return Valleys::default();
+        }
+        let edges: Vec<[f64; 3]> = vertices
+            .windows(2)
+            .map(|w| {
+                let d = [w[1][0] - w[0][0], w[1][1] - w[0][1]];
+                let len = d[0].hypot(d[1]);
+                let u = [d[0] / len, d[1] / len];
+                let m = [0.5 * (w[0][0] + w[1][0]), 0.5 * (w[0][1] + w[1][1])];
+                [u[0], u[1], u[0] * m[0] + u[1] * m[1]]
+            })
+            .collect();
+        let half = 0.5 * (grid.bounds[0].1 - grid.bounds[0].0);
+        for (c, piece) in pieces.iter_mut().filter(|(_, p)| long(p)) {
+            let (x, y) = (*c as usize / grid.side, *c as usize % grid.side);
+            let centre = [
+                0.5 * (grid.bounds[x].0 + grid.bounds[x].1),
+                0.5 * (grid.bounds[y].0 + grid.bounds[y].1),
+            ];
+            let (lo, hi) = (piece.lo as usize, piece.hi as usize);
+            let edge_long = |e: usize| {
+                let d = [
+                    vertices[e + 1][0] - vertices[e][0],
+                    vertices[e + 1][1] - vertices[e][1],
+                ];
+                d[0] * d[0] + d[1] * d[1] >= VALLEY_EDGE * VALLEY_EDGE
+            };
+            let rising = |e: usize| {
+                let (a, b) = (edges[e], edges[e + 1]);
+                let du = [b[0] - a[0], b[1] - a[1]];
+                let at_centre = (b[2] - a[2]) - (centre[0] * du[0] + centre[1] * du[1]);
+                at_centre - half * (du[0].abs() + du[1].abs()) > MONOTONE
+            };
+            if (lo..hi - 1).all(edge_long) && (lo..hi - 2).all(rising) {
+                piece.order = Order::Valley;
+                piece.last = [0; 3];
+            }
+        }
+        Valleys { edges }
+    }
+
+    /// Adds one to `diff` over the vertices of the valley `run` (vertex lo onward) within
+    /// sqrt(r2) of p; `last` holds the previous sample's answers (where the falling edges end,
+    /// where the near vertices begin, where they end past the band) and gets this one's.
+    /// Returns the distances computed.
+    fn count(
+        &self,
+        run: &[P2],
+        lo: usize,
+        p: P2,
+        r2: f64,
+        last: &mut [u32; 3],
+        diff: &mut [i64],
+    ) -> u64 {
+        let edges = &self.edges[lo..lo + run.len() - 1];
+        let h = |e: usize| along(edges[e], p);
+        let near = |v: usize| {
+            let (dx, dy) = (p[0] - run[v][0], p[1] - run[v][1]);
+            dx * dx + dy * dy <= r2
+        };
+        // Edges 0..fall fall, vertices 0..=fall with them; edges from rise on rise.
+        let (fall, t0) = first_false(edges.len(), last[0] as usize, |e| h(e) < -VALLEY_BAND);
+        let (band, t1) = first_false(edges.len() - fall, 0, |e| h(fall + e) <= VALLEY_BAND);
+        let rise = (fall + band).max(fall + 1);
+        let (from, t2) = first_false(fall + 1, last[1] as usize, |v| !near(v));
+        let mut add = |a: usize, b: usize| {
+            if a < b {
+                diff[lo + a] += 1;
+                diff[lo + b] -= 1;
+            }
+        };
+        add(from, fall + 1);
+        for v in fall + 1..rise {
+            if near(v) {
+                add(v, v + 1);
+            }
+        }
+        let (to, t3) = first_false(
+            run.len() - rise,
+            (last[2] as usize).saturating_sub(rise),
+            |v| near(rise + v),
+        );
+        add(rise, rise + to);
+        *last = [fall as u32, from as u32, (rise + to) as u32];
+        t0 + t1 + t2 + t3 + (rise - fall - 1) as u64
+    }
+}
+
+/// h_e(p) of an edge [u_e, u_e·m_e] (see `Valleys`).
+#[inline]
+fn along(edge: [f64; 3], p: P2) -> f64 {
+    edge[2] - (edge[0] * p[0] + edge[1] * p[1])
+}
+
 /// The first index in 0..len where `pred` is false, `pred` being true then false along it;
 /// with the number of `pred` calls. Gallops out from `guess` (the last answer), then halves.
 #[inline]
 fn first_false(len: usize, guess: usize, pred: impl Fn(usize) -> bool) -> (usize, u64) {
+    let guess = guess.min(len);
     let mut tests = 1;
     // pred is true below `lo` and false from `hi` on; the answer is in lo..=hi.
     let (mut lo, mut hi) = if guess < len && pred(guess) {
@@ -835,6 +980,155 @@ mod tests {
     fn no_vertices_or_no_samples_count_nothing() {
         assert!(support(&[], 0.05, &[&[[0.0, 0.0]]]).is_empty());
         assert_eq!(support(&[[0.1, 0.1]], 0.05, &[]), vec![0]);
+    }
+
+    /// How many runs of `vertices` (VALLEY_MIN long at least) are searched as valleys, and how
+    /// many without an order, over the cells `samples` occupy.
+    fn valleys(vertices: &[P2], samples: &[P2], r: f64) -> (usize, usize) {
+        let grid = SupportGrid::new(r);
+        let mut hits = vec![0u32; grid.cells()];
+        grid.count_into(samples, &mut hits);
+        let c = SupportCounter::new(vertices, &grid, &hits);
+        let long = c
+            .crossing
+            .items
+            .iter()
+            .filter(|p| (p.hi - p.lo) as usize >= VALLEY_MIN);
+        let count = |order: Order| long.clone().filter(|p| p.order == order).count();
+        (count(Order::Valley), count(Order::Each))
+    }
+
+    /// Uniform numbers in [0, 1) from a seed (xorshift).
+    fn uniform(seed: u64) -> impl FnMut() -> f64 {
+        let mut state = seed;
+        move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    #[test]
+    fn valleys_count_like_single_vertices() {
+        // Dense rims (ellipses of random size and aspect, vertices at jittered angles) and
+        // samples crowding one radius inside them, where the distance to the rim has no order
+        // over a cell: those runs are searched as valleys, in recording order (a slow sweep, so
+        // each search starts near its answer) and in random order (so it starts far from it).
+        let mut next = uniform(0x2545_f491_4f6c_dd1d);
+        let r = 0.05;
+        for case in 0..16 {
+            let (a, b) = (0.25 + 0.6 * next(), 0.15 + 0.6 * next());
+            let n = 2000 + (30_000.0 * next()) as usize;
+            let rim: Vec<P2> = (0..n)
+                .map(|i| {
+                    let t = std::f64::consts::TAU * (i as f64 + 0.9 * next()) / n as f64;
+                    [a * t.cos(), b * t.sin()]
+                })
+                .collect();
+            let inside = |t: f64, depth: f64| {
+                let (x, y) = (a * t.cos(), b * t.sin());
+                let normal = [x / (a * a), y / (b * b)];
+                let len = normal[0].hypot(normal[1]);
+                [x - depth * normal[0] / len, y - depth * normal[1] / len]
+            };
+            let sweep = (0..4000).map(|i| {
+                let t = std::f64::consts::TAU * 1.3 * i as f64 / 4000.0;
+                inside(t, r * (0.9 + 0.2 * (i as f64 * 0.01).sin()))
+            });
+            let scattered: Vec<P2> = (0..2000)
+                .map(|_| inside(std::f64::consts::TAU * next(), r * (0.8 + 0.4 * next())))
+                .collect();
+            let samples: Vec<P2> = sweep.chain(scattered).collect();
+            assert!(valleys(&rim, &samples, r).0 > 0, "case {case}: no valleys");
+            check_valleys(&rim, &samples, r);
+            let (counts, _) = counted(&rim, &samples, r);
+            assert_eq!(counts, brute(&rim, &samples, r), "case {case}");
+        }
+        // An arc so dense that several edges round a sample's foot are within VALLEY_BAND of
+        // it, so the vertices between them are tested one by one.
+        let step = 1.5 * VALLEY_EDGE / 0.6;
+        let arc: Vec<P2> = (0..20_000)
+            .map(|i| {
+                let t = 1.0 + step * (i as f64 + 0.3 * next());
+                [0.6 * t.cos(), 0.6 * t.sin()]
+            })
+            .collect();
+        let samples: Vec<P2> = (0..5000)
+            .map(|_| {
+                let (t, d) = (
+                    1.0 + 20_000.0 * step * next(),
+                    0.6 - r * (0.999 + 0.002 * next()),
+                );
+                [d * t.cos(), d * t.sin()]
+            })
+            .collect();
+        assert!(valleys(&arc, &samples, r).0 > 0);
+        check_valleys(&arc, &samples, r);
+        assert_eq!(counted(&arc, &samples, r).0, brute(&arc, &samples, r));
+    }
+
+    /// Checks what the search of every valley relies on, at the corners of its cell and at
+    /// points inside: h strictly increasing along the run as computed, and the computed
+    /// squared distance strictly falling (rising) along the edges below (above) the band.
+    fn check_valleys(vertices: &[P2], samples: &[P2], r: f64) {
+        let grid = SupportGrid::new(r);
+        let mut hits = vec![0u32; grid.cells()];
+        grid.count_into(samples, &mut hits);
+        let c = SupportCounter::new(vertices, &grid, &hits);
+        let mut next = uniform(11);
+        let f = |p: P2, q: P2| (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);
+        for cell in 0..grid.cells() {
+            let (x, y) = (grid.bounds[cell / grid.side], grid.bounds[cell % grid.side]);
+            for piece in c
+                .crossing
+                .of(cell)
+                .iter()
+                .filter(|p| p.order == Order::Valley)
+            {
+                let (lo, hi) = (piece.lo as usize, piece.hi as usize);
+                for k in 0..24 {
+                    let (s, t) = if k < 4 {
+                        ((k % 2) as f64, (k / 2) as f64)
+                    } else {
+                        (next(), next())
+                    };
+                    let p = [x.0 + s * (x.1 - x.0), y.0 + t * (y.1 - y.0)];
+                    let h: Vec<f64> = (lo..hi - 1).map(|e| along(c.valleys.edges[e], p)).collect();
+                    assert!(
+                        h.windows(2).all(|w| w[0] < w[1]),
+                        "h not increasing at {p:?}"
+                    );
+                    for (e, &h) in (lo..).zip(&h) {
+                        let (a, b) = (f(p, vertices[e]), f(p, vertices[e + 1]));
+                        assert!(h >= -VALLEY_BAND || b < a, "not falling at {p:?}, edge {e}");
+                        assert!(h <= VALLEY_BAND || b > a, "not rising at {p:?}, edge {e}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn runs_seen_from_beyond_their_curvature_are_no_valleys() {
+        // A dense circle smaller than the radius: seen from past its centre the distance rises
+        // to the far side and falls after, so those runs keep the box search; runs seen from
+        // within the curvature are valleys. Counts are exact either way.
+        for n in [3000, 20_000] {
+            let ring = circle(n, 0.04);
+            let mut samples = spiral(6000, 0.12);
+            samples.extend(circle(2000, 0.045));
+            let (valleys, unordered) = valleys(&ring, &samples, 0.05);
+            assert!(
+                valleys > 0 && unordered > 0,
+                "{valleys} valleys, {unordered} without"
+            );
+            check_valleys(&ring, &samples, 0.05);
+            assert_eq!(
+                counted(&ring, &samples, 0.05).0,
+                brute(&ring, &samples, 0.05)
+            );
+        }
     }
 
     #[test]
