@@ -318,55 +318,58 @@ impl SupportCounter {
             self.crossing.starts[cell + 1] as usize,
         );
         for k in a..b {
-            self.count_piece(p, k);
+            match self.crossing.items[k].order {
+                Order::Rising | Order::Falling => self.count_monotone(p, k),
+                Order::Valley | Order::Each => self.count_unordered(p, k),
+            }
         }
     }
 
-    fn count_piece(&mut self, p: P2, k: usize) {
-        let piece = self.crossing.items[k];
+    /// A monotone piece: the near vertices are a prefix (rising distance) or a suffix (falling),
+    /// found from where they ended (or began) for the last sample.
+    #[inline]
+    fn count_monotone(&mut self, p: P2, k: usize) {
+        let piece = &mut self.crossing.items[k];
         let (lo, hi) = (piece.lo as usize, piece.hi as usize);
-        let r2 = self.r2;
-        let run = &self.vertices[lo..hi];
-        let near = |v: usize| {
+        let (run, r2) = (&self.vertices[lo..hi], self.r2);
+        let falling = piece.order == Order::Falling;
+        // True before the boundary, false from it on.
+        let before = |v: usize| {
             let (dx, dy) = (p[0] - run[v][0], p[1] - run[v][1]);
-            dx * dx + dy * dy <= r2
+            (dx * dx + dy * dy <= r2) != falling
         };
-        let guess = (piece.last[0] - piece.lo) as usize;
-        let (from, to) = match piece.order {
-            Order::Valley => {
-                let mut last = piece.last;
-                let tests = self
-                    .valleys
-                    .count(run, lo, p, r2, &mut last, &mut self.diff);
-                self.crossing.items[k].last = last;
-                self.distance_tests += tests;
-                return;
-            }
-            Order::Each => {
-                let (vertices, boxes) = (&self.vertices, &self.boxes);
-                let level = boxes.levels_within(hi - lo);
-                let tests = boxes.count_near(vertices, p, r2, lo, hi, level, &mut self.diff);
-                self.distance_tests += tests;
-                return;
-            }
-            // The near vertices are a prefix (rising distance) or a suffix (falling).
-            Order::Rising => {
-                let (end, tests) = first_false(run.len(), guess, near);
-                self.distance_tests += tests;
-                self.crossing.items[k].last[0] = (lo + end) as u32;
-                (lo, lo + end)
-            }
-            Order::Falling => {
-                let (start, tests) = first_false(run.len(), guess, |v| !near(v));
-                self.distance_tests += tests;
-                self.crossing.items[k].last[0] = (lo + start) as u32;
-                (lo + start, hi)
-            }
+        let (at, tests) = first_false(run.len(), piece.last[0] as usize - lo, before);
+        piece.last[0] = (lo + at) as u32;
+        self.distance_tests += tests;
+        let (from, to) = if falling {
+            (lo + at, hi)
+        } else {
+            (lo, lo + at)
         };
         if from < to {
             self.diff[from] += 1;
             self.diff[to] -= 1;
         }
+    }
+
+    /// A piece without an order: a valley, or searched through the boxes.
+    fn count_unordered(&mut self, p: P2, k: usize) {
+        let piece = self.crossing.items[k];
+        let (lo, hi) = (piece.lo as usize, piece.hi as usize);
+        let (vertices, r2) = (&self.vertices, self.r2);
+        let tests = if piece.order == Order::Valley {
+            let mut last = piece.last;
+            let tests = self
+                .valleys
+                .count(&vertices[lo..hi], lo, p, r2, &mut last, &mut self.diff);
+            self.crossing.items[k].last = last;
+            tests
+        } else {
+            let level = self.boxes.levels_within(hi - lo);
+            self.boxes
+                .count_near(vertices, p, r2, lo, hi, level, &mut self.diff)
+        };
+        self.distance_tests += tests;
     }
 
     /// The count for each vertex, in vertex order; `hits` as given to `new`, counting the
