@@ -112,6 +112,73 @@ mod tests {
         }
     }
 
+    /// Rows that reach every case of a batch: a short last block, the centre, the deadzone,
+    /// bin edges, values past the range, signed zeros and every kind of non-finite value.
+    fn hostile_rows(cols: usize, n: usize) -> Vec<f64> {
+        let special = [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            1e300,
+            -1e300,
+            0.05,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MIN_POSITIVE / 4.0,
+        ];
+        (0..cols * n)
+            .map(|i| {
+                if i % 7 == 3 {
+                    special[(i / 7) % special.len()]
+                } else {
+                    ((i as f64 * 0.618_033_988_7) % 2.4) - 1.2
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn every_batch_form_equals_one_sample_at_a_time_bit_for_bit() {
+        // A batch picks its loop by column count, deadzone and blend (and by the processor);
+        // one sample always takes the general form. They must agree to the bit, signed zeros
+        // included, for every form and lookup.
+        let (xyz3, t) = sweep(3000);
+        let xy: Vec<f64> = xyz3.chunks_exact(3).flat_map(|r| [r[0], r[1]]).collect();
+        for (cols, xyz) in [(3, &xyz3), (2, &xy)] {
+            let s = Samples::new(xyz, cols, Some(&t), 60.0).unwrap();
+            for lookup in [Lookup::Nearest, Lookup::Bilinear, Lookup::Exact] {
+                for (deadzone, blend) in [(0.0, 0.0), (0.1, 0.0), (0.0, 0.5), (0.1, 0.5)] {
+                    let o = Options {
+                        lookup,
+                        deadzone,
+                        twist_deadzone: deadzone,
+                        blend,
+                        ..Options::default()
+                    };
+                    let (_, m) = build(&s, &o).unwrap();
+                    for n in [0, 1, 63, 64, 65, 1000] {
+                        let rows = hostile_rows(cols, n);
+                        let mut out = vec![f64::NAN; rows.len()];
+                        m.apply_rows(&rows, cols, &mut out);
+                        for (r, o) in rows.chunks_exact(cols).zip(out.chunks_exact(cols)) {
+                            let z = if cols == 3 { r[2] } else { 0.0 };
+                            let one = m.apply([r[0], r[1], z]);
+                            let bits =
+                                |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                            assert_eq!(
+                                bits(&one[..cols]),
+                                bits(o),
+                                "{lookup:?} cols {cols} deadzone {deadzone} blend {blend} row {r:?}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+
     #[test]
     fn too_few_samples_says_how_many_were_kept_and_why() {
         let err = build(

@@ -154,12 +154,16 @@ impl TwistMap {
 
     #[inline]
     pub fn apply(&self, z: f64) -> f64 {
+        // Written as selects, not early returns, so that a batch of rows vectorises.
         let a = z.abs();
-        if a <= self.deadzone {
-            return 0.0;
-        }
         let reach = if z > 0.0 { self.z_plus } else { self.z_minus };
-        z.signum() * ((a - self.deadzone) / (reach - self.deadzone)).clamp(0.0, 1.0)
+        // copysign, not signum × s: the same value without signum's NaN test.
+        let s = clip((a - self.deadzone) / (reach - self.deadzone), 0.0, 1.0).copysign(z);
+        if a <= self.deadzone {
+            0.0
+        } else {
+            s
+        }
     }
 }
 
@@ -193,13 +197,11 @@ impl Bins {
     /// `index` with the width already worked out (a batch does that once).
     #[inline(always)]
     fn index_in(&self, z: f64, w: f64) -> usize {
-        if w <= 0.0 {
-            return 0;
-        }
-        // The clamp makes the quotient >= 0, where truncation is floor (f64::floor is a library
+        // The clip makes the quotient >= 0, where truncation is floor (f64::floor is a library
         // call on baseline x86-64); the cast goes through i32, one instruction on x86-64, and
-        // count is far below its range.
-        (((z.clamp(self.z_lo, self.z_hi) - self.z_lo) / w) as i32 as usize).min(self.count - 1)
+        // count is far below its range. A select, not a branch, for an empty range (w = 0).
+        let q = (clip(z, self.z_lo, self.z_hi) - self.z_lo) / w;
+        ((if w > 0.0 { q } else { 0.0 }) as i32 as usize).min(self.count - 1)
     }
 
     /// The bins and weights that make up the output at raw z: (lower, upper, weight of upper).
@@ -223,7 +225,7 @@ impl Bins {
         if h <= 0.0 {
             return (b, b, 0.0);
         }
-        let z = z.clamp(self.z_lo, self.z_hi);
+        let z = clip(z, self.z_lo, self.z_hi);
         // Only the nearest inner edge can be within h ≤ w/2.
         for j in [b, b + 1] {
             if j == 0 || j >= self.count {
@@ -235,6 +237,18 @@ impl Bins {
             }
         }
         (b, b, 0.0)
+    }
+}
+
+/// Clips a finite v to [lo, hi] with one max and one min (`f64::clamp` also checks on every
+/// call that lo <= hi). A NaN comes out as lo.
+#[inline(always)]
+fn clip(v: f64, lo: f64, hi: f64) -> f64 {
+    let v = if v > lo { v } else { lo };
+    if v < hi {
+        v
+    } else {
+        hi
     }
 }
 
@@ -252,37 +266,39 @@ struct Prep {
 
 impl Prep {
     /// Everything about one input that comes before reading a table: finiteness, clipping, the
-    /// deadzone, the bins and their blend weight, and the twist. None for non-finite input.
+    /// deadzone, the bins and their blend weight, and the twist. A non-finite input goes on as
+    /// zeros, which come out neutral, so no row takes a branch of its own.
+    ///
+    /// `DEADZONE` and `BLEND` say whether the map may have a deadzone and a blend. With either
+    /// off, the result is what the general form gives for a zero deadzone or blend; a batch picks
+    /// the form once, so that most rows pay for neither.
     #[inline(always)]
-    fn prepare(&self, u: [f64; 3]) -> Option<Prepared> {
-        if !(u[0].is_finite() && u[1].is_finite() && u[2].is_finite()) {
-            return None;
-        }
-        let c = [
-            u[0].clamp(-1.0, 1.0),
-            u[1].clamp(-1.0, 1.0),
-            u[2].clamp(-1.0, 1.0),
-        ];
+    fn prepare<const DEADZONE: bool, const BLEND: bool>(&self, u: [f64; 3]) -> Prepared {
+        // inf × 0 and NaN × 0 are NaN, a finite v × 0 is ±0: one comparison for all three.
+        let finite = u[0] * 0.0 + u[1] * 0.0 + u[2] * 0.0 == 0.0;
+        let c = u.map(|v| if finite { clip(v, -1.0, 1.0) } else { 0.0 });
         let xy = [c[0], c[1]];
-        let neutral = if self.deadzone > 0.0 {
+        let neutral = if DEADZONE {
             radius(xy) <= self.deadzone
         } else {
-            xy == [0.0, 0.0]
+            (xy[0] == 0.0) & (xy[1] == 0.0)
         };
-        let (lo, hi, lam) = self.bins.weights_in(c[2], self.width, self.half_blend);
-        let z = if self.two_axis {
-            0.0
+        let (lo, hi, lam) = if BLEND {
+            self.bins.weights_in(c[2], self.width, self.half_blend)
         } else {
-            self.twist.apply(c[2])
+            let b = self.bins.index_in(c[2], self.width);
+            (b, b, 0.0)
         };
-        Some(Prepared {
+        let z = self.twist.apply(c[2]);
+        let z = if self.two_axis { 0.0 } else { z };
+        Prepared {
             xy,
             lo,
             hi,
             lam,
             neutral,
             z,
-        })
+        }
     }
 }
 
@@ -350,20 +366,11 @@ impl MapModel {
     #[inline]
     pub fn apply(&self, u: [f64; 3]) -> [f64; 3] {
         let prep = self.prep();
+        let t = &self.tables;
         match self.lookup {
-            Lookup::Exact => Self::apply_with(&prep, u, |b, xy| self.phi(b, xy), |v| v),
-            Lookup::Nearest => Self::apply_with(
-                &prep,
-                u,
-                |b, xy| self.tables.nearest_at(b, xy),
-                |at| self.tables.value(at),
-            ),
-            Lookup::Bilinear => Self::apply_with(
-                &prep,
-                u,
-                |b, xy| self.tables.bilinear_at(b, xy),
-                |at| self.tables.bilinear_value(at),
-            ),
+            Lookup::Exact => Self::apply_with::<true, true>(&prep, u, |b, xy| self.phi(b, xy)),
+            Lookup::Nearest => Self::apply_with::<true, true>(&prep, u, |b, xy| t.nearest(b, xy)),
+            Lookup::Bilinear => Self::apply_with::<true, true>(&prep, u, |b, xy| t.bilinear(b, xy)),
         }
     }
 
@@ -381,46 +388,32 @@ impl MapModel {
         }
     }
 
-    /// The output from a prepared input and the values its bins gave.
+    /// `apply` with bin b's value at xy given by `value` (a table read or exact φ_b), so that a
+    /// batch matches the lookup mode once, not per row.
     #[inline(always)]
-    fn finish(p: &Prepared, a: P2, b: P2) -> [f64; 3] {
-        if p.neutral {
-            return [0.0, 0.0, p.z];
-        }
-        if p.lam == 0.0 {
-            return [a[0], a[1], p.z];
-        }
-        let lam = p.lam;
-        [
-            (1.0 - lam) * a[0] + lam * b[0],
-            (1.0 - lam) * a[1] + lam * b[1],
-            p.z,
-        ]
-    }
-
-    /// `apply` with the lookup chosen by the caller as two steps: `locate` finds where bin b's
-    /// value for xy is (a table offset, or the value itself for the exact map) and `read` reads
-    /// it. A batch matches the mode once, not per row.
-    #[inline(always)]
-    fn apply_with<L: Copy>(
+    fn apply_with<const DEADZONE: bool, const BLEND: bool>(
         prep: &Prep,
         u: [f64; 3],
-        locate: impl Fn(usize, P2) -> L,
-        read: impl Fn(L) -> P2,
+        value: impl Fn(usize, P2) -> P2,
     ) -> [f64; 3] {
-        let Some(p) = prep.prepare(u) else {
-            return [0.0; 3];
+        let p = prep.prepare::<DEADZONE, BLEND>(u);
+        // A neutral input still reads its cell (branch-free for tables); the value is dropped.
+        let a = value(p.lo, p.xy);
+        let v = if BLEND && p.lam != 0.0 {
+            let b = value(p.hi, p.xy);
+            let lam = p.lam;
+            [
+                (1.0 - lam) * a[0] + lam * b[0],
+                (1.0 - lam) * a[1] + lam * b[1],
+            ]
+        } else {
+            a
         };
         if p.neutral {
-            return Self::finish(&p, [0.0; 2], [0.0; 2]);
-        }
-        let a = read(locate(p.lo, p.xy));
-        let b = if p.lam == 0.0 {
-            a
+            [0.0, 0.0, p.z]
         } else {
-            read(locate(p.hi, p.xy))
-        };
-        Self::finish(&p, a, b)
+            [v[0], v[1], p.z]
+        }
     }
 
     /// Applies the map to rows of `cols` (2 or 3) values, writing the same layout into `out`.
@@ -443,31 +436,76 @@ impl MapModel {
         });
     }
 
-    /// `apply_rows` on this thread.
+    /// `apply_rows` on this thread. Where the processor has AVX2, the same loops are compiled
+    /// for it as well and run instead: no result changes (no fused multiply-adds, no
+    /// reordering), but the 3-operand encoding and wider integer moves cut the instructions
+    /// a row by about a third.
     fn apply_rows_here(&self, input: &[f64], cols: usize, out: &mut [f64]) {
-        if cols == 3 {
-            self.rows_in_mode::<3>(input, out)
-        } else {
-            self.rows_in_mode::<2>(input, out)
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has just been found to support AVX2.
+            return unsafe { self.apply_rows_avx2(input, cols, out) };
+        }
+        self.rows_in_form(input, cols, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn apply_rows_avx2(&self, input: &[f64], cols: usize, out: &mut [f64]) {
+        self.rows_in_form(input, cols, out)
+    }
+
+    /// Picks the loop for the column count and for whether the map has a deadzone and a blend.
+    #[inline(always)]
+    fn rows_in_form(&self, input: &[f64], cols: usize, out: &mut [f64]) {
+        let prep = self.prep();
+        let forms = (prep.deadzone > 0.0, prep.half_blend > 0.0);
+        match (cols == 3, forms) {
+            (true, (false, false)) => self.rows_in_mode::<3, false, false>(&prep, input, out),
+            (true, (true, false)) => self.rows_in_mode::<3, true, false>(&prep, input, out),
+            (true, (false, true)) => self.rows_in_mode::<3, false, true>(&prep, input, out),
+            (true, (true, true)) => self.rows_in_mode::<3, true, true>(&prep, input, out),
+            (false, (false, false)) => self.rows_in_mode::<2, false, false>(&prep, input, out),
+            (false, (true, false)) => self.rows_in_mode::<2, true, false>(&prep, input, out),
+            (false, (false, true)) => self.rows_in_mode::<2, false, true>(&prep, input, out),
+            (false, (true, true)) => self.rows_in_mode::<2, true, true>(&prep, input, out),
         }
     }
 
-    fn rows_in_mode<const C: usize>(&self, input: &[f64], out: &mut [f64]) {
+    #[inline(always)]
+    fn rows_in_mode<const C: usize, const DEADZONE: bool, const BLEND: bool>(
+        &self,
+        prep: &Prep,
+        input: &[f64],
+        out: &mut [f64],
+    ) {
         let t = &self.tables;
         match self.lookup {
-            Lookup::Exact => self.rows_with::<C, P2>(input, out, |b, xy| self.phi(b, xy), |v| v),
-            Lookup::Nearest => self.rows_with::<C, usize>(
-                input,
-                out,
-                |b, xy| t.nearest_at(b, xy),
-                |at| t.value(at),
-            ),
-            Lookup::Bilinear => self.rows_with::<C, Corners>(
+            Lookup::Exact => {
+                Self::rows_with::<C, DEADZONE, BLEND>(prep, input, out, |b, xy| self.phi(b, xy))
+            }
+            Lookup::Nearest if !BLEND && t.offsets_fit_i32() => {
+                Self::rows_located::<C, DEADZONE, u32>(
+                    prep,
+                    input,
+                    out,
+                    |b, xy| t.nearest_cell(b, xy),
+                    |cell| t.value(2 * cell as usize),
+                )
+            }
+            Lookup::Nearest => {
+                Self::rows_with::<C, DEADZONE, BLEND>(prep, input, out, |b, xy| t.nearest(b, xy))
+            }
+            Lookup::Bilinear if !BLEND => Self::rows_located::<C, DEADZONE, Corners>(
+                prep,
                 input,
                 out,
                 |b, xy| t.bilinear_at(b, xy),
                 |at| t.bilinear_value(at),
             ),
+            Lookup::Bilinear => {
+                Self::rows_with::<C, DEADZONE, BLEND>(prep, input, out, |b, xy| t.bilinear(b, xy))
+            }
         }
     }
 
@@ -475,18 +513,59 @@ impl MapModel {
     /// body is short and branch-light, so the out-of-order core keeps many table reads in
     /// flight without help.
     #[inline(always)]
-    fn rows_with<const C: usize, L: Copy>(
-        &self,
+    fn rows_with<const C: usize, const DEADZONE: bool, const BLEND: bool>(
+        prep: &Prep,
+        input: &[f64],
+        out: &mut [f64],
+        value: impl Fn(usize, P2) -> P2,
+    ) {
+        for (row, dst) in input.chunks_exact(C).zip(out.chunks_exact_mut(C)) {
+            let u = [row[0], row[1], if C == 3 { row[2] } else { 0.0 }];
+            let v = Self::apply_with::<DEADZONE, BLEND>(prep, u, &value);
+            dst.copy_from_slice(&v[..C]);
+        }
+    }
+
+    /// Table rows of a map without a blend, a block at a time: the block's columns are copied
+    /// apart, then each row's twist, bin and table position are found (`locate`) in a loop of
+    /// fixed length without branches, which the compiler vectorises, and last the table is read
+    /// (`read`) with nothing left to wait for.
+    #[inline(always)]
+    fn rows_located<const C: usize, const DEADZONE: bool, L: Copy + Default>(
+        prep: &Prep,
         input: &[f64],
         out: &mut [f64],
         locate: impl Fn(usize, P2) -> L,
         read: impl Fn(L) -> P2,
     ) {
-        let prep = self.prep();
-        for (row, dst) in input.chunks_exact(C).zip(out.chunks_exact_mut(C)) {
-            let u = [row[0], row[1], if C == 3 { row[2] } else { 0.0 }];
-            let v = Self::apply_with(&prep, u, &locate, &read);
-            dst.copy_from_slice(&v[..C]);
+        const BLOCK: usize = 64;
+        // Lanes past the rows of a short last block keep earlier (finite) values; never written.
+        let mut u = [[0.0; BLOCK]; 3];
+        let mut at = [L::default(); BLOCK];
+        let mut z = [0.0; BLOCK];
+        let mut neutral = [false; BLOCK];
+        for (rows, dst) in input.chunks(BLOCK * C).zip(out.chunks_mut(BLOCK * C)) {
+            for (k, row) in rows.chunks_exact(C).enumerate().take(BLOCK) {
+                u[0][k] = row[0];
+                u[1][k] = row[1];
+                u[2][k] = if C == 3 { row[2] } else { 0.0 };
+            }
+            for k in 0..BLOCK {
+                let p = prep.prepare::<DEADZONE, false>([u[0][k], u[1][k], u[2][k]]);
+                at[k] = locate(p.lo, p.xy);
+                z[k] = p.z;
+                neutral[k] = p.neutral;
+            }
+            let slots = at.iter().zip(z.iter()).zip(neutral.iter());
+            for (dst, ((&at, &z), &neutral)) in dst.chunks_exact_mut(C).zip(slots) {
+                let v = read(at);
+                let v = if neutral { [0.0; 2] } else { v };
+                dst[0] = v[0];
+                dst[1] = v[1];
+                if C == 3 {
+                    dst[2] = z;
+                }
+            }
         }
     }
 }

@@ -135,6 +135,20 @@ impl Tables {
         self.offset(bin, self.cell_index(u[0]), self.cell_index(u[1]))
     }
 
+    /// `nearest_at` / 2 in 32-bit arithmetic, which vectorises; for tables of fewer than 2³¹
+    /// values (`offsets_fit_i32`), where it cannot overflow.
+    #[inline(always)]
+    pub fn nearest_cell(&self, bin: usize, u: P2) -> u32 {
+        let m = self.resolution as u32;
+        let cell = |v: f64| (((v + 1.0) / 2.0 * m as f64) as i32 as u32).min(m - 1);
+        (bin as u32 * m + cell(u[0])) * m + cell(u[1])
+    }
+
+    /// Whether every offset fits in an i32, as `nearest_cell` needs.
+    pub fn offsets_fit_i32(&self) -> bool {
+        self.values.len() <= i32::MAX as usize
+    }
+
     #[inline]
     pub fn nearest(&self, bin: usize, u: P2) -> P2 {
         self.value(self.nearest_at(bin, u))
