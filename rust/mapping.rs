@@ -4,7 +4,7 @@
 use crate::hull::P2;
 use crate::parallel::map_by_size;
 use crate::radial::{pseudo_angle, Gate, Reach};
-use crate::table::{Corners, Lookup, Tables};
+use crate::table::{clip, index_below, Corners, Lookup, Tables};
 
 /// How the twist axis is mapped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -197,11 +197,9 @@ impl Bins {
     /// `index` with the width already worked out (a batch does that once).
     #[inline(always)]
     fn index_in(&self, z: f64, w: f64) -> usize {
-        // The clip makes the quotient >= 0, where truncation is floor (f64::floor is a library
-        // call on baseline x86-64); the cast goes through i32, one instruction on x86-64, and
-        // count is far below its range. A select, not a branch, for an empty range (w = 0).
+        // The clip makes the quotient >= 0; a select, not a branch, for an empty range (w = 0).
         let q = (clip(z, self.z_lo, self.z_hi) - self.z_lo) / w;
-        ((if w > 0.0 { q } else { 0.0 }) as i32 as usize).min(self.count - 1)
+        index_below(if w > 0.0 { q } else { 0.0 }, self.count as u32) as usize
     }
 
     /// The bins and weights that make up the output at raw z: (lower, upper, weight of upper).
@@ -237,18 +235,6 @@ impl Bins {
             }
         }
         (b, b, 0.0)
-    }
-}
-
-/// Clips a finite v to [lo, hi] with one max and one min (`f64::clamp` also checks on every
-/// call that lo <= hi). A NaN comes out as lo.
-#[inline(always)]
-fn clip(v: f64, lo: f64, hi: f64) -> f64 {
-    let v = if v > lo { v } else { lo };
-    if v < hi {
-        v
-    } else {
-        hi
     }
 }
 

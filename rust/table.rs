@@ -42,6 +42,29 @@ pub struct Tables {
     pub values: Vec<f64>,
 }
 
+/// Clips a finite v to [lo, hi] with one max and one min (`f64::clamp` also checks on every
+/// call that lo <= hi). A NaN comes out as lo.
+#[inline(always)]
+pub(crate) fn clip(v: f64, lo: f64, hi: f64) -> f64 {
+    let v = if v > lo { v } else { lo };
+    if v < hi {
+        v
+    } else {
+        hi
+    }
+}
+
+/// ⌊p⌋ as an index below n (n ≥ 1): p is clipped to [0, n] first (a NaN to 0), where
+/// truncation is floor and the conversion needs none of the range checks of `as`, so a loop
+/// of these vectorises.
+#[inline(always)]
+pub(crate) fn index_below(p: f64, n: u32) -> u32 {
+    let p = clip(p, 0.0, n.min(1 << 30) as f64);
+    // SAFETY: p is finite and within [0, 2^30], so it fits in an i32.
+    let k = unsafe { p.to_int_unchecked::<i32>() } as u32;
+    k.min(n - 1)
+}
+
 /// Centre of cell i of m over [-1, 1].
 #[inline]
 pub fn cell_centre(i: usize, m: usize) -> f64 {
@@ -140,7 +163,7 @@ impl Tables {
     #[inline(always)]
     pub fn nearest_cell(&self, bin: usize, u: P2) -> u32 {
         let m = self.resolution as u32;
-        let cell = |v: f64| (((v + 1.0) / 2.0 * m as f64) as i32 as u32).min(m - 1);
+        let cell = |v: f64| index_below((v + 1.0) / 2.0 * m as f64, m);
         (bin as u32 * m + cell(u[0])) * m + cell(u[1])
     }
 
@@ -215,6 +238,34 @@ pub struct Corners {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn index_below_is_floor_held_to_its_range() {
+        for (p, n, want) in [
+            (0.0, 5, 0),
+            (0.999_999, 5, 0),
+            (1.0, 5, 1),
+            (4.5, 5, 4),
+            (5.0, 5, 4),
+            (7.0, 5, 4),
+            (-0.5, 5, 0),
+            (-0.0, 5, 0),
+            (f64::NAN, 5, 0),
+            (f64::INFINITY, 5, 4),
+            (f64::NEG_INFINITY, 5, 0),
+            (1e300, 4096, 4095),
+            (0.7, 1, 0),
+            (3e9, u32::MAX, 1 << 30),
+        ] {
+            assert_eq!(index_below(p, n), want, "p {p} n {n}");
+        }
+        // Against floor and a clamp over a sweep, ties at every integer included.
+        for i in 0..=4000 {
+            let p = i as f64 / 100.0 - 5.0;
+            let want = (p.floor().max(0.0) as u32).min(29);
+            assert_eq!(index_below(p, 30), want, "p {p}");
+        }
+    }
 
     fn linear_table(m: usize) -> Tables {
         Tables::fill(m, 2, |u, out| {
