@@ -182,8 +182,8 @@ impl Tables {
     fn between_centres(&self, v: f64) -> (usize, f64) {
         let m = self.resolution;
         let p = (v + 1.0) / 2.0 * m as f64 - 0.5;
-        let i0 = (p.max(0.0) as i32 as usize).min(m - 2); // truncation: floor for p >= 0
-        (i0, (p - i0 as f64).clamp(0.0, 1.0))
+        let i0 = index_below(p, m as u32 - 1);
+        (i0 as usize, clip(p - i0 as f64, 0.0, 1.0))
     }
 
     /// Where the bilinear lookup of u reads: the lower corner and the fractions.
@@ -199,23 +199,20 @@ impl Tables {
     }
 
     /// The bilinear mix of the four cells around `c`.
-    #[inline]
+    #[inline(always)]
     pub fn bilinear_value(&self, c: Corners) -> P2 {
         let row = 2 * self.resolution; // the next ix
-        let (a, b, cc, d) = (
-            self.value(c.offset),
-            self.value(c.offset + row),
-            self.value(c.offset + 2),
-            self.value(c.offset + row + 2),
-        );
+                                       // Two runs of two cells: two bounds checks, not eight.
+        let lower = &self.values[c.offset..c.offset + 4];
+        let upper = &self.values[c.offset + row..c.offset + row + 4];
         let (fx, fy) = (c.fx, c.fy);
         // A convex combination of values in [-1, 1], but its rounding can land one ulp past 1.
         let mix = |k: usize| {
-            ((1.0 - fx) * (1.0 - fy) * a[k]
-                + fx * (1.0 - fy) * b[k]
-                + (1.0 - fx) * fy * cc[k]
-                + fx * fy * d[k])
-                .clamp(-1.0, 1.0)
+            let v = (1.0 - fx) * (1.0 - fy) * lower[k]
+                + fx * (1.0 - fy) * upper[k]
+                + (1.0 - fx) * fy * lower[2 + k]
+                + fx * fy * upper[2 + k];
+            clip(v, -1.0, 1.0)
         };
         [mix(0), mix(1)]
     }
