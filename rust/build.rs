@@ -128,7 +128,7 @@ mod tests {
             f64::NEG_INFINITY,
             f64::MIN_POSITIVE / 4.0,
         ];
-        (0..cols * n)
+        let mut rows: Vec<f64> = (0..cols * n)
             .map(|i| {
                 if i % 7 == 3 {
                     special[(i / 7) % special.len()]
@@ -136,7 +136,17 @@ mod tests {
                     ((i as f64 * 0.618_033_988_7) % 2.4) - 1.2
                 }
             })
-            .collect()
+            .collect();
+        // Inputs so near the centre that |u|² underflows (a ray by hypot), in the last rows.
+        let near = [
+            [1e-160, 1e-160],
+            [-3e-170, 2e-155],
+            [f64::MIN_POSITIVE / 4.0, 0.0],
+        ];
+        for (row, xy) in rows.chunks_exact_mut(cols).rev().zip(near) {
+            row[..2].copy_from_slice(&xy);
+        }
+        rows
     }
 
     #[test]

@@ -54,7 +54,7 @@ fn radius(u: P2) -> f64 {
 }
 
 /// The direction-only part of φ at one input: shared by every bin.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct Ray {
     r: f64,
     d: P2,
@@ -72,33 +72,42 @@ impl Curve {
         if r == 0.0 || r <= self.deadzone {
             return None;
         }
+        Some(self.ray_of_length(u, r))
+    }
+
+    /// The ray through u given its length r > 0. No branches, so a block of rows vectorises.
+    #[inline(always)]
+    fn ray_of_length(&self, u: P2, r: f64) -> Ray {
         let d = [u[0] / r, u[1] / r];
         let r_u = self.gate.radius(d);
         let capped = self.max_gain.map_or(0.0, |g| r_u / g);
-        Some(Ray {
+        Ray {
             r,
             d,
             pseudo: pseudo_angle(d),
             r_u,
             r_floor: capped.max(self.deadzone + 1e-9),
-        })
+        }
     }
 
     /// φ_b along a ray, for one bin's reach.
     #[inline]
     pub fn along(&self, reach: &Reach, ray: &Ray) -> P2 {
+        self.along_reach::<false>(ray, reach.distance_at(ray.d, ray.pseudo))
+    }
+
+    /// φ_b along a ray where the reach R_H along it is `reach_h`. `LINEAR` says that gamma is 1,
+    /// so that no power is taken and a block of rows vectorises.
+    #[inline(always)]
+    fn along_reach<const LINEAR: bool>(&self, ray: &Ray, reach_h: f64) -> P2 {
         let Ray {
-            r,
-            d,
-            pseudo,
-            r_u,
-            r_floor,
+            r, d, r_u, r_floor, ..
         } = *ray;
-        let r_eff = reach.distance_at(d, pseudo).max(r_floor);
+        let r_eff = reach_h.max(r_floor);
         let s = ((r - self.deadzone) / (r_eff - self.deadzone)).clamp(0.0, 1.0);
         let level = if s == 0.0 {
             0.0
-        } else if self.gamma == 1.0 {
+        } else if LINEAR || self.gamma == 1.0 {
             self.anti_deadzone + (1.0 - self.anti_deadzone) * s
         } else {
             self.anti_deadzone + (1.0 - self.anti_deadzone) * s.powf(self.gamma)
@@ -467,6 +476,9 @@ impl MapModel {
     ) {
         let t = &self.tables;
         match self.lookup {
+            Lookup::Exact if !BLEND && self.curve.gamma == 1.0 => {
+                self.rows_exact::<C, DEADZONE>(prep, input, out)
+            }
             Lookup::Exact => {
                 Self::rows_with::<C, DEADZONE, BLEND>(prep, input, out, |b, xy| self.phi(b, xy))
             }
@@ -509,6 +521,70 @@ impl MapModel {
             let u = [row[0], row[1], if C == 3 { row[2] } else { 0.0 }];
             let v = Self::apply_with::<DEADZONE, BLEND>(prep, u, &value);
             dst.copy_from_slice(&v[..C]);
+        }
+    }
+
+    /// Exact rows of a map without a blend and with a linear curve, a block at a time: the
+    /// rays (a vectorised loop), then each row's reach along its ray (the one part that
+    /// searches, row by row), then the curve (vectorised again). Rows too close to the centre
+    /// for a plain square root (|u|² ≤ 1e-300) take the one-sample path.
+    #[inline(always)]
+    fn rows_exact<const C: usize, const DEADZONE: bool>(
+        &self,
+        prep: &Prep,
+        input: &[f64],
+        out: &mut [f64],
+    ) {
+        const BLOCK: usize = 64;
+        let curve = &self.curve;
+        let mut u = [[0.0; BLOCK]; 3];
+        let mut xy = [[0.0; 2]; BLOCK];
+        let mut bin = [0usize; BLOCK];
+        let mut z = [0.0; BLOCK];
+        let mut rest = [false; BLOCK];
+        let mut tiny = [false; BLOCK];
+        let mut rays = [Ray::default(); BLOCK];
+        let mut reach_h = [0.0; BLOCK];
+        let mut v = [[0.0; 2]; BLOCK];
+        for (rows, dst) in input.chunks(BLOCK * C).zip(out.chunks_mut(BLOCK * C)) {
+            let n = rows.len() / C;
+            for (k, row) in rows.chunks_exact(C).enumerate().take(BLOCK) {
+                u[0][k] = row[0];
+                u[1][k] = row[1];
+                u[2][k] = if C == 3 { row[2] } else { 0.0 };
+            }
+            for k in 0..BLOCK {
+                let p = prep.prepare::<DEADZONE, false>([u[0][k], u[1][k], u[2][k]]);
+                let r2 = p.xy[0] * p.xy[0] + p.xy[1] * p.xy[1];
+                let r = r2.sqrt();
+                tiny[k] = (r2 <= 1e-300) & !p.neutral;
+                // What `Curve::ray` calls no ray, and what `prepare` calls neutral.
+                rest[k] = p.neutral | (r == 0.0) | (r <= curve.deadzone);
+                rays[k] = curve.ray_of_length(p.xy, r);
+                xy[k] = p.xy;
+                bin[k] = p.lo;
+                z[k] = p.z;
+            }
+            for k in 0..n.min(BLOCK) {
+                reach_h[k] = self.reaches[bin[k]].distance_at(rays[k].d, rays[k].pseudo);
+            }
+            for k in 0..BLOCK {
+                v[k] = curve.along_reach::<true>(&rays[k], reach_h[k]);
+            }
+            for (k, dst) in dst.chunks_exact_mut(C).enumerate().take(BLOCK) {
+                let w = if tiny[k] {
+                    self.phi(bin[k], xy[k])
+                } else if rest[k] {
+                    [0.0; 2]
+                } else {
+                    v[k]
+                };
+                dst[0] = w[0];
+                dst[1] = w[1];
+                if C == 3 {
+                    dst[2] = z[k];
+                }
+            }
         }
     }
 
