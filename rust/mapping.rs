@@ -535,7 +535,6 @@ impl MapModel {
         input: &[f64],
         out: &mut [f64],
     ) {
-        const BLOCK: usize = 64;
         let curve = &self.curve;
         let mut u = [[0.0; BLOCK]; 3];
         let mut xy = [[0.0; 2]; BLOCK];
@@ -548,11 +547,7 @@ impl MapModel {
         let mut v = [[0.0; 2]; BLOCK];
         for (rows, dst) in input.chunks(BLOCK * C).zip(out.chunks_mut(BLOCK * C)) {
             let n = rows.len() / C;
-            for (k, row) in rows.chunks_exact(C).enumerate().take(BLOCK) {
-                u[0][k] = row[0];
-                u[1][k] = row[1];
-                u[2][k] = if C == 3 { row[2] } else { 0.0 };
-            }
+            columns_apart::<C>(rows, &mut u);
             for k in 0..BLOCK {
                 let p = prep.prepare::<DEADZONE, false>([u[0][k], u[1][k], u[2][k]]);
                 let r2 = p.xy[0] * p.xy[0] + p.xy[1] * p.xy[1];
@@ -579,11 +574,7 @@ impl MapModel {
                 } else {
                     v[k]
                 };
-                dst[0] = w[0];
-                dst[1] = w[1];
-                if C == 3 {
-                    dst[2] = z[k];
-                }
+                write_row::<C>(dst, w, z[k]);
             }
         }
     }
@@ -600,18 +591,12 @@ impl MapModel {
         locate: impl Fn(usize, P2) -> L,
         read: impl Fn(L) -> P2,
     ) {
-        const BLOCK: usize = 64;
-        // Lanes past the rows of a short last block keep earlier (finite) values; never written.
         let mut u = [[0.0; BLOCK]; 3];
         let mut at = [L::default(); BLOCK];
         let mut z = [0.0; BLOCK];
         let mut neutral = [false; BLOCK];
         for (rows, dst) in input.chunks(BLOCK * C).zip(out.chunks_mut(BLOCK * C)) {
-            for (k, row) in rows.chunks_exact(C).enumerate().take(BLOCK) {
-                u[0][k] = row[0];
-                u[1][k] = row[1];
-                u[2][k] = if C == 3 { row[2] } else { 0.0 };
-            }
+            columns_apart::<C>(rows, &mut u);
             for k in 0..BLOCK {
                 let p = prep.prepare::<DEADZONE, false>([u[0][k], u[1][k], u[2][k]]);
                 at[k] = locate(p.lo, p.xy);
@@ -621,14 +606,35 @@ impl MapModel {
             let slots = at.iter().zip(z.iter()).zip(neutral.iter());
             for (dst, ((&at, &z), &neutral)) in dst.chunks_exact_mut(C).zip(slots) {
                 let v = read(at);
-                let v = if neutral { [0.0; 2] } else { v };
-                dst[0] = v[0];
-                dst[1] = v[1];
-                if C == 3 {
-                    dst[2] = z;
-                }
+                write_row::<C>(dst, if neutral { [0.0; 2] } else { v }, z);
             }
         }
+    }
+}
+
+/// Rows a batch loop takes at once: enough to keep a loop over them long, few enough that
+/// its working arrays stay in the L1 cache.
+const BLOCK: usize = 64;
+
+/// Copies a block of rows of C columns (at most `BLOCK`) into one array a column, with z = 0
+/// for two columns. Lanes past the rows of a short last block keep earlier, finite values:
+/// the loops compute them and nothing writes them out.
+#[inline(always)]
+fn columns_apart<const C: usize>(rows: &[f64], u: &mut [[f64; BLOCK]; 3]) {
+    for (k, row) in rows.chunks_exact(C).enumerate().take(BLOCK) {
+        u[0][k] = row[0];
+        u[1][k] = row[1];
+        u[2][k] = if C == 3 { row[2] } else { 0.0 };
+    }
+}
+
+/// Writes one output row of C columns: x–y, and z for three columns.
+#[inline(always)]
+fn write_row<const C: usize>(dst: &mut [f64], xy: P2, z: f64) {
+    dst[0] = xy[0];
+    dst[1] = xy[1];
+    if C == 3 {
+        dst[2] = z;
     }
 }
 
