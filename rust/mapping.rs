@@ -414,11 +414,17 @@ impl MapModel {
     /// Applies the map to rows of `cols` (2 or 3) values, writing the same layout into `out`.
     /// Large batches are split across the cores.
     pub fn apply_rows(&self, input: &[f64], cols: usize, out: &mut [f64]) {
-        const ROWS_PER_THREAD: usize = 1 << 15;
+        // A second thread pays once each has about 0.3 ms of work (measured on two shared
+        // cores: below that, starting and joining it costs more wall time than it saves).
+        let rows_per_thread = match self.lookup {
+            Lookup::Nearest => 1 << 15,
+            Lookup::Bilinear => 1 << 14,
+            Lookup::Exact => 1 << 13,
+        };
         let rows = input.len() / cols;
         let threads = std::thread::available_parallelism()
             .map_or(1, |n| n.get())
-            .min(rows / ROWS_PER_THREAD)
+            .min(rows / rows_per_thread)
             .max(1);
         if threads == 1 {
             return self.apply_rows_here(input, cols, out);
