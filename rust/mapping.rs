@@ -439,8 +439,8 @@ impl MapModel {
 
     /// `apply_rows` on this thread. Where the processor has AVX2, the same loops are compiled
     /// for it as well and run instead: no result changes (no fused multiply-adds, no
-    /// reordering), but the 3-operand encoding and wider integer moves cut the instructions
-    /// a row by about a third.
+    /// reordering), and they take about a third fewer instructions a row (measured by callgrind
+    /// for nearest).
     fn apply_rows_here(&self, input: &[f64], cols: usize, out: &mut [f64]) {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {

@@ -201,8 +201,8 @@ impl Tables {
     /// The bilinear mix of the four cells around `c`.
     #[inline(always)]
     pub fn bilinear_value(&self, c: Corners) -> P2 {
-        let row = 2 * self.resolution; // the next ix
-                                       // Two runs of two cells: two bounds checks, not eight.
+        // Two runs of two cells, at ix and at the next ix: two bounds checks, not eight.
+        let row = 2 * self.resolution;
         let lower = &self.values[c.offset..c.offset + 4];
         let upper = &self.values[c.offset + row..c.offset + row + 4];
         let (fx, fy) = (c.fx, c.fy);
