@@ -150,7 +150,8 @@ class GP:
         rng = np.random.default_rng(seed)
         starts = [np.array([math.log(0.5)] * d + [0.0, math.log(0.1)])]
         lo, hi = np.array(bounds).T
-        starts += [rng.uniform(lo, hi) for _ in range(restarts)]
+        # asarray only for the type checker: with array bounds, uniform already returns an array.
+        starts += [np.asarray(rng.uniform(lo, hi), dtype=np.float64) for _ in range(restarts)]
         if start is not None and len(start.lengthscales) == d:
             starts.append(np.clip(start.vector(), lo, hi))
         best: tuple[float, NDArray[np.float64]] | None = None
