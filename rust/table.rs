@@ -143,11 +143,9 @@ impl Tables {
 
     /// The cell that holds coordinate v in [-1, 1].
     #[inline]
-    fn cell_index(&self, v: f64) -> usize {
-        let m = self.resolution;
-        // v >= -1, so truncation is floor (and a cast, where f64::floor is a library call); the
-        // cast goes through i32, which x86-64 converts in one instruction, unlike usize.
-        (((v + 1.0) / 2.0 * m as f64) as i32 as usize).min(m - 1)
+    fn cell_index(&self, v: f64) -> u32 {
+        let m = self.resolution as u32;
+        index_below((v + 1.0) / 2.0 * m as f64, m)
     }
 
     /// Where the nearest lookup of u reads: the offset of the cell that holds it. Lookups are
@@ -155,7 +153,11 @@ impl Tables {
     /// cells first and then read them with many memory loads in flight.
     #[inline]
     pub fn nearest_at(&self, bin: usize, u: P2) -> usize {
-        self.offset(bin, self.cell_index(u[0]), self.cell_index(u[1]))
+        self.offset(
+            bin,
+            self.cell_index(u[0]) as usize,
+            self.cell_index(u[1]) as usize,
+        )
     }
 
     /// `nearest_at` / 2 in 32-bit arithmetic, which vectorises; for tables of fewer than 2³¹
@@ -163,8 +165,7 @@ impl Tables {
     #[inline(always)]
     pub fn nearest_cell(&self, bin: usize, u: P2) -> u32 {
         let m = self.resolution as u32;
-        let cell = |v: f64| index_below((v + 1.0) / 2.0 * m as f64, m);
-        (bin as u32 * m + cell(u[0])) * m + cell(u[1])
+        (bin as u32 * m + self.cell_index(u[0])) * m + self.cell_index(u[1])
     }
 
     /// Whether every offset fits in an i32, as `nearest_cell` needs.
