@@ -297,6 +297,43 @@ impl Prep {
     }
 }
 
+/// The table cells (x, ys[i]) of every bin (columns[b][2i..2i + 2]), a block of cells at a time:
+/// first the rays, which the bins share, then per bin the reach along each ray and the curve, in
+/// loops without branches of their own. `LINEAR` says that the curve's gamma is 1.
+fn fill_column<const LINEAR: bool>(
+    curve: &Curve,
+    reaches: &[Reach],
+    x: f64,
+    ys: &[f64],
+    columns: &mut [&mut [f64]],
+) {
+    let mut rays = [Ray::default(); BLOCK];
+    let mut d = [[0.0; 2]; BLOCK];
+    let mut pseudo = [0.0; BLOCK];
+    let mut no_ray = [false; BLOCK];
+    let mut reach_h = [0.0; BLOCK];
+    for (block, ys) in ys.chunks(BLOCK).enumerate() {
+        let n = ys.len();
+        for (k, &y) in ys.iter().enumerate() {
+            // A cell centre is at least 1/m from neutral, so |u|² does not underflow and the
+            // plain square root is `radius`; what `Curve::ray` calls no ray comes out neutral.
+            let r = (x * x + y * y).sqrt();
+            no_ray[k] = (r == 0.0) | (r <= curve.deadzone);
+            rays[k] = curve.ray_of_length([x, y], r);
+            d[k] = rays[k].d;
+            pseudo[k] = rays[k].pseudo;
+        }
+        for (reach, column) in reaches.iter().zip(columns.iter_mut()) {
+            reach.distances_at(&d[..n], &pseudo[..n], &mut reach_h[..n]);
+            let cells = column[2 * block * BLOCK..].chunks_exact_mut(2);
+            for (k, cell) in cells.take(n).enumerate() {
+                let v = curve.along_reach::<LINEAR>(&rays[k], reach_h[k]);
+                cell.copy_from_slice(&if no_ray[k] { [0.0; 2] } else { v });
+            }
+        }
+    }
+}
+
 /// A whole built map: per-bin reach, curve, twist, bins and (unless exact) tables.
 #[derive(Clone, Debug)]
 pub struct MapModel {
@@ -328,12 +365,12 @@ impl MapModel {
             |b| hulls[b].len(),
             |b| Reach::from_hull(&hulls[b]),
         );
-        let tables = Tables::fill(resolution, reaches.len(), |u, out| match curve.ray(u) {
-            None => out.fill([0.0, 0.0]),
-            Some(ray) => out
-                .iter_mut()
-                .zip(&reaches)
-                .for_each(|(o, reach)| *o = curve.along(reach, &ray)),
+        let tables = Tables::fill_columns(resolution, reaches.len(), |x, ys, columns| {
+            if curve.gamma == 1.0 {
+                fill_column::<true>(&curve, &reaches, x, ys, columns);
+            } else {
+                fill_column::<false>(&curve, &reaches, x, ys, columns);
+            }
         });
         MapModel {
             hulls,
@@ -659,6 +696,7 @@ struct Prepared {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::table::cell_centre;
 
     fn square_curve(max_gain: Option<f64>) -> Curve {
         Curve {
@@ -722,6 +760,57 @@ mod tests {
         // Gain floor.
         let tiny = TwistMap::new(Twist::Stretch, 0.01, 0.01, Some(5.0), 0.0);
         assert!((tiny.z_plus - 0.2).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_table_filled_by_columns_holds_phi_at_every_centre_bit_for_bit() {
+        let hulls = vec![
+            vec![[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]],
+            (0..300)
+                .map(|i| {
+                    let a = std::f64::consts::TAU * i as f64 / 300.0;
+                    [0.1 + 0.6 * a.cos(), 0.4 * a.sin()]
+                })
+                .collect(),
+            // The origin on an edge: its index is not padded.
+            vec![[0.0, -0.5], [0.5, 0.0], [0.0, 0.5]],
+        ];
+        let curves = [
+            square_curve(None),
+            square_curve(Some(2.0)),
+            Curve {
+                gate: Gate::Circle,
+                deadzone: 0.15,
+                max_gain: Some(5.0),
+                gamma: 1.7,
+                anti_deadzone: 0.2,
+            },
+        ];
+        let bins = Bins {
+            count: hulls.len(),
+            z_lo: -1.0,
+            z_hi: 1.0,
+            blend: 0.0,
+        };
+        let twist = TwistMap::new(Twist::Keep, 1.0, 1.0, None, 0.0);
+        for curve in curves {
+            // 100 cells a column: one full block of rows and part of another.
+            for m in [7, 100] {
+                let map =
+                    MapModel::new(hulls.clone(), curve, twist, bins, Lookup::Nearest, m, false);
+                for b in 0..hulls.len() {
+                    for ix in 0..m {
+                        for iy in 0..m {
+                            let c = [cell_centre(ix, m), cell_centre(iy, m)];
+                            let at = ((b * m + ix) * m + iy) * 2;
+                            let v = map.tables.value(at);
+                            let phi = map.phi(b, c);
+                            assert_eq!(v.map(f64::to_bits), phi.map(f64::to_bits), "{c:?}");
+                        }
+                    }
+                }
+            }
+        }
     }
 
     #[test]

@@ -73,6 +73,89 @@ pub struct Reach {
     star_listed: Option<Vec<(P2, Arc)>>,
     /// buckets / 4: a pseudo-angle times this is its bucket.
     per_pseudo: f64,
+    /// For a convex polygon clear of the origin whose buckets list at most MAX_PADDED edges:
+    /// the longest bucket's length, and every bucket's run repeated out to that many entries
+    /// in `padded` (a repeated edge leaves the largest dot unchanged), so that a query reads a
+    /// fixed number of entries and a run of queries has no branch of its own. 0 otherwise.
+    width: usize,
+    padded: Vec<P2>,
+}
+
+/// Buckets an index has at least and at most.
+const MIN_BUCKETS: usize = 128;
+const MAX_BUCKETS: usize = 1 << 17;
+
+/// Most entries a padded bucket holds: a ray near a vertex needs its two edges, and rounding
+/// slack one more.
+const MAX_PADDED: usize = 8;
+
+/// Slack, in pseudo-angle, on the span an edge is listed over: far beyond the rounding of the
+/// pseudo-angles of a vertex and of a direction towards it. A query's bucket is monotone in its
+/// pseudo-angle, so a direction within the slack of an edge's span lands in a bucket that lists
+/// the edge.
+const LIST_SLACK: f64 = 1e-9;
+
+/// The buckets an edge with pseudo-angle span (pa, pb) is listed in: those its span, widened by
+/// LIST_SLACK, overlaps, as a run first..=last offset by `buckets` (so that it stays positive)
+/// and taken modulo `buckets` (`wrap_bucket`).
+fn bucket_run((pa, pb): (f64, f64), buckets: usize) -> std::ops::RangeInclusive<usize> {
+    let per_pseudo = buckets as f64 / 4.0;
+    // p in (-1, 9): floor(p · per_pseudo) + buckets is in [0, 3·buckets).
+    let at = |p: f64| ((p * per_pseudo).floor() + buckets as f64) as usize;
+    let first = at(pa - LIST_SLACK);
+    // A span that wraps past angle 0 ends a turn later.
+    let end = if pb < pa { pb + 4.0 } else { pb };
+    first..=at(end + LIST_SLACK).min(first + buckets - 1)
+}
+
+/// k modulo `buckets` for k in a run (below 3·buckets), without a division.
+#[inline]
+fn wrap_bucket(k: usize, buckets: usize) -> usize {
+    if k >= 2 * buckets {
+        k - 2 * buckets
+    } else if k >= buckets {
+        k - buckets
+    } else {
+        k
+    }
+}
+
+/// Where each bucket's run starts in the listing (and, last, the total): a counting pass, so
+/// no list per bucket (a hull can have 10⁵ vertices).
+fn bucket_starts(spans: &[(f64, f64)], buckets: usize) -> Vec<u32> {
+    let mut starts = vec![0u32; buckets + 1];
+    for k in spans.iter().flat_map(|&span| bucket_run(span, buckets)) {
+        starts[wrap_bucket(k, buckets) + 1] += 1;
+    }
+    for b in 0..buckets {
+        starts[b + 1] += starts[b];
+    }
+    starts
+}
+
+/// The most edges any bucket lists.
+fn longest(starts: &[u32]) -> usize {
+    starts
+        .windows(2)
+        .map(|w| (w[1] - w[0]) as usize)
+        .max()
+        .unwrap_or(0)
+}
+
+/// Every bucket's run out to `width` entries, its last entry repeated (an empty bucket's as the
+/// zero vector, whose dot 0 gives distance 0 as an empty run does).
+fn pad_buckets(starts: &[u32], listed: &[P2], width: usize) -> Vec<P2> {
+    if width == 0 {
+        return Vec::new();
+    }
+    let mut padded = Vec::with_capacity((starts.len() - 1) * width);
+    for w in starts.windows(2) {
+        let run = &listed[w[0] as usize..w[1] as usize];
+        let fill = run.last().copied().unwrap_or([0.0, 0.0]);
+        padded.extend_from_slice(run);
+        padded.extend(std::iter::repeat_n(fill, width - run.len()));
+    }
+    padded
 }
 
 /// Slack (in pseudo-angle) on an edge's span, so a direction exactly at a vertex belongs to both
@@ -169,36 +252,15 @@ impl Reach {
         // A star polygon's query tests each listed edge's span too, so it gets sixteen, and a
         // bucket lists little more than the one edge the ray leaves through.
         let star = !is_convex(hull);
-        let buckets = (if star { 16 * n } else { 4 * n }).clamp(128, 1 << 17);
-        let per_pseudo = buckets as f64 / 4.0;
-        let bucket = |p: f64| ((p * per_pseudo) as usize).min(buckets - 1);
-        // The buckets an edge is listed in: its span's, with one bucket of slack on each side to
-        // absorb rounding in the pseudo-angles, as a run first..=last taken modulo `buckets`.
-        let run = |&(pa, pb): &(f64, f64)| {
-            let first = bucket(pa) + buckets - 1;
-            let mut last = bucket(pb) + buckets + 1;
-            if pb < pa {
-                last += buckets; // the span wraps past angle 0
-            }
-            first..=last.min(first + buckets - 1)
-        };
-        // k modulo `buckets` for k in a run (below 3·buckets), without a division.
-        let wrap = |k: usize| {
-            if k >= 2 * buckets {
-                k - 2 * buckets
-            } else if k >= buckets {
-                k - buckets
-            } else {
-                k
-            }
-        };
-        // Counting pass, then fill: no list per bucket (a hull can have 10⁵ vertices).
-        let mut starts = vec![0u32; buckets + 1];
-        for k in spans.iter().flat_map(run) {
-            starts[wrap(k) + 1] += 1;
-        }
-        for b in 0..buckets {
-            starts[b + 1] += starts[b];
+        let mut buckets = (if star { 16 * n } else { 4 * n }).clamp(MIN_BUCKETS, MAX_BUCKETS);
+        let mut starts = bucket_starts(&spans, buckets);
+        // A convex polygon's buckets are made finer until none lists more than MAX_PADDED
+        // edges, so that every query can read the same number of entries (see `padded`).
+        let convex_clear = !star && through_origin.is_empty();
+        let finest = (16 * n).clamp(MIN_BUCKETS, MAX_BUCKETS);
+        while convex_clear && longest(&starts) > 2 && 2 * buckets <= finest {
+            buckets *= 2;
+            starts = bucket_starts(&spans, buckets);
         }
         let total = starts[buckets] as usize;
         let (mut listed, mut star_listed) = if star {
@@ -208,9 +270,10 @@ impl Reach {
         };
         let mut next: Vec<u32> = starts[..buckets].to_vec();
         for (e, span) in spans.iter().enumerate() {
-            for k in run(span) {
-                let at = next[wrap(k)] as usize;
-                next[wrap(k)] += 1;
+            for k in bucket_run(*span, buckets) {
+                let b = wrap_bucket(k, buckets);
+                let at = next[b] as usize;
+                next[b] += 1;
                 if star {
                     star_listed[at] = (scaled[e], Arc::new(span.0, span.1));
                 } else {
@@ -218,13 +281,21 @@ impl Reach {
                 }
             }
         }
+        let width = if convex_clear && longest(&starts) <= MAX_PADDED {
+            longest(&starts)
+        } else {
+            0
+        };
+        let padded = pad_buckets(&starts, &listed, width);
         Reach {
             // A star polygon's edges through the origin do not bound it to one side.
             through_origin: if star { Vec::new() } else { through_origin },
             starts,
             listed,
             star_listed: star.then_some(star_listed),
-            per_pseudo,
+            per_pseudo: buckets as f64 / 4.0,
+            width,
+            padded,
         }
     }
 
@@ -237,6 +308,73 @@ impl Reach {
     /// R_H(d) when the caller already has `pseudo_angle(d)` (shared by every bin's table).
     #[inline]
     pub fn distance_at(&self, d: P2, pseudo: f64) -> f64 {
+        match self.width {
+            1 => self.padded_distance::<1>(d, pseudo),
+            2 => self.padded_distance::<2>(d, pseudo),
+            3 => self.padded_distance::<3>(d, pseudo),
+            4 => self.padded_distance::<4>(d, pseudo),
+            5 => self.padded_distance::<5>(d, pseudo),
+            6 => self.padded_distance::<6>(d, pseudo),
+            7 => self.padded_distance::<7>(d, pseudo),
+            8 => self.padded_distance::<8>(d, pseudo),
+            _ => self.listed_distance(d, pseudo),
+        }
+    }
+
+    /// `distance_at` of many directions: out[i] is R_H(d[i]), pseudo[i] being d[i]'s
+    /// pseudo-angle. The form of the index is decided once, so a padded one runs a loop of
+    /// fixed work per direction.
+    pub fn distances_at(&self, d: &[P2], pseudo: &[f64], out: &mut [f64]) {
+        #[inline(always)]
+        fn each(d: &[P2], pseudo: &[f64], out: &mut [f64], f: impl Fn(P2, f64) -> f64) {
+            for ((o, &d), &p) in out.iter_mut().zip(d).zip(pseudo) {
+                *o = f(d, p);
+            }
+        }
+        match self.width {
+            1 => each(d, pseudo, out, |d, p| self.padded_distance::<1>(d, p)),
+            2 => each(d, pseudo, out, |d, p| self.padded_distance::<2>(d, p)),
+            3 => each(d, pseudo, out, |d, p| self.padded_distance::<3>(d, p)),
+            4 => each(d, pseudo, out, |d, p| self.padded_distance::<4>(d, p)),
+            5 => each(d, pseudo, out, |d, p| self.padded_distance::<5>(d, p)),
+            6 => each(d, pseudo, out, |d, p| self.padded_distance::<6>(d, p)),
+            7 => each(d, pseudo, out, |d, p| self.padded_distance::<7>(d, p)),
+            8 => each(d, pseudo, out, |d, p| self.padded_distance::<8>(d, p)),
+            _ => each(d, pseudo, out, |d, p| self.listed_distance(d, p)),
+        }
+    }
+
+    /// The bucket of pseudo-angle p ≥ 0, below `buckets`.
+    #[inline(always)]
+    fn bucket(&self, pseudo: f64, buckets: usize) -> usize {
+        // pseudo ≥ 0, so truncation is floor (and much cheaper than f64::floor); through i32,
+        // which x86-64 converts in one instruction, unlike usize.
+        ((pseudo * self.per_pseudo) as i32 as usize).min(buckets - 1)
+    }
+
+    /// The distance through the padded index: W entries a query, no run bounds to read.
+    #[inline(always)]
+    fn padded_distance<const W: usize>(&self, d: P2, pseudo: f64) -> f64 {
+        let (rows, _) = self.padded.as_chunks::<W>();
+        let row = &rows[self.bucket(pseudo, rows.len())];
+        // The largest dot; a select, not f64::max, which also tests for NaN (d is finite).
+        let most = row.iter().fold(0.0, |most, q| {
+            let v = q[0] * d[0] + q[1] * d[1];
+            if v > most {
+                v
+            } else {
+                most
+            }
+        });
+        if most > 0.0 {
+            1.0 / most
+        } else {
+            0.0
+        }
+    }
+
+    /// The distance through the listed runs: any polygon.
+    fn listed_distance(&self, d: P2, pseudo: f64) -> f64 {
         if self
             .through_origin
             .iter()
@@ -244,10 +382,7 @@ impl Reach {
         {
             return 0.0;
         }
-        let last = self.starts.len() - 2;
-        // pseudo ≥ 0, so truncation is floor (and much cheaper than f64::floor); through i32,
-        // which x86-64 converts in one instruction, unlike usize.
-        let k = ((pseudo * self.per_pseudo) as i32 as usize).min(last);
+        let k = self.bucket(pseudo, self.starts.len() - 1);
         let (from, to) = (self.starts[k] as usize, self.starts[k + 1] as usize);
         let dot = |q: &P2| q[0] * d[0] + q[1] * d[1];
         let most = match &self.star_listed {
@@ -363,6 +498,135 @@ mod tests {
                 if len > 0.0 {
                     let d = [v[0] / len, v[1] / len];
                     assert!((r.distance(d) - distance_by_scan(&h, d)).abs() < 1e-12);
+                }
+            }
+        }
+    }
+
+    /// Convex polygons around the origin with the shapes a hull takes: a few long edges, many
+    /// short ones, and clusters of tiny edges (near-duplicate vertices) that crowd a bucket.
+    fn convex_cases() -> Vec<Vec<P2>> {
+        let ring = |k: usize, jitter: f64| -> Vec<P2> {
+            (0..k)
+                .map(|i| {
+                    let a = std::f64::consts::TAU * (i as f64 + jitter * (i % 3) as f64) / k as f64;
+                    [0.1 + 0.6 * a.cos(), -0.05 + 0.4 * a.sin()]
+                })
+                .collect()
+        };
+        let mut clustered = ring(24, 0.0);
+        // Three vertices a hair apart on the circle's arc near 60°, and two near 200°.
+        for (at, a) in [
+            (5, 1.05),
+            (5, 1.0500001),
+            (5, 1.0500002),
+            (14, 3.49),
+            (14, 3.4900003),
+        ] {
+            clustered.insert(at, [0.1 + 0.6 * f64::cos(a), -0.05 + 0.4 * f64::sin(a)]);
+        }
+        clustered.sort_by(|p, q| {
+            let angle = |v: &P2| (v[1] + 0.05).atan2(v[0] - 0.1);
+            angle(p).total_cmp(&angle(q))
+        });
+        vec![
+            ring(3, 0.0),
+            ring(7, 0.3),
+            ring(107, 0.2),
+            ring(5000, 0.0),
+            clustered,
+        ]
+    }
+
+    fn directions(count: usize) -> impl Iterator<Item = P2> {
+        (0..count).map(move |k| unit(k as f64 * std::f64::consts::TAU / count as f64 + 1e-4))
+    }
+
+    #[test]
+    fn padded_index_gives_the_listed_distance_bit_for_bit() {
+        for h in convex_cases() {
+            let r = Reach::from_hull(&h);
+            assert!(r.width > 0, "{} vertices: not padded", h.len());
+            let mut dirs: Vec<P2> = directions(20_000).collect();
+            // Directions exactly towards the vertices, where two edges meet.
+            dirs.extend(h.iter().map(|v| {
+                let (x, y) = (v[0], v[1]);
+                [x / x.hypot(y), y / x.hypot(y)]
+            }));
+            for d in dirs {
+                let p = pseudo_angle(d);
+                let (padded, listed) = (r.distance_at(d, p), r.listed_distance(d, p));
+                assert_eq!(
+                    padded.to_bits(),
+                    listed.to_bits(),
+                    "{} vertices, {d:?}",
+                    h.len()
+                );
+                let scan = distance_by_scan(&h, d);
+                assert!((padded - scan).abs() <= 1e-12 * scan.max(1.0));
+            }
+        }
+    }
+
+    #[test]
+    fn a_batch_of_distances_equals_one_at_a_time() {
+        let mut cases = convex_cases();
+        // Unpadded: the origin on an edge, and a star polygon.
+        cases.push(vec![[0.0, -0.5], [0.5, 0.0], [0.0, 0.5]]);
+        cases.push(vec![
+            [0.5, 0.0],
+            [0.1, 0.1],
+            [0.0, 0.5],
+            [-0.5, 0.0],
+            [0.0, -0.5],
+        ]);
+        for h in cases {
+            let r = Reach::from_hull(&h);
+            let d: Vec<P2> = directions(999).collect();
+            let p: Vec<f64> = d.iter().map(|&d| pseudo_angle(d)).collect();
+            let mut out = vec![f64::NAN; d.len()];
+            r.distances_at(&d, &p, &mut out);
+            for i in 0..d.len() {
+                assert_eq!(out[i].to_bits(), r.distance_at(d[i], p[i]).to_bits());
+            }
+        }
+    }
+
+    #[test]
+    fn an_edge_is_listed_wherever_its_widened_span_reaches() {
+        // Spans that start and end on bucket boundaries, at 0 and 4, and wrap past angle 0.
+        let spans = [
+            (0.0, 0.5),
+            (0.5, 1.0),
+            (3.9, 4.0),
+            (3.5, 0.25),
+            (1.0, 1.0),
+            (2.0, 2.0000001),
+        ];
+        for buckets in [128, 1000, 1 << 17] {
+            let probe = Reach {
+                through_origin: Vec::new(),
+                starts: Vec::new(),
+                listed: Vec::new(),
+                star_listed: None,
+                per_pseudo: buckets as f64 / 4.0,
+                width: 0,
+                padded: Vec::new(),
+            };
+            for &(pa, pb) in &spans {
+                let listed: Vec<usize> = bucket_run((pa, pb), buckets)
+                    .map(|k| wrap_bucket(k, buckets))
+                    .collect();
+                let end = if pb < pa { pb + 4.0 } else { pb };
+                // Up to 1e-10 past either end: rounding of pseudo-angles is far less.
+                for i in 0..=1000 {
+                    let p = pa - 1e-10 + (end - pa + 2e-10) * i as f64 / 1000.0;
+                    let p = p.rem_euclid(4.0);
+                    let k = probe.bucket(p, buckets);
+                    assert!(
+                        listed.contains(&k),
+                        "span {pa}..{pb}, {buckets} buckets: {p}"
+                    );
                 }
             }
         }

@@ -74,9 +74,27 @@ pub fn cell_centre(i: usize, m: usize) -> f64 {
 impl Tables {
     /// Fills every cell of every bin: `phi(centre, out)` writes the cell's value for each bin
     /// into `out` (one entry per bin), so work that depends only on the cell is done once.
-    /// Cells are independent: each thread takes a run of ix and writes its part of every bin's
-    /// table in place.
     pub fn fill(resolution: usize, bins: usize, phi: impl Fn(P2, &mut [P2]) + Sync) -> Self {
+        Self::fill_columns(resolution, bins, |x, ys, columns| {
+            let mut cell = vec![[0.0; 2]; bins];
+            for (iy, &y) in ys.iter().enumerate() {
+                phi([x, y], &mut cell);
+                for (column, v) in columns.iter_mut().zip(&cell) {
+                    column[2 * iy..2 * iy + 2].copy_from_slice(v);
+                }
+            }
+        })
+    }
+
+    /// Fills the tables a column of cells at a time: `column(x, ys, columns)` writes the value
+    /// of cell (x, ys[i]) in bin b to `columns[b][2i..2i + 2]`, so work that a whole column or
+    /// a whole cell shares is done once. Columns are independent: each thread takes a run of
+    /// them and writes its part of every bin's table in place.
+    pub fn fill_columns(
+        resolution: usize,
+        bins: usize,
+        column: impl Fn(f64, &[f64], &mut [&mut [f64]]) + Sync,
+    ) -> Self {
         let m = resolution;
         let centres: Vec<f64> = (0..m).map(|i| cell_centre(i, m)).collect();
         let threads = std::thread::available_parallelism()
@@ -94,17 +112,17 @@ impl Tables {
             }
         }
         let fill_part = |first: usize, mut part: Vec<&mut [f64]>| {
-            let mut cell = vec![[0.0; 2]; bins];
             let count = part.first().map_or(0, |p| p.len() / (m * 2));
+            let mut columns: Vec<&mut [f64]> = Vec::with_capacity(bins);
             for k in 0..count {
-                for iy in 0..m {
-                    phi([centres[first + k], centres[iy]], &mut cell);
-                    let at = (k * m + iy) * 2;
-                    for (columns, v) in part.iter_mut().zip(&cell) {
-                        columns[at] = v[0];
-                        columns[at + 1] = v[1];
-                    }
+                // Each bin's next column is split off the front of what is left of its part.
+                columns.clear();
+                for rest in part.iter_mut() {
+                    let (next, after) = std::mem::take(rest).split_at_mut(m * 2);
+                    columns.push(next);
+                    *rest = after;
                 }
+                column(centres[first + k], &centres, &mut columns);
             }
         };
         if threads == 1 {
