@@ -79,7 +79,8 @@ pub struct InflectionCounter {
     emitted: u64,
     last_raw: Option<(f64, [f64; 2])>,
     last_resampled: [f64; 2],
-    last_step: Option<[f64; 2]>,
+    /// The last step long enough to have a direction, with its squared length.
+    last_step: Option<([f64; 2], f64)>,
     /// Indices (resampled instant numbers) of the inflections among the last `window` steps:
     /// memory grows with inflections found, never with the window or the time skipped.
     inflections: VecDeque<u64>,
@@ -159,15 +160,12 @@ impl InflectionCounter {
         if t <= t_prev {
             return self.frequency();
         }
-        // Resampled instants up to t (a hair of slack so that t exactly on an instant counts).
-        let position = (t - self.t0) * self.p.f_rate + 1e-9;
-        if position >= 2f64.powi(52) {
+        let Some(last_index) = self.last_instant(t) else {
             // Past where instants are countable exactly: no history can matter, start afresh.
             return self.restart(t, xy);
-        }
-        let last_index = position as u64; // position >= 0: truncation is floor, and cheap
+        };
         let (t0, rate) = (self.t0, self.p.f_rate);
-        let instant = |j: u64| t0 + j as f64 / rate;
+        let instant = |j: u64| t0 + j as i64 as f64 / rate;
         // Within one raw interval every step after the first lies on one straight segment:
         // the second and later steps repeat each other and turn by nothing, so none of them is
         // an inflection. Skip from the second to the last at once (a clock jump of days, or a
@@ -183,7 +181,64 @@ impl InflectionCounter {
             self.emitted += 1;
             steps_here += 1;
         }
-        // Inflections that have left the window of the latest instant.
+        if steps_here > 0 {
+            self.trim_window();
+        }
+        self.last_raw = Some((t, xy));
+        self.freq
+    }
+
+    /// Feeds samples on from the last one `push` took for as long as each is the common case
+    /// (finite, later than the one before, at most one resampled instant since it), writing
+    /// each frequency to `out`; returns how many it took. Exactly `push` on those samples, in
+    /// a loop that keeps the last sample at hand and skips the cases it leaves to `push`.
+    fn push_steady(&mut self, t: &[f64], xy: &[[f64; 2]], out: &mut [f64]) -> usize {
+        let Some(mut last) = self.last_raw else {
+            return 0;
+        };
+        let n = t.len().min(xy.len()).min(out.len());
+        let (t, xy, out) = (&t[..n], &xy[..n], &mut out[..n]);
+        let mut taken = 0;
+        while taken < n {
+            let (ti, q) = (t[taken], xy[taken]);
+            // Later than the last sample (so not NaN), and finite.
+            let finite = |v: f64| v.abs() < f64::INFINITY;
+            if !(ti > last.0 && ti < f64::INFINITY && finite(q[0]) && finite(q[1])) {
+                break;
+            }
+            match self.last_instant(ti) {
+                Some(j) if j < self.emitted => {}
+                Some(j) if j == self.emitted => {
+                    let s = self.t0 + j as i64 as f64 / self.p.f_rate;
+                    self.step_to(interpolate(last.0, last.1, ti, q, s), j);
+                    self.emitted += 1;
+                    self.trim_window();
+                }
+                _ => break,
+            }
+            last = (ti, q);
+            out[taken] = self.freq;
+            taken += 1;
+        }
+        self.last_raw = Some(last);
+        taken
+    }
+
+    /// The number of the latest resampled instant at or before `t` (after the first sample),
+    /// or None when it is past 2^52, where instants are no longer countable exactly.
+    #[inline]
+    fn last_instant(&self, t: f64) -> Option<u64> {
+        // A hair of slack so that t exactly on an instant counts.
+        let position = (t - self.t0) * self.p.f_rate + 1e-9;
+        // 0 < position < 2^52: truncation through i64 is floor and exact, and one instruction
+        // (through u64 it is a dozen). Instant numbers below 2^52 convert back the same way.
+        (position < 2f64.powi(52)).then_some(position as i64 as u64)
+    }
+
+    /// Drops the inflections that have left the window of the latest instant, and updates the
+    /// frequency (which changes only with their count, so most calls need no division).
+    #[inline]
+    fn trim_window(&mut self) {
         let latest = self.emitted - 1;
         while self
             .inflections
@@ -192,26 +247,26 @@ impl InflectionCounter {
         {
             self.inflections.pop_front();
         }
-        self.last_raw = Some((t, xy));
         if self.inflections.len() != self.counted {
             self.counted = self.inflections.len();
             self.freq = self.counted as f64 * self.p.f_rate / self.p.window as f64;
         }
-        self.freq
     }
 
     /// The step to resampled instant `j` at position `q`.
+    #[inline]
     fn step_to(&mut self, q: [f64; 2], j: u64) {
         let v = [q[0] - self.last_resampled[0], q[1] - self.last_resampled[1]];
         self.last_resampled = q;
-        if v[0] * v[0] + v[1] * v[1] >= self.min_step_sq {
+        let vv = v[0] * v[0] + v[1] * v[1];
+        if vv >= self.min_step_sq {
             if self
                 .last_step
-                .is_some_and(|a| turn_cosine(a, v) <= self.turn_cos)
+                .is_some_and(|(a, aa)| turn_cosine(a, aa, v, vv) <= self.turn_cos)
             {
                 self.inflections.push_back(j);
             }
-            self.last_step = Some(v);
+            self.last_step = Some((v, vv));
         }
     }
 }
@@ -230,25 +285,247 @@ fn interpolate(ta: f64, pa: [f64; 2], tb: f64, pb: [f64; 2], s: f64) -> [f64; 2]
     ]
 }
 
-/// Cosine of the angle between two non-zero vectors.
+/// Cosine of the angle between two non-zero vectors, given with their squared lengths.
 #[inline]
-fn turn_cosine(a: [f64; 2], b: [f64; 2]) -> f64 {
-    let (aa, bb) = (a[0] * a[0] + a[1] * a[1], b[0] * b[0] + b[1] * b[1]);
+fn turn_cosine(a: [f64; 2], aa: f64, b: [f64; 2], bb: f64) -> f64 {
     ((a[0] * b[0] + a[1] * b[1]) / (aa * bb).sqrt()).clamp(-1.0, 1.0)
 }
 
-/// Inflection frequency for every sample of a recording (t strictly increasing).
+/// Inflection frequency for every sample of a recording: exactly what feeding the samples to
+/// one `InflectionCounter` in order gives, with the common case in a tighter loop.
 pub fn frequency_per_sample(xy: &[[f64; 2]], t: &[f64], p: InflectionParams) -> Vec<f64> {
+    let n = t.len().min(xy.len());
     let mut counter = InflectionCounter::new(p);
-    xy.iter()
-        .zip(t)
-        .map(|(&q, &ti)| counter.push(ti, q))
-        .collect()
+    let mut out = vec![0.0; n];
+    let mut i = 0;
+    while i < n {
+        out[i] = counter.push(t[i], xy[i]);
+        i += 1;
+        i += counter.push_steady(&t[i..n], &xy[i..n], &mut out[i..]);
+    }
+    out
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The counter as it was first written, kept as the oracle of the streamlined `push`: every
+    /// sample steps through its instants (with the same skip) and trims the window, and its
+    /// conversions go through u64.
+    struct Oracle {
+        p: InflectionParams,
+        turn_cos: f64,
+        t0: f64,
+        emitted: u64,
+        last_raw: Option<(f64, [f64; 2])>,
+        last_resampled: [f64; 2],
+        last_step: Option<[f64; 2]>,
+        inflections: VecDeque<u64>,
+    }
+
+    impl Oracle {
+        fn new(p: InflectionParams) -> Self {
+            Oracle {
+                p,
+                turn_cos: (p.turn_deg - 1e-9).to_radians().cos(),
+                t0: 0.0,
+                emitted: 0,
+                last_raw: None,
+                last_resampled: [0.0, 0.0],
+                last_step: None,
+                inflections: VecDeque::new(),
+            }
+        }
+
+        fn frequency(&self) -> f64 {
+            self.inflections.len() as f64 * self.p.f_rate / self.p.window as f64
+        }
+
+        fn push(&mut self, t: f64, xy: [f64; 2]) -> f64 {
+            if !(t.is_finite() && xy[0].is_finite() && xy[1].is_finite()) {
+                return self.frequency();
+            }
+            let Some((t_prev, p_prev)) = self.last_raw else {
+                self.t0 = t;
+                self.emitted = 1;
+                self.last_resampled = xy;
+                self.last_raw = Some((t, xy));
+                return self.frequency();
+            };
+            if t <= t_prev {
+                return self.frequency();
+            }
+            let position = (t - self.t0) * self.p.f_rate + 1e-9;
+            if position >= 2f64.powi(52) {
+                *self = Oracle::new(self.p);
+                return self.push(t, xy);
+            }
+            let last_index = position as u64;
+            let instant = |j: u64| self.t0 + j as f64 / self.p.f_rate;
+            let mut steps_here = 0u64;
+            while self.emitted <= last_index {
+                if steps_here == 2 && self.emitted < last_index {
+                    self.emitted = last_index;
+                    self.last_resampled =
+                        interpolate(t_prev, p_prev, t, xy, instant(last_index - 1));
+                }
+                let q = interpolate(t_prev, p_prev, t, xy, instant(self.emitted));
+                let v = [q[0] - self.last_resampled[0], q[1] - self.last_resampled[1]];
+                self.last_resampled = q;
+                if v[0] * v[0] + v[1] * v[1] >= self.p.min_step * self.p.min_step {
+                    if let Some(a) = self.last_step {
+                        let (aa, bb) = (a[0] * a[0] + a[1] * a[1], v[0] * v[0] + v[1] * v[1]);
+                        let cos = ((a[0] * v[0] + a[1] * v[1]) / (aa * bb).sqrt()).clamp(-1.0, 1.0);
+                        if cos <= self.turn_cos {
+                            self.inflections.push_back(self.emitted);
+                        }
+                    }
+                    self.last_step = Some(v);
+                }
+                self.emitted += 1;
+                steps_here += 1;
+            }
+            let latest = self.emitted - 1;
+            while self
+                .inflections
+                .front()
+                .is_some_and(|&j| j + self.p.window as u64 <= latest)
+            {
+                self.inflections.pop_front();
+            }
+            self.last_raw = Some((t, xy));
+            self.frequency()
+        }
+    }
+
+    /// A xorshift in [0, 1), so the tests need no other crate.
+    fn uniform(seed: u64) -> impl FnMut() -> f64 {
+        let mut state = seed;
+        move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// Signals that reach every branch of `push`: a steady 60 Hz sweep with tremor, jittered
+    /// and repeated times, steps back in time, NaN and infinite values, clock jumps of days and
+    /// of 2^52 instants, and bursts of samples far faster and far slower than the resampling.
+    fn hostile_signal(seed: u64, n: usize) -> Vec<(f64, [f64; 2])> {
+        let mut r = uniform(seed);
+        let mut t = 0.0f64;
+        let mut out = Vec::with_capacity(n);
+        for i in 0..n {
+            let dt = match (r() * 20.0) as u32 {
+                0 => 0.0,               // a repeated time
+                1 => -0.01,             // a step back
+                2 => 1e-6,              // far faster than the resampling
+                3 => 0.3 + 5.0 * r(),   // several instants in one interval
+                4 if r() < 0.05 => 3e5, // a clock jump of days
+                // Past 2^52 instants at 40 Hz, late on: after it a step of 1/60 s no longer
+                // changes t, so the steps grow to a few of its ulps.
+                5 if i > n * 9 / 10 && r() < 0.01 => 1e15,
+                _ => (1.0 + 0.2 * (r() - 0.5)) / 60.0,
+            };
+            t += dt.max(t.abs() * 1e-15);
+            let s = i as f64 / 60.0;
+            let mut xy = [
+                0.5 * (0.7 * s).cos() + 0.05 * (2.0 * std::f64::consts::PI * 12.0 * s).sin(),
+                0.4 * (0.7 * s).sin() + 0.01 * (r() - 0.5),
+            ];
+            match (r() * 50.0) as u32 {
+                0 => xy[0] = f64::NAN,
+                1 => xy[1] = f64::INFINITY,
+                2 => xy = out.last().map_or(xy, |&(_, p)| p), // no motion
+                _ => {}
+            }
+            let t = if r() < 0.01 { f64::NAN } else { t };
+            out.push((t, xy));
+        }
+        out
+    }
+
+    #[test]
+    fn push_and_the_batch_equal_the_oracle_bit_for_bit_on_hostile_signals() {
+        let params = [
+            InflectionParams::default(),
+            InflectionParams {
+                f_rate: MAX_F_RATE,
+                window: MAX_WINDOW,
+                ..InflectionParams::default()
+            },
+            InflectionParams {
+                f_rate: 0.5,
+                window: 1,
+                turn_deg: 60.0,
+                min_step: 0.0,
+            },
+            InflectionParams {
+                f_rate: 240.0,
+                window: 7,
+                turn_deg: 1.0,
+                min_step: 0.05,
+            },
+        ];
+        let bits = |v: &[f64]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+        for (k, &p) in params.iter().enumerate() {
+            for seed in 1..=4u64 {
+                let signal = hostile_signal(seed * 7919 + k as u64, 20_000);
+                let mut oracle = Oracle::new(p);
+                let expected: Vec<f64> = signal.iter().map(|&(t, xy)| oracle.push(t, xy)).collect();
+                assert!(
+                    expected.iter().filter(|&&f| f > 0.0).count() > 100,
+                    "params {k} seed {seed}: the signal must turn"
+                );
+                let mut counter = InflectionCounter::new(p);
+                let pushed: Vec<f64> = signal.iter().map(|&(t, xy)| counter.push(t, xy)).collect();
+                assert_eq!(
+                    bits(&pushed),
+                    bits(&expected),
+                    "push, params {k} seed {seed}"
+                );
+                let (t, xy): (Vec<f64>, Vec<[f64; 2]>) = signal.iter().copied().unzip();
+                let batch = frequency_per_sample(&xy, &t, p);
+                assert_eq!(
+                    bits(&batch),
+                    bits(&expected),
+                    "batch, params {k} seed {seed}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_batch_of_a_steady_recording_equals_the_oracle() {
+        // 60 Hz with tremor bursts, the common case the batch's tight loop takes throughout.
+        let p = InflectionParams::default();
+        let t: Vec<f64> = (0..30_000).map(|i| i as f64 / 60.0).collect();
+        let xy: Vec<[f64; 2]> = t
+            .iter()
+            .map(|&s| {
+                let tremor = if (s / 20.0).fract() < 0.1 { 0.05 } else { 0.0 };
+                [
+                    0.5 * (0.7 * s).cos() + tremor * (2.0 * std::f64::consts::PI * 12.0 * s).sin(),
+                    0.4 * (0.7 * s).sin(),
+                ]
+            })
+            .collect();
+        let mut oracle = Oracle::new(p);
+        let expected: Vec<u64> = t
+            .iter()
+            .zip(&xy)
+            .map(|(&s, &q)| oracle.push(s, q).to_bits())
+            .collect();
+        assert!(expected.iter().any(|&f| f64::from_bits(f) > 8.0));
+        let batch = frequency_per_sample(&xy, &t, p);
+        assert_eq!(
+            batch.iter().map(|f| f.to_bits()).collect::<Vec<_>>(),
+            expected
+        );
+        assert!(frequency_per_sample(&[], &[], p).is_empty());
+    }
 
     /// A zig-zag with a 90° turn at every resampled step: every step is an inflection.
     #[test]
