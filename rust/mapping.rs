@@ -104,7 +104,9 @@ impl Curve {
             r, d, r_u, r_floor, ..
         } = *ray;
         let r_eff = reach_h.max(r_floor);
-        let s = ((r - self.deadzone) / (r_eff - self.deadzone)).clamp(0.0, 1.0);
+        // r > deadzone and r_eff > deadzone: s is a positive number, which `clip` keeps as
+        // `f64::clamp` would, without the latter's test that its bounds are in order.
+        let s = clip((r - self.deadzone) / (r_eff - self.deadzone), 0.0, 1.0);
         let level = if s == 0.0 {
             0.0
         } else if LINEAR || self.gamma == 1.0 {
@@ -115,7 +117,7 @@ impl Curve {
         let out = [d[0] * r_u * level, d[1] * r_u * level];
         match self.gate {
             // Rounding only: the square gate's corner directions can land a few ulps past 1.
-            Gate::Square => [out[0].clamp(-1.0, 1.0), out[1].clamp(-1.0, 1.0)],
+            Gate::Square => [clip(out[0], -1.0, 1.0), clip(out[1], -1.0, 1.0)],
             Gate::Circle => out,
         }
     }
@@ -325,10 +327,11 @@ fn fill_column<const LINEAR: bool>(
         }
         for (reach, column) in reaches.iter().zip(columns.iter_mut()) {
             reach.distances_at(&d[..n], &pseudo[..n], &mut reach_h[..n]);
-            let cells = column[2 * block * BLOCK..].chunks_exact_mut(2);
-            for (k, cell) in cells.take(n).enumerate() {
-                let v = curve.along_reach::<LINEAR>(&rays[k], reach_h[k]);
-                cell.copy_from_slice(&if no_ray[k] { [0.0; 2] } else { v });
+            let cells = column[2 * block * BLOCK..][..2 * n].chunks_exact_mut(2);
+            let found = rays.iter().zip(&reach_h).zip(&no_ray);
+            for (cell, ((ray, &reach_h), &no_ray)) in cells.zip(found) {
+                let v = curve.along_reach::<LINEAR>(ray, reach_h);
+                cell.copy_from_slice(&if no_ray { [0.0; 2] } else { v });
             }
         }
     }
