@@ -299,9 +299,42 @@ impl Prep {
     }
 }
 
+/// `fill_column` in the form for the curve, compiled for AVX2 too and picked at run time (the
+/// same loops, wider: the values do not change).
+fn fill_column_here(curve: &Curve, reaches: &[Reach], x: f64, ys: &[f64], out: &mut [&mut [f64]]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has just been found to support AVX2.
+        return unsafe { fill_column_avx2(curve, reaches, x, ys, out) };
+    }
+    fill_column_in_form(curve, reaches, x, ys, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn fill_column_avx2(curve: &Curve, reaches: &[Reach], x: f64, ys: &[f64], out: &mut [&mut [f64]]) {
+    fill_column_in_form(curve, reaches, x, ys, out)
+}
+
+#[inline(always)]
+fn fill_column_in_form(
+    curve: &Curve,
+    reaches: &[Reach],
+    x: f64,
+    ys: &[f64],
+    out: &mut [&mut [f64]],
+) {
+    if curve.gamma == 1.0 {
+        fill_column::<true>(curve, reaches, x, ys, out);
+    } else {
+        fill_column::<false>(curve, reaches, x, ys, out);
+    }
+}
+
 /// The table cells (x, ys[i]) of every bin (columns[b][2i..2i + 2]), a block of cells at a time:
 /// first the rays, which the bins share, then per bin the reach along each ray and the curve, in
 /// loops without branches of their own. `LINEAR` says that the curve's gamma is 1.
+#[inline(always)]
 fn fill_column<const LINEAR: bool>(
     curve: &Curve,
     reaches: &[Reach],
@@ -369,11 +402,7 @@ impl MapModel {
             |b| Reach::from_hull(&hulls[b]),
         );
         let tables = Tables::fill_columns(resolution, reaches.len(), |x, ys, columns| {
-            if curve.gamma == 1.0 {
-                fill_column::<true>(&curve, &reaches, x, ys, columns);
-            } else {
-                fill_column::<false>(&curve, &reaches, x, ys, columns);
-            }
+            fill_column_here(&curve, &reaches, x, ys, columns)
         });
         MapModel {
             hulls,

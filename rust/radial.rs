@@ -324,6 +324,7 @@ impl Reach {
     /// `distance_at` of many directions: out[i] is R_H(d[i]), pseudo[i] being d[i]'s
     /// pseudo-angle. The form of the index is decided once, so a padded one runs a loop of
     /// fixed work per direction.
+    #[inline(always)]
     pub fn distances_at(&self, d: &[P2], pseudo: &[f64], out: &mut [f64]) {
         #[inline(always)]
         fn each(d: &[P2], pseudo: &[f64], out: &mut [f64], f: impl Fn(P2, f64) -> f64) {
