@@ -2,6 +2,7 @@
 
 use super::options::check;
 use crate::hull::P2;
+use crate::table::clip;
 
 /// A validated recording: x–y, z (0 for a 2-axis recording) and time.
 #[derive(Clone, Debug)]
@@ -34,11 +35,13 @@ impl Samples {
         if !xyz.iter().fold(true, |ok, &v| ok & in_range(v)) {
             return Err(first_bad_value(xyz, cols));
         }
-        let clip = |v: f64| v.clamp(-1.0, 1.0);
+        // The values are finite and within the slack of [-1, 1] now, so `clip` gives what
+        // `f64::clamp` would, without the latter's test that its bounds are in order.
+        let unit = |v: f64| clip(v, -1.0, 1.0);
         let rows = xyz.chunks_exact(cols);
-        let xy: Vec<P2> = rows.clone().map(|r| [clip(r[0]), clip(r[1])]).collect();
+        let xy: Vec<P2> = rows.clone().map(|r| [unit(r[0]), unit(r[1])]).collect();
         let z: Vec<f64> = if cols == 3 {
-            rows.map(|r| clip(r[2])).collect()
+            rows.map(|r| unit(r[2])).collect()
         } else {
             vec![0.0; n]
         };
