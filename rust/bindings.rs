@@ -761,7 +761,12 @@ impl PyRuntime {
                 v.nrows()
             )));
         }
-        let rows: Vec<f64> = v.iter().copied().collect();
+        // Copied (Python code may write to the array while the GIL is released); an array in
+        // C order, which `Remapper.run` passes, in one block rather than value by value.
+        let rows: Vec<f64> = match v.as_slice() {
+            Some(s) => s.to_vec(),
+            None => v.iter().copied().collect(),
+        };
         let times: Vec<f64> = t.as_array().to_vec();
         let mut out = vec![0.0; rows.len()];
         let inner = &mut self.inner;
