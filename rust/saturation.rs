@@ -14,9 +14,16 @@
 use crate::coverage::sector_of;
 use crate::mapping::MapModel;
 
+/// Direction sectors, 45° each counter-clockwise from +x (the rebuild hint names them).
+pub const SECTORS: usize = 8;
+
+/// The levels of `Saturation::times`: moving at all, at the edge, beyond the reach.
+const MOVING: usize = 0;
+const AT_EDGE: usize = 1;
+const BEYOND: usize = 2;
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SaturationParams {
-    pub sectors: usize,
     /// Time constant of the running shares (s).
     pub tau: f64,
     /// Samples with s below this are resting or passing through, not counted.
@@ -36,7 +43,6 @@ pub struct SaturationParams {
 impl Default for SaturationParams {
     fn default() -> Self {
         SaturationParams {
-            sectors: 8,
             tau: 120.0,
             moving: 0.25,
             edge: 0.95,
@@ -52,30 +58,40 @@ impl Default for SaturationParams {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Saturation {
     p: SaturationParams,
-    active: Vec<f64>,
-    at_edge: Vec<f64>,
-    beyond: Vec<f64>,
+    /// Per level (moving, at the edge, beyond the reach) and sector.
+    times: [[f64; SECTORS]; 3],
     last_t: Option<f64>,
-    /// The last tick length and its decay factor exp(-dt / tau).
-    decay: (f64, f64),
+    /// The last two tick lengths with their decay factors exp(-dt / tau), the latest first: a
+    /// steady loop's clock rounds its tick to a few lengths, mostly alternating between two.
+    decay: [(f64, f64); 2],
 }
 
 impl Saturation {
     pub fn new(p: SaturationParams) -> Self {
-        let n = p.sectors.max(1);
         Saturation {
             p,
-            active: vec![0.0; n],
-            at_edge: vec![0.0; n],
-            beyond: vec![0.0; n],
+            times: [[0.0; SECTORS]; 3],
             last_t: None,
-            decay: (0.0, 1.0),
+            // No tick is 0 long, so these are never used.
+            decay: [(0.0, 1.0); 2],
         }
     }
 
     /// Forgets everything (a new map, a reset).
     pub fn reset(&mut self) {
         *self = Saturation::new(self.p);
+    }
+
+    /// exp(-dt / tau), from the last two ticks' when dt is one of theirs.
+    #[inline]
+    fn keep(&mut self, dt: f64) -> f64 {
+        if dt != self.decay[0].0 {
+            if dt != self.decay[1].0 {
+                self.decay[1] = (dt, (-dt / self.p.tau).exp());
+            }
+            self.decay.swap(0, 1);
+        }
+        self.decay[0].1
     }
 
     /// Adds one good sample `u` (raw, in [-1, 1]) at time `t`, measured against `map`'s reach.
@@ -89,15 +105,10 @@ impl Saturation {
         };
         self.last_t = Some(t);
         if dt > 0.0 {
-            // A steady loop repeats the same few tick lengths: reuse the last decay factor.
-            if dt != self.decay.0 {
-                self.decay = (dt, (-dt / self.p.tau).exp());
-            }
-            let keep = self.decay.1;
-            // One loop per array, which the compiler vectorises (a chain of them it does not).
-            for times in [&mut self.active, &mut self.at_edge, &mut self.beyond] {
-                times.iter_mut().for_each(|v| *v *= keep);
-            }
+            let keep = self.keep(dt);
+            // One loop of fixed length, which the compiler unrolls into vector multiplies.
+            let times = self.times.as_flattened_mut();
+            times.iter_mut().for_each(|v| *v *= keep);
         }
         let r = u[0].hypot(u[1]);
         if r == 0.0 || dt == 0.0 {
@@ -118,21 +129,21 @@ impl Saturation {
         if s < self.p.moving {
             return;
         }
-        let k = sector(d, self.active.len());
-        self.active[k] += dt;
+        let k = sector(d);
+        self.times[MOVING][k] += dt;
         if s >= self.p.edge {
-            self.at_edge[k] += dt;
+            self.times[AT_EDGE][k] += dt;
         }
         if s >= self.p.beyond {
-            self.beyond[k] += dt;
+            self.times[BEYOND][k] += dt;
         }
     }
 
     pub fn active(&self) -> &[f64] {
-        &self.active
+        &self.times[MOVING]
     }
 
-    fn share(part: &[f64], whole: &[f64]) -> Vec<f64> {
+    fn share(part: &[f64; SECTORS], whole: &[f64; SECTORS]) -> Vec<f64> {
         part.iter()
             .zip(whole)
             .map(|(p, w)| if *w > 0.0 { p / w } else { 0.0 })
@@ -141,33 +152,33 @@ impl Saturation {
 
     /// Per sector: the share of active time at the edge of the reach.
     pub fn edge_share(&self) -> Vec<f64> {
-        Self::share(&self.at_edge, &self.active)
+        Self::share(&self.times[AT_EDGE], &self.times[MOVING])
     }
 
     /// Per sector: the share of active time beyond the recorded reach.
     pub fn beyond_share(&self) -> Vec<f64> {
-        Self::share(&self.beyond, &self.active)
+        Self::share(&self.times[BEYOND], &self.times[MOVING])
     }
 
     /// The sectors whose reach has drifted enough to suggest a new recording.
     pub fn drifted(&self) -> Vec<usize> {
         let beyond = self.beyond_share();
-        (0..self.active.len())
-            .filter(|&k| self.active[k] >= self.p.min_active && beyond[k] >= self.p.drift_share)
+        (0..SECTORS)
+            .filter(|&k| self.active()[k] >= self.p.min_active && beyond[k] >= self.p.drift_share)
             .collect()
     }
 }
 
-/// `sector_of(d)`, without its atan2 for the usual 8 sectors when d is clearly inside one: an
-/// angle's octant follows from the signs of x, y and |y| - |x|. Near a boundary (within a
-/// relative 1e-9, far beyond atan2's rounding) it asks `sector_of`, so the answer is the same.
+/// `sector_of(d)`, without its atan2 when d is clearly inside a sector: an angle's octant
+/// follows from the signs of x, y and |y| - |x|. Near a boundary (within a relative 1e-9, far
+/// beyond atan2's rounding) it asks `sector_of`, so the answer is the same.
 #[inline]
-fn sector(d: [f64; 2], sectors: usize) -> usize {
+fn sector(d: [f64; 2]) -> usize {
     let [x, y] = d;
     let (ax, ay) = (x.abs(), y.abs());
     let margin = 1e-9 * (ax + ay);
-    if sectors != 8 || ax <= margin || ay <= margin || (ax - ay).abs() <= margin {
-        return sector_of(x, y, sectors);
+    if ax <= margin || ay <= margin || (ax - ay).abs() <= margin {
+        return sector_of(x, y, SECTORS);
     }
     // Counter-clockwise from +x, 45° each.
     match (y > 0.0, x > 0.0, ay > ax) {
@@ -192,8 +203,13 @@ mod tests {
     /// A one-bin map whose reach is the square [-0.5, 0.5]^2.
     fn half_square() -> MapModel {
         let hull = vec![[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]];
+        map_of(vec![hull], false)
+    }
+
+    fn map_of(hulls: Vec<Vec<[f64; 2]>>, two_axis: bool) -> MapModel {
+        let count = hulls.len();
         MapModel::new(
-            vec![hull],
+            hulls,
             Curve {
                 gate: Gate::Square,
                 deadzone: 0.0,
@@ -203,15 +219,166 @@ mod tests {
             },
             TwistMap::new(Twist::Keep, 1.0, 1.0, None, 0.0),
             Bins {
-                count: 1,
+                count,
                 z_lo: -1.0,
                 z_hi: 1.0,
                 blend: 0.0,
             },
             Lookup::Exact,
             2,
-            false,
+            two_axis,
         )
+    }
+
+    /// The statistic as first written, to check the faster one against: a vector per sector,
+    /// exp(-dt / tau) worked out every tick, the sector by atan2.
+    struct Oracle {
+        p: SaturationParams,
+        times: [Vec<f64>; 3],
+        last_t: Option<f64>,
+    }
+
+    impl Oracle {
+        fn new() -> Self {
+            Oracle {
+                p: SaturationParams::default(),
+                times: std::array::from_fn(|_| vec![0.0; 8]),
+                last_t: None,
+            }
+        }
+
+        fn update(&mut self, map: &MapModel, u: [f64; 3], t: f64) {
+            if !t.is_finite() || !u.iter().all(|v| v.is_finite()) {
+                return;
+            }
+            let dt = match self.last_t {
+                Some(last) => (t - last).clamp(0.0, self.p.max_dt),
+                None => 0.0,
+            };
+            self.last_t = Some(t);
+            if dt > 0.0 {
+                let keep = (-dt / self.p.tau).exp();
+                for v in self.times.iter_mut().flatten() {
+                    *v *= keep;
+                }
+            }
+            let r = u[0].hypot(u[1]);
+            if r == 0.0 || dt == 0.0 {
+                return;
+            }
+            let d = [u[0] / r, u[1] / r];
+            let bin = if map.two_axis {
+                0
+            } else {
+                map.bins.index(u[2])
+            };
+            let reach = map.reach(bin).distance(d);
+            let s = if reach > 0.0 {
+                r / reach
+            } else {
+                f64::INFINITY
+            };
+            if s < self.p.moving {
+                return;
+            }
+            let k = sector_of(d[0], d[1], 8);
+            for (times, from) in self.times.iter_mut().zip([0.0, self.p.edge, self.p.beyond]) {
+                if s >= from {
+                    times[k] += dt;
+                }
+            }
+        }
+    }
+
+    fn bits(v: &[f64]) -> Vec<u64> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    #[test]
+    fn the_running_times_are_bit_for_bit_those_of_the_straightforward_statistic() {
+        let mut rng = 0x9E37_79B9_7F4A_7C15u64;
+        let mut uniform = move || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            (rng >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        // Bins of different reach, one of them touching neutral (no reach in some directions).
+        let hulls = vec![
+            vec![[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]],
+            vec![
+                [-0.3, -0.9],
+                [0.8, -0.2],
+                [0.6, 0.7],
+                [-0.4, 0.5],
+                [-0.9, 0.0],
+            ],
+            vec![[0.0, 0.0], [0.9, 0.1], [0.2, 0.8]],
+        ];
+        for map in [map_of(hulls.clone(), false), map_of(hulls, true)] {
+            let mut fast = Saturation::new(SaturationParams::default());
+            let mut oracle = Oracle::new();
+            let (mut i, mut t) = (0u64, 0.0);
+            for _ in 0..200_000 {
+                // Mostly a steady 250 Hz clock (rounded to a few tick lengths), and now and then
+                // a repeated or earlier time, a stall, a jitter, a broken clock.
+                let c = uniform();
+                t = if c < 0.9 {
+                    i += 1;
+                    i as f64 / 250.0
+                } else if c < 0.93 {
+                    t
+                } else if c < 0.95 {
+                    t - 0.5 * uniform()
+                } else if c < 0.97 {
+                    i += (1000.0 * uniform()) as u64;
+                    i as f64 / 250.0
+                } else if c < 0.99 {
+                    t + 0.01 * uniform()
+                } else {
+                    f64::NAN
+                };
+                let (x, y, z) = (
+                    2.4 * uniform() - 1.2,
+                    2.4 * uniform() - 1.2,
+                    2.0 * uniform() - 1.0,
+                );
+                let c = uniform();
+                let u = if c < 0.1 {
+                    [0.0, 0.0, z]
+                } else if c < 0.15 {
+                    [0.05 * x, 0.05 * y, z]
+                } else if c < 0.2 {
+                    // On an axis or a diagonal: the sector boundaries.
+                    let a = x.abs();
+                    let on = [
+                        [a, 0.0],
+                        [0.0, -a],
+                        [-a, 0.0],
+                        [h * a, h * a],
+                        [-h * a, h * a],
+                    ];
+                    let [bx, by] = on[(5.0 * uniform()) as usize];
+                    [bx, by, z]
+                } else if c < 0.21 {
+                    [f64::NAN, y, z]
+                } else {
+                    [x, y, z]
+                };
+                fast.update(&map, u, t);
+                oracle.update(&map, u, t);
+                for (level, want) in fast.times.iter().zip(&oracle.times) {
+                    assert_eq!(bits(level), bits(want), "t = {t}, u = {u:?}");
+                }
+            }
+            // Every sector and every level was reached, and the times were not all decayed away.
+            assert!(
+                fast.times[BEYOND].iter().all(|&v| v > 0.0),
+                "{:?}",
+                fast.times
+            );
+        }
     }
 
     #[test]
@@ -243,9 +410,7 @@ mod tests {
         dirs.push([h, -0.0]);
         dirs.push([-1.0, -0.0]);
         for d in dirs {
-            for n in [8, 6] {
-                assert_eq!(sector(d, n), sector_of(d[0], d[1], n), "{d:?}, {n} sectors");
-            }
+            assert_eq!(sector(d), sector_of(d[0], d[1], SECTORS), "{d:?}");
         }
     }
 
