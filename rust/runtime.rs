@@ -156,6 +156,7 @@ impl Runtime {
             .iter()
             .map(|c| InflectionCounter::new(c.inflection))
             .collect();
+        let saturation = Saturation::new(SaturationParams::default(), &contexts[active].map);
         let mut rt = Runtime {
             p,
             contexts,
@@ -164,7 +165,7 @@ impl Runtime {
             counters,
             smoother: p.smoothing.map(Smoother::new),
             state: Self::idle_state(active),
-            saturation: Saturation::new(SaturationParams::default()),
+            saturation,
         };
         rt.state.interlocked = rt.guard.interlocked();
         Ok(rt)
@@ -221,7 +222,7 @@ impl Runtime {
         self.fade = Crossfade::settled(self.contexts.len(), target);
         self.guard = Guard::new(Self::guard_params(&self.p, &self.contexts[target]));
         self.forget();
-        self.saturation.reset();
+        self.saturation.reset(&self.contexts[target].map);
         self.state = Self::idle_state(target);
         self.state.interlocked = self.guard.interlocked();
     }
@@ -256,7 +257,8 @@ impl Runtime {
             ));
         }
         self.fade.switch(index, seconds);
-        self.saturation.reset(); // measured against another map's reach from now on
+        // Measured against another map's reach from now on.
+        self.saturation.reset(&self.contexts[index].map);
         self.guard
             .retarget(Self::guard_params(&self.p, &self.contexts[index]));
         self.state.context = index;
@@ -451,13 +453,27 @@ mod tests {
             rows.extend_from_slice(&[v, 0.2 * (0.7 * s).cos() - 0.2, 0.1]);
             t.push(if i == 300 { s - 0.5 } else { s });
         }
-        let mut a = runtime(true);
-        let mut out = vec![0.0; rows.len()];
-        a.run(&rows, 3, &t, &mut out);
-        let mut b = runtime(true);
-        for (i, row) in rows.chunks_exact(3).enumerate() {
-            let v = b.step(Some([row[0], row[1], row[2]]), t[i]);
-            assert_eq!(&out[3 * i..3 * i + 3], &v[..], "row {i}");
+        for guard in [true, false] {
+            let make = || {
+                let mut rt = runtime(true);
+                rt.p.guard_enabled = guard;
+                rt.reset();
+                rt
+            };
+            let (mut a, mut b) = (make(), make());
+            // In pieces (one of them empty), each run's state checked against the steps'.
+            for (from, to) in [(0, 1), (1, 1), (1, 50), (50, 301), (301, n)] {
+                let mut out = vec![0.0; 3 * (to - from)];
+                a.run(&rows[3 * from..3 * to], 3, &t[from..to], &mut out);
+                for i in from..to {
+                    let row = &rows[3 * i..3 * i + 3];
+                    let v = b.step(Some([row[0], row[1], row[2]]), t[i]);
+                    assert_eq!(&out[3 * (i - from)..3 * (i - from) + 3], &v[..], "row {i}");
+                }
+                // Debug prints each number so that it reads back exactly.
+                assert_eq!(format!("{:?}", a.state()), format!("{:?}", b.state()));
+                assert_eq!(a.saturation(), b.saturation());
+            }
         }
     }
 

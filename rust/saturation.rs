@@ -12,6 +12,7 @@
 //! the output: the runtime only reports it.
 
 use crate::coverage::sector_of;
+use crate::hull::P2;
 use crate::mapping::MapModel;
 
 /// Direction sectors, 45° each counter-clockwise from +x (the rebuild hint names them).
@@ -60,6 +61,9 @@ pub struct Saturation {
     p: SaturationParams,
     /// Per level (moving, at the edge, beyond the reach) and sector.
     times: [[f64; SECTORS]; 3],
+    /// Per bin of the map measured against, a squared radius below which every direction has
+    /// s < `moving` (0 where no such radius is sure): most samples at rest need no reach lookup.
+    resting: Vec<f64>,
     last_t: Option<f64>,
     /// The last two tick lengths with their decay factors exp(-dt / tau), the latest first: a
     /// steady loop's clock rounds its tick to a few lengths, mostly alternating between two.
@@ -67,19 +71,27 @@ pub struct Saturation {
 }
 
 impl Saturation {
-    pub fn new(p: SaturationParams) -> Self {
+    /// Empty times, measured against `map`'s reach from now on.
+    pub fn new(p: SaturationParams, map: &MapModel) -> Self {
+        // 0.1% short of the bound, far beyond any rounding in either s or the bound.
+        let resting = map
+            .hulls
+            .iter()
+            .map(|hull| (0.999 * p.moving * rest_radius(hull)).powi(2))
+            .collect();
         Saturation {
             p,
             times: [[0.0; SECTORS]; 3],
+            resting,
             last_t: None,
             // No tick is 0 long, so these are never used.
             decay: [(0.0, 1.0); 2],
         }
     }
 
-    /// Forgets everything (a new map, a reset).
-    pub fn reset(&mut self) {
-        *self = Saturation::new(self.p);
+    /// Forgets everything: a reset, or a new map to measure against.
+    pub fn reset(&mut self, map: &MapModel) {
+        *self = Saturation::new(self.p, map);
     }
 
     /// exp(-dt / tau), from the last two ticks' when dt is one of theirs.
@@ -94,7 +106,8 @@ impl Saturation {
         self.decay[0].1
     }
 
-    /// Adds one good sample `u` (raw, in [-1, 1]) at time `t`, measured against `map`'s reach.
+    /// Adds one good sample `u` (raw, in [-1, 1]) at time `t`, measured against `map`'s reach
+    /// (the map given to `new` or `reset`).
     pub fn update(&mut self, map: &MapModel, u: [f64; 3], t: f64) {
         if !t.is_finite() || !u.iter().all(|v| v.is_finite()) {
             return;
@@ -110,16 +123,22 @@ impl Saturation {
             let times = self.times.as_flattened_mut();
             times.iter_mut().for_each(|v| *v *= keep);
         }
-        let r = u[0].hypot(u[1]);
-        if r == 0.0 || dt == 0.0 {
+        if dt == 0.0 {
             return;
         }
-        let d = [u[0] / r, u[1] / r];
         let bin = if map.two_axis {
             0
         } else {
             map.bins.index(u[2])
         };
+        if u[0] * u[0] + u[1] * u[1] < self.resting[bin] {
+            return; // s < moving, whatever the direction
+        }
+        let r = u[0].hypot(u[1]);
+        if r == 0.0 {
+            return;
+        }
+        let d = [u[0] / r, u[1] / r];
         let reach = map.reach(bin).distance(d);
         let s = if reach > 0.0 {
             r / reach
@@ -166,6 +185,37 @@ impl Saturation {
         (0..SECTORS)
             .filter(|&k| self.active()[k] >= self.p.min_active && beyond[k] >= self.p.drift_share)
             .collect()
+    }
+}
+
+/// The distance from neutral to the nearest point of the polygon `hull` (counter-clockwise), if
+/// neutral is clearly inside it, else 0. Every ray from neutral leaves the polygon no nearer, so
+/// its reach R_H is at least this in every direction. Clearly inside: each edge's line passes
+/// at least 1e-9 from neutral, on its outer side; so no edge is taken for one through neutral
+/// (where R_H is 0), and a star polygon has no edge that does not see neutral.
+fn rest_radius(hull: &[P2]) -> f64 {
+    let n = hull.len();
+    let mut nearest = f64::INFINITY;
+    for i in 0..n {
+        let (a, b) = (hull[i], hull[(i + 1) % n]);
+        let e = [b[0] - a[0], b[1] - a[1]];
+        let len = e[0].hypot(e[1]);
+        if len == 0.0 {
+            continue;
+        }
+        // The outward normal of a counter-clockwise edge points right; c is its line's offset.
+        let c = (e[1] * a[0] - e[0] * a[1]) / len;
+        if c.is_nan() || c <= 1e-9 {
+            return 0.0;
+        }
+        // The point of the edge nearest neutral.
+        let along = (-(a[0] * e[0] + a[1] * e[1]) / (len * len)).clamp(0.0, 1.0);
+        nearest = nearest.min((a[0] + along * e[0]).hypot(a[1] + along * e[1]));
+    }
+    if n >= 3 && nearest.is_finite() {
+        nearest
+    } else {
+        0.0
     }
 }
 
@@ -304,7 +354,8 @@ mod tests {
             (rng >> 11) as f64 / (1u64 << 53) as f64
         };
         let h = std::f64::consts::FRAC_1_SQRT_2;
-        // Bins of different reach, one of them touching neutral (no reach in some directions).
+        // Bins of different reach: convex, touching neutral (no reach in some directions), star
+        // shaped, and star shaped with an edge along a ray from neutral.
         let hulls = vec![
             vec![[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]],
             vec![
@@ -315,9 +366,20 @@ mod tests {
                 [-0.9, 0.0],
             ],
             vec![[0.0, 0.0], [0.9, 0.1], [0.2, 0.8]],
+            vec![
+                [0.8, 0.0],
+                [0.2, 0.2],
+                [0.0, 0.8],
+                [-0.2, 0.2],
+                [-0.8, 0.0],
+                [-0.2, -0.2],
+                [0.0, -0.8],
+                [0.2, -0.2],
+            ],
+            vec![[0.8, 0.0], [0.6, 0.6], [0.2, 0.2], [-0.8, 0.1], [0.0, -0.8]],
         ];
         for map in [map_of(hulls.clone(), false), map_of(hulls, true)] {
-            let mut fast = Saturation::new(SaturationParams::default());
+            let mut fast = Saturation::new(SaturationParams::default(), &map);
             let mut oracle = Oracle::new();
             let (mut i, mut t) = (0u64, 0.0);
             for _ in 0..200_000 {
@@ -349,6 +411,17 @@ mod tests {
                     [0.0, 0.0, z]
                 } else if c < 0.15 {
                     [0.05 * x, 0.05 * y, z]
+                } else if c < 0.3 {
+                    // Around the radius below which a bin's samples are all at rest.
+                    let (r, a) = (0.3 * uniform(), std::f64::consts::TAU * uniform());
+                    [r * a.cos(), r * a.sin(), z]
+                } else if c < 0.35 {
+                    // Just either side of it where the reach is nearest: along an axis in the
+                    // square's bin, a quarter of the way to its edge at 0.5.
+                    let r = 0.125 * (0.99 + 0.02 * uniform());
+                    let on = [[r, 0.0], [0.0, r], [-r, 0.0], [0.0, -r]];
+                    let [ax, ay] = on[(4.0 * uniform()) as usize];
+                    [ax, ay, -0.9]
                 } else if c < 0.2 {
                     // On an axis or a diagonal: the sector boundaries.
                     let a = x.abs();
@@ -414,6 +487,38 @@ mod tests {
         }
     }
 
+    #[test]
+    fn the_rest_radius_is_the_distance_to_the_nearest_edge_while_neutral_is_clearly_inside() {
+        let square = [[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]];
+        assert_eq!(rest_radius(&square), 0.5);
+        // Off centre: the nearest edge is 0.1 away; a repeated vertex changes nothing.
+        let shifted = [
+            [-0.1, -0.5],
+            [0.9, -0.5],
+            [0.9, 0.5],
+            [0.9, 0.5],
+            [-0.1, 0.5],
+        ];
+        assert!((rest_radius(&shifted) - 0.1).abs() < 1e-15);
+        // The nearest point is a vertex: a star's inner corner at (0.2, 0.2).
+        let star = [[0.8, 0.0], [0.2, 0.2], [0.0, 0.8], [-0.8, 0.0], [0.0, -0.8]];
+        assert!((rest_radius(&star) - 0.2f64.hypot(0.2)).abs() < 1e-15);
+        // Neutral on an edge, outside, on an edge's line (a star's edge along a ray), clockwise,
+        // too few vertices: no radius is sure.
+        assert_eq!(rest_radius(&[[0.0, -0.5], [0.5, 0.0], [0.0, 0.5]]), 0.0);
+        assert_eq!(rest_radius(&[[0.1, -0.5], [0.5, 0.0], [0.1, 0.5]]), 0.0);
+        let along_ray = [[0.8, 0.0], [0.6, 0.6], [0.2, 0.2], [-0.8, 0.1], [0.0, -0.8]];
+        assert_eq!(rest_radius(&along_ray), 0.0);
+        let clockwise: Vec<_> = square.iter().rev().copied().collect();
+        assert_eq!(rest_radius(&clockwise), 0.0);
+        assert_eq!(rest_radius(&[[0.5, 0.0], [-0.5, 0.5]]), 0.0);
+        assert_eq!(rest_radius(&[]), 0.0);
+        assert_eq!(
+            rest_radius(&[[f64::NAN, 0.0], [0.5, 0.5], [-0.5, 0.5]]),
+            0.0
+        );
+    }
+
     fn feed(s: &mut Saturation, map: &MapModel, u: [f64; 3], seconds: f64, t0: f64) -> f64 {
         let n = (seconds * 60.0) as usize;
         for i in 0..n {
@@ -425,7 +530,7 @@ mod tests {
     #[test]
     fn pushing_past_the_recorded_reach_in_one_direction_flags_that_sector() {
         let map = half_square();
-        let mut s = Saturation::new(SaturationParams::default());
+        let mut s = Saturation::new(SaturationParams::default(), &map);
         // 30 s to the right at 0.7 (beyond the reach of 0.5), 30 s forward at 0.4 (inside).
         let t = feed(&mut s, &map, [0.7, 0.0, 0.0], 30.0, 0.0);
         feed(&mut s, &map, [0.0, 0.4, 0.0], 30.0, t);
@@ -442,7 +547,7 @@ mod tests {
     #[test]
     fn staying_inside_the_reach_never_flags() {
         let map = half_square();
-        let mut s = Saturation::new(SaturationParams::default());
+        let mut s = Saturation::new(SaturationParams::default(), &map);
         let mut t = 0.0;
         for k in 0..8 {
             let a = (k as f64 + 0.5) * std::f64::consts::FRAC_PI_4;
@@ -461,7 +566,7 @@ mod tests {
     #[test]
     fn too_little_time_in_a_sector_does_not_flag_and_resting_does_not_count() {
         let map = half_square();
-        let mut s = Saturation::new(SaturationParams::default());
+        let mut s = Saturation::new(SaturationParams::default(), &map);
         let t = feed(&mut s, &map, [0.7, 0.0, 0.0], 5.0, 0.0);
         feed(&mut s, &map, [0.05, 0.0, 0.0], 60.0, t);
         assert!(s.drifted().is_empty());
@@ -471,14 +576,14 @@ mod tests {
     #[test]
     fn a_stalled_loop_counts_at_most_max_dt_and_bad_samples_are_ignored() {
         let map = half_square();
-        let mut s = Saturation::new(SaturationParams::default());
+        let mut s = Saturation::new(SaturationParams::default(), &map);
         s.update(&map, [0.7, 0.0, 0.0], 0.0);
         s.update(&map, [0.7, 0.0, 0.0], 100.0);
         assert!((s.active()[0] - 0.1).abs() < 1e-12);
         s.update(&map, [f64::NAN, 0.0, 0.0], 100.1);
         s.update(&map, [0.7, 0.0, 0.0], f64::NAN);
         assert!((s.active()[0] - 0.1).abs() < 1e-12);
-        s.reset();
+        s.reset(&map);
         assert_eq!(s.active()[0], 0.0);
     }
 }
