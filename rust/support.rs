@@ -84,9 +84,22 @@ impl SupportGrid {
         self.index(p[0]) * self.side + self.index(p[1])
     }
 
-    /// Adds one to `hits[cell]` for every point.
-    pub fn count_into(&self, points: &[P2], hits: &mut [u32]) {
-        points.iter().for_each(|&p| hits[self.cell(p)] += 1);
+    /// Each point's cell, and how many points each cell holds.
+    pub fn place<'a>(&self, points: &'a [P2]) -> Placed<'a> {
+        let mut hits = vec![0u32; self.cells()];
+        let cells = points
+            .iter()
+            .map(|&p| {
+                let c = self.cell(p);
+                hits[c] += 1;
+                c as u32
+            })
+            .collect();
+        Placed {
+            points,
+            cells,
+            hits,
+        }
     }
 
     /// The first row (or column) of cells that disks around [q0, q1] reach along one axis,
@@ -103,6 +116,24 @@ impl SupportGrid {
         }
         (from, rows, out)
     }
+}
+
+/// Samples placed on a grid once, for every polygon counted against them (a bin's hull and
+/// the pooled one): each sample's cell, and the samples per cell.
+#[derive(Clone, Debug)]
+pub struct Placed<'a> {
+    points: &'a [P2],
+    cells: Vec<u32>,
+    pub hits: Vec<u32>,
+}
+
+/// The samples per cell of several placed sets together.
+pub fn pooled_hits(placed: &[Placed]) -> Vec<u32> {
+    let mut hits = placed.first().map_or(Vec::new(), |p| p.hits.clone());
+    for p in placed.iter().skip(1) {
+        hits.iter_mut().zip(&p.hits).for_each(|(h, &k)| *h += k);
+    }
+    hits
 }
 
 /// Rows of cells the disks of a block can reach along one axis: 2·CELLS_PER_RADIUS + 1, one
@@ -322,6 +353,13 @@ impl SupportCounter {
                 Order::Rising | Order::Falling => self.count_monotone(p, k),
                 Order::Valley | Order::Each => self.count_unordered(p, k),
             }
+        }
+    }
+
+    /// Counts every placed sample (see `add`).
+    pub fn add_placed(&mut self, placed: &Placed) {
+        for (&p, &c) in placed.points.iter().zip(&placed.cells) {
+            self.add(p, c as usize);
         }
     }
 
@@ -815,17 +853,20 @@ fn axis_reach(q: f64, lo: f64, hi: f64) -> (f64, f64) {
     (near, (q - lo).abs().max((q - hi).abs()))
 }
 
+/// How many of the placed samples lie within the grid's radius of each of `vertices`; `hits`
+/// is their samples per cell (`pooled_hits`, or the one set's own).
+pub fn count(vertices: &[P2], grid: &SupportGrid, hits: &[u32], placed: &[Placed]) -> Vec<usize> {
+    let mut counter = SupportCounter::new(vertices, grid, hits);
+    placed.iter().for_each(|p| counter.add_placed(p));
+    counter.counts(hits)
+}
+
 /// How many of the samples (in any number of slices, all in [-1, 1]²) lie within `radius` of
-/// each of `vertices`: the counter's three steps at once.
+/// each of `vertices`.
 pub fn support(vertices: &[P2], radius: f64, samples: &[&[P2]]) -> Vec<usize> {
     let grid = SupportGrid::new(radius);
-    let mut hits = vec![0u32; grid.cells()];
-    samples.iter().for_each(|s| grid.count_into(s, &mut hits));
-    let mut counter = SupportCounter::new(vertices, &grid, &hits);
-    for s in samples {
-        s.iter().for_each(|&p| counter.add(p, grid.cell(p)));
-    }
-    counter.counts(&hits)
+    let placed: Vec<Placed> = samples.iter().map(|s| grid.place(s)).collect();
+    count(vertices, &grid, &pooled_hits(&placed), &placed)
 }
 
 #[cfg(test)]
@@ -866,8 +907,7 @@ mod tests {
     /// The counts, and the squared distances the counter computed one by one.
     fn counted(vertices: &[P2], samples: &[P2], r: f64) -> (Vec<usize>, u64) {
         let grid = SupportGrid::new(r);
-        let mut hits = vec![0u32; grid.cells()];
-        grid.count_into(samples, &mut hits);
+        let hits = grid.place(samples).hits;
         let mut c = SupportCounter::new(vertices, &grid, &hits);
         samples.iter().for_each(|&p| c.add(p, grid.cell(p)));
         (c.counts(&hits), c.distance_tests)
@@ -989,8 +1029,7 @@ mod tests {
     /// many without an order, over the cells `samples` occupy.
     fn valleys(vertices: &[P2], samples: &[P2], r: f64) -> (usize, usize) {
         let grid = SupportGrid::new(r);
-        let mut hits = vec![0u32; grid.cells()];
-        grid.count_into(samples, &mut hits);
+        let hits = grid.place(samples).hits;
         let c = SupportCounter::new(vertices, &grid, &hits);
         let long = c
             .crossing
@@ -1076,8 +1115,7 @@ mod tests {
     /// squared distance strictly falling (rising) along the edges below (above) the band.
     fn check_valleys(vertices: &[P2], samples: &[P2], r: f64) {
         let grid = SupportGrid::new(r);
-        let mut hits = vec![0u32; grid.cells()];
-        grid.count_into(samples, &mut hits);
+        let hits = grid.place(samples).hits;
         let c = SupportCounter::new(vertices, &grid, &hits);
         let mut next = uniform(11);
         let f = |p: P2, q: P2| (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);

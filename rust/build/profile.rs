@@ -12,7 +12,7 @@ use crate::mapping::Bins;
 use crate::parallel::{join, map_by_size, PARALLEL_SAMPLES};
 use crate::radial::{Gate, Reach};
 use crate::stats::{mean_std, quantile};
-use crate::support::support;
+use crate::support::{count, pooled_hits, SupportGrid};
 
 /// Quantile of the kept speed that bounds plausible motion for the guard.
 pub const SPEED_QUANTILE: f64 = 0.999;
@@ -66,25 +66,29 @@ pub fn reach_ratios(poly: &[P2], gate: Gate) -> Vec<f64> {
 /// Support of each vertex: how many kept samples lie within VERTEX_SUPPORT_RADIUS of it, for the
 /// pooled hull (all kept samples) and for each bin's hull (that bin's samples). `per_bin` is
 /// `split_by_bin`'s (each list starts with the origin, which is not a sample). Each count is
-/// linear in its samples however many vertices the hull has (`crate::support`); the pooled
-/// count and the bins' are separate jobs for the cores.
+/// linear in its samples however many vertices the hull has (`crate::support`). Each bin's
+/// samples are placed on the grid once, for its own count and the pooled one; the pooled count
+/// and the bins' are separate jobs for the cores.
 pub fn vertex_support(
     per_bin: &[Vec<P2>],
     pooled: &[P2],
     bin_hulls: &[Vec<P2>],
 ) -> (Vec<usize>, Vec<Vec<usize>>) {
     let samples: Vec<&[P2]> = per_bin.iter().map(|p| &p[1.min(p.len())..]).collect();
-    // Jobs 0..nb are the bins, job nb the pooled hull against every sample.
+    let grid = SupportGrid::new(VERTEX_SUPPORT_RADIUS);
     let nb = samples.len();
+    let placed = map_by_size(nb, |j| samples[j].len(), |j| grid.place(samples[j]));
+    let all_hits = pooled_hits(&placed);
+    // Jobs 0..nb are the bins, job nb the pooled hull against every sample.
     let all = samples.iter().map(|s| s.len()).sum::<usize>();
     let mut counts = map_by_size(
         nb + 1,
         |j| if j < nb { samples[j].len() } else { all },
         |j| {
             if j < nb {
-                support(&bin_hulls[j], VERTEX_SUPPORT_RADIUS, &samples[j..=j])
+                count(&bin_hulls[j], &grid, &placed[j].hits, &placed[j..=j])
             } else {
-                support(pooled, VERTEX_SUPPORT_RADIUS, &samples)
+                count(pooled, &grid, &all_hits, &placed)
             }
         },
     );
