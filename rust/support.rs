@@ -166,6 +166,9 @@ struct Piece {
     last: [u32; 3],
 }
 
+/// Pieces this short cost less tested vertex by vertex than searched, whatever their order.
+const SHORT: usize = 8;
+
 /// No run or piece (an index no vertex has).
 const NONE: u32 = u32::MAX;
 
@@ -213,8 +216,13 @@ impl<T: Copy> CellLists<T> {
     }
 
     #[inline]
+    fn range(&self, c: usize) -> std::ops::Range<usize> {
+        self.starts[c] as usize..self.starts[c + 1] as usize
+    }
+
+    #[inline]
     fn of(&self, c: usize) -> &[T] {
-        &self.items[self.starts[c] as usize..self.starts[c + 1] as usize]
+        &self.items[self.range(c)]
     }
 }
 
@@ -224,9 +232,17 @@ impl<T: Copy> CellLists<T> {
 pub struct SupportCounter {
     vertices: Vec<P2>,
     r2: f64,
-    /// Runs within the radius of every point of the cell, and runs whose disk edge crosses it.
-    inside: CellLists<(u32, u32)>,
+    /// Runs within the radius of every point of a cell (cell, run), counted in `counts`.
+    inside: Vec<(u32, (u32, u32))>,
+    /// The slot of each cell that some vertex reaches (NONE for the rest), and the runs whose
+    /// disk edge crosses it, by slot: structures the size of the cells the polygon reaches,
+    /// not of the grid.
+    slot: Vec<u32>,
     crossing: CellLists<Piece>,
+    /// The vertices of the short crossing runs (SHORT), with their index, tested one by one
+    /// straight from this list, and how many samples each of them was near.
+    singles: CellLists<(P2, u32)>,
+    near: Vec<u32>,
     /// Bounding boxes of aligned blocks of consecutive vertices, for the pieces whose order
     /// is not known.
     boxes: ChainBoxes,
@@ -256,8 +272,10 @@ impl SupportCounter {
         // Vertices arrive in order, so each cell's runs grow at their end: the open run and
         // piece of every cell, and those already closed (with their cell).
         let mut b = Builder {
-            open_run: vec![(NONE, NONE); cells],
-            open_piece: vec![Piece::none(); cells],
+            slot: vec![NONE; cells],
+            cells: Vec::new(),
+            open_run: Vec::new(),
+            open_piece: Vec::new(),
             runs: Vec::new(),
             pieces: Vec::new(),
         };
@@ -299,10 +317,11 @@ impl SupportCounter {
                     let (ny, fy) = ys[y];
                     let c = row * grid.side + y0 + y;
                     if fx + fy <= r2 * (1.0 - MARGIN) {
-                        b.inside(c, lo as u32, hi as u32);
+                        let s = b.slot_of(c);
+                        b.inside(s, lo as u32, hi as u32);
                     } else if nx + ny <= r2 * (1.0 + MARGIN) {
                         let cell = Cell {
-                            index: c,
+                            slot: b.slot_of(c),
                             bounds: [grid.bounds[row], grid.bounds[y0 + y]],
                             centre: [centres[row], centres[y0 + y]],
                             half,
@@ -314,25 +333,38 @@ impl SupportCounter {
             lo = hi;
         }
         let Builder {
+            slot,
+            cells,
             open_run,
             open_piece,
             mut runs,
             mut pieces,
         } = b;
-        for c in 0..cells {
-            if open_run[c].1 != NONE {
-                runs.push((c as u32, open_run[c]));
+        for (s, &c) in cells.iter().enumerate() {
+            if open_run[s].1 != NONE {
+                runs.push((c, open_run[s]));
             }
-            if open_piece[c].hi != NONE {
-                pieces.push((c as u32, open_piece[c]));
+            if open_piece[s].hi != NONE {
+                pieces.push((s as u32, open_piece[s]));
             }
         }
-        let valleys = Valleys::new(vertices, grid, &mut pieces);
+        let (short, long): (Vec<_>, Vec<_>) = pieces
+            .into_iter()
+            .partition(|(_, p)| (p.hi - p.lo) as usize <= SHORT);
+        let singles: Vec<(u32, (P2, u32))> = short
+            .iter()
+            .flat_map(|&(s, p)| (p.lo..p.hi).map(move |v| (s, (vertices[v as usize], v))))
+            .collect();
+        let mut pieces = long;
+        let valleys = Valleys::new(vertices, grid, &cells, &mut pieces);
         SupportCounter {
             vertices: vertices.to_vec(),
             r2,
-            inside: CellLists::group(cells, &runs),
-            crossing: CellLists::group(cells, &pieces),
+            inside: runs,
+            slot,
+            crossing: CellLists::group(cells.len(), &pieces),
+            singles: CellLists::group(cells.len(), &singles),
+            near: vec![0; vertices.len()],
             boxes: ChainBoxes::new(vertices),
             valleys,
             diff: vec![0; vertices.len() + 1],
@@ -344,11 +376,18 @@ impl SupportCounter {
     /// crosses its cell; the cell's wholly-inside runs count it in `counts`.
     #[inline]
     pub fn add(&mut self, p: P2, cell: usize) {
-        let (a, b) = (
-            self.crossing.starts[cell] as usize,
-            self.crossing.starts[cell + 1] as usize,
-        );
-        for k in a..b {
+        let s = self.slot[cell];
+        if s == NONE {
+            return;
+        }
+        let s = s as usize;
+        let singles = self.singles.of(s);
+        for &(q, v) in singles {
+            let (dx, dy) = (p[0] - q[0], p[1] - q[1]);
+            self.near[v as usize] += (dx * dx + dy * dy <= self.r2) as u32;
+        }
+        self.distance_tests += singles.len() as u64;
+        for k in self.crossing.range(s) {
             match self.crossing.items[k].order {
                 Order::Rising | Order::Falling => self.count_monotone(p, k),
                 Order::Valley | Order::Each => self.count_unordered(p, k),
@@ -414,20 +453,18 @@ impl SupportCounter {
     /// samples that were added.
     pub fn counts(&self, hits: &[u32]) -> Vec<usize> {
         let mut diff = self.diff.clone();
-        for (c, &h) in hits.iter().enumerate() {
-            if h > 0 {
-                for &(lo, hi) in self.inside.of(c) {
-                    diff[lo as usize] += h as i64;
-                    diff[hi as usize] -= h as i64;
-                }
-            }
+        for &(c, (lo, hi)) in &self.inside {
+            let h = hits[c as usize] as i64;
+            diff[lo as usize] += h;
+            diff[hi as usize] -= h;
         }
         let mut run = 0i64;
         diff[..self.vertices.len()]
             .iter()
-            .map(|d| {
+            .zip(&self.near)
+            .map(|(d, &near)| {
                 run += d;
-                run as usize
+                run as usize + near as usize
             })
             .collect()
     }
@@ -501,14 +538,7 @@ impl ChainBoxes {
         diff: &mut [i64],
     ) -> u64 {
         if levels == 0 {
-            for (v, q) in vertices.iter().enumerate().take(hi).skip(lo) {
-                let (dx, dy) = (p[0] - q[0], p[1] - q[1]);
-                if dx * dx + dy * dy <= r2 {
-                    diff[v] += 1;
-                    diff[v + 1] -= 1;
-                }
-            }
-            return (hi - lo) as u64;
+            return count_each(vertices, p, r2, lo, hi, diff);
         }
         let shift = FAN_BITS * levels as u32;
         let size = 1 << shift;
@@ -577,8 +607,13 @@ struct Valleys {
 }
 
 impl Valleys {
-    /// Marks the runs of `pieces` (cell, piece) that are valleys over their cells.
-    fn new(vertices: &[P2], grid: &SupportGrid, pieces: &mut [(u32, Piece)]) -> Self {
+    /// Marks the runs of `pieces` (slot, piece) that are valleys over their cells (`cells[slot]`).
+    fn new(
+        vertices: &[P2],
+        grid: &SupportGrid,
+        cells: &[u32],
+        pieces: &mut [(u32, Piece)],
+    ) -> Self {
         let long = |p: &Piece| p.order == Order::Each && (p.hi - p.lo) as usize >= VALLEY_MIN;
         if !pieces.iter().any(|(_, p)| long(p)) {
             return Valleys::default();
@@ -594,8 +629,9 @@ impl Valleys {
             })
             .collect();
         let half = 0.5 * (grid.bounds[0].1 - grid.bounds[0].0);
-        for (c, piece) in pieces.iter_mut().filter(|(_, p)| long(p)) {
-            let (x, y) = (*c as usize / grid.side, *c as usize % grid.side);
+        for (s, piece) in pieces.iter_mut().filter(|(_, p)| long(p)) {
+            let c = cells[*s as usize] as usize;
+            let (x, y) = (c / grid.side, c % grid.side);
             let centre = [
                 0.5 * (grid.bounds[x].0 + grid.bounds[x].1),
                 0.5 * (grid.bounds[y].0 + grid.bounds[y].1),
@@ -669,6 +705,20 @@ impl Valleys {
     }
 }
 
+/// Adds one to `diff` over every vertex of lo..hi within sqrt(r2) of p, testing each; returns
+/// the distances computed.
+#[inline]
+fn count_each(vertices: &[P2], p: P2, r2: f64, lo: usize, hi: usize, diff: &mut [i64]) -> u64 {
+    for (v, q) in vertices.iter().enumerate().take(hi).skip(lo) {
+        let (dx, dy) = (p[0] - q[0], p[1] - q[1]);
+        if dx * dx + dy * dy <= r2 {
+            diff[v] += 1;
+            diff[v + 1] -= 1;
+        }
+    }
+    (hi - lo) as u64
+}
+
 /// h_e(p) of an edge [u_e, u_e·m_e] (see `Valleys`).
 #[inline]
 fn along(edge: [f64; 3], p: P2) -> f64 {
@@ -725,50 +775,66 @@ fn first_false(len: usize, guess: usize, pred: impl Fn(usize) -> bool) -> (usize
 
 /// One cell as a block of vertices meets it.
 struct Cell {
-    index: usize,
+    slot: usize,
     bounds: [(f64, f64); 2],
     centre: P2,
     half: f64,
 }
 
-/// The runs and pieces of every cell while the vertices are placed in order.
+/// The runs and pieces of every cell while the vertices are placed in order. The cells some
+/// vertex reaches get slots as they are met, for their open run and piece.
 struct Builder {
+    slot: Vec<u32>,
+    /// The cell of each slot.
+    cells: Vec<u32>,
     open_run: Vec<(u32, u32)>,
     open_piece: Vec<Piece>,
+    /// Closed runs (with their cell) and pieces (with their slot).
     runs: Vec<(u32, (u32, u32))>,
     pieces: Vec<(u32, Piece)>,
 }
 
 impl Builder {
-    /// Vertices lo..hi are within reach of every point of cell c.
-    fn inside(&mut self, c: usize, lo: u32, hi: u32) {
-        let run = &mut self.open_run[c];
+    /// The slot of cell c, given it now if it has none.
+    fn slot_of(&mut self, c: usize) -> usize {
+        if self.slot[c] == NONE {
+            self.slot[c] = self.cells.len() as u32;
+            self.cells.push(c as u32);
+            self.open_run.push((NONE, NONE));
+            self.open_piece.push(Piece::none());
+        }
+        self.slot[c] as usize
+    }
+
+    /// Vertices lo..hi are within reach of every point of the cell in slot s.
+    fn inside(&mut self, s: usize, lo: u32, hi: u32) {
+        let run = &mut self.open_run[s];
         if run.1 == lo {
             run.1 = hi;
         } else {
             if run.1 != NONE {
-                self.runs.push((c as u32, *run));
+                self.runs.push((self.cells[s], *run));
             }
             *run = (lo, hi);
         }
     }
 
-    /// Vertex v may be within reach of some points of cell c; `step` is how the distance
-    /// changes from vertex v - 1 to v over the cell.
-    fn crossing(&mut self, c: usize, v: u32, step: impl FnOnce() -> Order) {
-        let piece = &mut self.open_piece[c];
+    /// Vertex v may be within reach of some points of the cell in slot s; `step` is how the
+    /// distance changes from vertex v - 1 to v over the cell.
+    fn crossing(&mut self, s: usize, v: u32, step: impl FnOnce() -> Order) {
+        let piece = &mut self.open_piece[s];
         if piece.hi == v {
             let step = step();
             if piece.hi - piece.lo == 1 && step != Order::Each {
                 piece.order = step;
             } else if step != piece.order {
-                self.pieces.push((c as u32, *piece));
+                self.pieces.push((s as u32, *piece));
                 *piece = Piece::single(v);
             }
             piece.hi = v + 1;
         } else {
             if piece.hi != NONE {
-                self.pieces.push((c as u32, *piece));
+                self.pieces.push((s as u32, *piece));
             }
             *piece = Piece::single(v);
         }
@@ -779,7 +845,7 @@ impl Builder {
     /// same pieces as vertex by vertex, since every vertex of a monotone piece may be in it),
     /// or else vertex by vertex.
     fn crossing_block(&mut self, vertices: &[P2], lo: usize, hi: usize, cell: &Cell, r2: f64) {
-        let c = cell.index;
+        let s = cell.slot;
         let step = |v: usize| order(vertices[v - 1], vertices[v], cell.centre, cell.half);
         let common = if hi - lo >= 3 {
             let first = step(lo + 1);
@@ -791,14 +857,14 @@ impl Builder {
         if let Some(along) = common {
             // Vertex by vertex until the open piece runs this way, then the rest at once.
             for v in lo..hi {
-                self.crossing(c, v as u32, || {
+                self.crossing(s, v as u32, || {
                     if v == lo {
                         step_or_each(v, &step)
                     } else {
                         along
                     }
                 });
-                let piece = &mut self.open_piece[c];
+                let piece = &mut self.open_piece[s];
                 if piece.order == along && piece.hi == v as u32 + 1 {
                     piece.hi = hi as u32;
                     return;
@@ -810,9 +876,9 @@ impl Builder {
             let (nx, fx) = axis_reach(q[0], cell.bounds[0].0, cell.bounds[0].1);
             let (ny, fy) = axis_reach(q[1], cell.bounds[1].0, cell.bounds[1].1);
             if fx * fx + fy * fy <= r2 * (1.0 - MARGIN) {
-                self.inside(c, v as u32, v as u32 + 1);
+                self.inside(s, v as u32, v as u32 + 1);
             } else if nx * nx + ny * ny <= r2 * (1.0 + MARGIN) {
-                self.crossing(c, v as u32, || step(v));
+                self.crossing(s, v as u32, || step(v));
             }
         }
     }
@@ -1121,9 +1187,12 @@ mod tests {
         let f = |p: P2, q: P2| (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);
         for cell in 0..grid.cells() {
             let (x, y) = (grid.bounds[cell / grid.side], grid.bounds[cell % grid.side]);
+            if c.slot[cell] == NONE {
+                continue;
+            }
             for piece in c
                 .crossing
-                .of(cell)
+                .of(c.slot[cell] as usize)
                 .iter()
                 .filter(|p| p.order == Order::Valley)
             {
