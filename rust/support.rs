@@ -74,9 +74,11 @@ impl SupportGrid {
     /// Cell index along one axis (clamped into the grid).
     #[inline]
     fn index(&self, v: f64) -> usize {
-        // Through i32 (one instruction on x86-64, where a cast to usize is a dozen), after
-        // max(0) so a value left of the grid (a disk's reach past -1) gives cell 0.
-        ((((v + 1.0) * self.per_cell).max(0.0) as i32) as usize).min(self.side - 1)
+        // Clamped as a float, which the cast's own saturation folds in, so a value left of the
+        // grid (a disk's reach past -1) gives cell 0; through i32 (one instruction on x86-64,
+        // where a cast to usize is a dozen).
+        let last = (self.side - 1) as f64;
+        (((v + 1.0) * self.per_cell).max(0.0).min(last) as i32) as usize
     }
 
     #[inline]
@@ -84,21 +86,11 @@ impl SupportGrid {
         self.index(p[0]) * self.side + self.index(p[1])
     }
 
-    /// Each point's cell, and how many points each cell holds.
-    pub fn place<'a>(&self, points: &'a [P2]) -> Placed<'a> {
-        let mut hits = vec![0u32; self.cells()];
-        let cells = points
-            .iter()
-            .map(|&p| {
-                let c = self.cell(p);
-                hits[c] += 1;
-                c as u32
-            })
-            .collect();
+    /// The points sorted into their cells.
+    pub fn place(&self, points: &[P2]) -> Placed {
+        let cells: Vec<u32> = points.iter().map(|&p| self.cell(p) as u32).collect();
         Placed {
-            points,
-            cells,
-            hits,
+            samples: CellLists::group(self.cells(), &cells, points),
         }
     }
 
@@ -118,22 +110,26 @@ impl SupportGrid {
     }
 }
 
-/// Samples placed on a grid once, for every polygon counted against them (a bin's hull and
-/// the pooled one): each sample's cell, and the samples per cell.
+/// Samples sorted into the cells of a grid (in their order within a cell), once for every
+/// polygon counted against them (a bin's hull and the pooled one): a polygon visits only the
+/// cells its vertices reach.
 #[derive(Clone, Debug)]
-pub struct Placed<'a> {
-    points: &'a [P2],
-    cells: Vec<u32>,
-    pub hits: Vec<u32>,
+pub struct Placed {
+    samples: CellLists<P2>,
 }
 
-/// The samples per cell of several placed sets together.
-pub fn pooled_hits(placed: &[Placed]) -> Vec<u32> {
-    let mut hits = placed.first().map_or(Vec::new(), |p| p.hits.clone());
-    for p in placed.iter().skip(1) {
-        hits.iter_mut().zip(&p.hits).for_each(|(h, &k)| *h += k);
+/// Whether each cell of the grid holds any of the placed samples, so a vertex visits only the
+/// occupied cells near it.
+fn occupied(grid: &SupportGrid, placed: &[Placed]) -> Vec<bool> {
+    let mut occupied = vec![false; grid.cells()];
+    for p in placed {
+        let starts = p.samples.starts.windows(2);
+        occupied
+            .iter_mut()
+            .zip(starts)
+            .for_each(|(o, w)| *o |= w[1] > w[0]);
     }
-    hits
+    occupied
 }
 
 /// Rows of cells the disks of a block can reach along one axis: 2·CELLS_PER_RADIUS + 1, one
@@ -195,24 +191,34 @@ struct CellLists<T> {
 }
 
 impl<T: Copy> CellLists<T> {
-    /// From (cell, item) pairs in any order.
-    fn group(cells: usize, pairs: &[(u32, T)]) -> Self {
+    /// Items of cells `keys[i]` (in any order), each cell's in their order.
+    fn group(cells: usize, keys: &[u32], items: &[T]) -> Self {
         let mut starts = vec![0u32; cells + 1];
-        pairs.iter().for_each(|&(c, _)| starts[c as usize + 1] += 1);
-        for c in 0..cells {
-            starts[c + 1] += starts[c];
+        keys.iter().for_each(|&c| starts[c as usize + 1] += 1);
+        let mut sum = 0;
+        for start in &mut starts {
+            sum += *start;
+            *start = sum;
         }
         let mut fill = starts.clone();
-        let mut items = Vec::with_capacity(pairs.len());
-        // Every slot is written once below; the first item stands in until then.
-        if let Some(&(_, first)) = pairs.first() {
-            items.resize(pairs.len(), first);
-        }
-        for &(c, item) in pairs {
-            items[fill[c as usize] as usize] = item;
+        // Every place is written once below; the first item stands in until then.
+        let mut sorted = items
+            .first()
+            .map_or(Vec::new(), |&first| vec![first; items.len()]);
+        for (&c, &item) in keys.iter().zip(items) {
+            sorted[fill[c as usize] as usize] = item;
             fill[c as usize] += 1;
         }
-        CellLists { starts, items }
+        CellLists {
+            starts,
+            items: sorted,
+        }
+    }
+
+    /// From (cell, item) pairs in any order.
+    fn group_pairs(cells: usize, pairs: &[(u32, T)]) -> Self {
+        let (keys, items): (Vec<u32>, Vec<T>) = pairs.iter().copied().unzip();
+        CellLists::group(cells, &keys, &items)
     }
 
     #[inline]
@@ -229,15 +235,14 @@ impl<T: Copy> CellLists<T> {
 /// Counts, for every vertex of a polygon, the samples within the grid's radius of it: built
 /// for the cells `hits` says hold samples, fed those samples with `add`, read with `counts`.
 #[derive(Clone, Debug)]
-pub struct SupportCounter {
+struct SupportCounter {
     vertices: Vec<P2>,
     r2: f64,
     /// Runs within the radius of every point of a cell (cell, run), counted in `counts`.
     inside: Vec<(u32, (u32, u32))>,
-    /// The slot of each cell that some vertex reaches (NONE for the rest), and the runs whose
-    /// disk edge crosses it, by slot: structures the size of the cells the polygon reaches,
-    /// not of the grid.
-    slot: Vec<u32>,
+    /// The cells some vertex reaches, by slot, and the runs whose disk edge crosses each:
+    /// structures the size of the cells the polygon reaches, not of the grid.
+    cells: Vec<u32>,
     crossing: CellLists<Piece>,
     /// The vertices of the short crossing runs (SHORT), with their index, tested one by one
     /// straight from this list, and how many samples each of them was near.
@@ -251,22 +256,15 @@ pub struct SupportCounter {
     diff: Vec<i64>,
     /// Squared distances computed one by one, to vertices or boxes (the work `add` does
     /// beyond a cell look-up).
-    pub distance_tests: u64,
+    distance_tests: u64,
 }
 
 impl SupportCounter {
-    /// Prepares the cells with `hits[c] > 0` (samples per cell of `grid`).
-    pub fn new(vertices: &[P2], grid: &SupportGrid, hits: &[u32]) -> Self {
+    /// Prepares the cells that the placed samples occupy.
+    fn new(vertices: &[P2], grid: &SupportGrid, placed: &[Placed]) -> Self {
         let r2 = grid.radius * grid.radius;
         let cells = grid.cells();
-        // Occupied cells as bits, a row of cells to a run of words, so a vertex visits only
-        // the occupied cells near it.
-        let words = grid.side.div_ceil(64);
-        let mut occupied = vec![0u64; grid.side * words + 1];
-        for (c, _) in hits.iter().enumerate().filter(|(_, &h)| h > 0) {
-            let (x, y) = (c / grid.side, c % grid.side);
-            occupied[x * words + y / 64] |= 1 << (y % 64);
-        }
+        let occupied = occupied(grid, placed);
         let centres: Vec<f64> = grid.bounds.iter().map(|b| 0.5 * (b.0 + b.1)).collect();
         let half = 0.5 * (grid.bounds[0].1 - grid.bounds[0].0);
         // Vertices arrive in order, so each cell's runs grow at their end: the open run and
@@ -304,18 +302,11 @@ impl SupportCounter {
             let (y0, nys, ys) = grid.reach(min[1], max[1]);
             for (x, &(nx, fx)) in xs[..nxs].iter().enumerate() {
                 let row = x0 + x;
-                let at = row * words + y0 / 64;
-                let shift = y0 % 64;
-                let mut bits = occupied[at] >> shift;
-                if shift > 0 {
-                    bits |= occupied[at + 1] << (64 - shift);
-                }
-                bits &= (1u64 << nys) - 1;
-                while bits != 0 {
-                    let y = bits.trailing_zeros() as usize;
-                    bits &= bits - 1;
-                    let (ny, fy) = ys[y];
+                for (y, &(ny, fy)) in ys[..nys].iter().enumerate() {
                     let c = row * grid.side + y0 + y;
+                    if !occupied[c] {
+                        continue;
+                    }
                     if fx + fy <= r2 * (1.0 - MARGIN) {
                         let s = b.slot_of(c);
                         b.inside(s, lo as u32, hi as u32);
@@ -333,12 +324,12 @@ impl SupportCounter {
             lo = hi;
         }
         let Builder {
-            slot,
             cells,
             open_run,
             open_piece,
             mut runs,
             mut pieces,
+            ..
         } = b;
         for (s, &c) in cells.iter().enumerate() {
             if open_run[s].1 != NONE {
@@ -361,9 +352,9 @@ impl SupportCounter {
             vertices: vertices.to_vec(),
             r2,
             inside: runs,
-            slot,
-            crossing: CellLists::group(cells.len(), &pieces),
-            singles: CellLists::group(cells.len(), &singles),
+            crossing: CellLists::group_pairs(cells.len(), &pieces),
+            singles: CellLists::group_pairs(cells.len(), &singles),
+            cells,
             near: vec![0; vertices.len()],
             boxes: ChainBoxes::new(vertices),
             valleys,
@@ -372,33 +363,27 @@ impl SupportCounter {
         }
     }
 
-    /// Counts sample `p` (in cell `cell` of the grid) toward the vertices whose disk edge
-    /// crosses its cell; the cell's wholly-inside runs count it in `counts`.
-    #[inline]
-    pub fn add(&mut self, p: P2, cell: usize) {
-        let s = self.slot[cell];
-        if s == NONE {
-            return;
-        }
-        let s = s as usize;
-        let singles = self.singles.of(s);
-        for &(q, v) in singles {
-            let (dx, dy) = (p[0] - q[0], p[1] - q[1]);
-            self.near[v as usize] += (dx * dx + dy * dy <= self.r2) as u32;
-        }
-        self.distance_tests += singles.len() as u64;
-        for k in self.crossing.range(s) {
-            match self.crossing.items[k].order {
-                Order::Rising | Order::Falling => self.count_monotone(p, k),
-                Order::Valley | Order::Each => self.count_unordered(p, k),
+    /// Counts the placed samples toward the vertices whose disk edge crosses their cell, cell
+    /// by cell; the cells' wholly-inside runs count them in `counts`.
+    fn add_placed(&mut self, placed: &Placed) {
+        for s in 0..self.cells.len() {
+            let points = placed.samples.of(self.cells[s] as usize);
+            for &(q, v) in self.singles.of(s) {
+                let near = points.iter().filter(|p| {
+                    let (dx, dy) = (p[0] - q[0], p[1] - q[1]);
+                    dx * dx + dy * dy <= self.r2
+                });
+                self.near[v as usize] += near.count() as u32;
             }
-        }
-    }
-
-    /// Counts every placed sample (see `add`).
-    pub fn add_placed(&mut self, placed: &Placed) {
-        for (&p, &c) in placed.points.iter().zip(&placed.cells) {
-            self.add(p, c as usize);
+            self.distance_tests += (self.singles.range(s).len() * points.len()) as u64;
+            for k in self.crossing.range(s) {
+                for &p in points {
+                    match self.crossing.items[k].order {
+                        Order::Rising | Order::Falling => self.count_monotone(p, k),
+                        Order::Valley | Order::Each => self.count_unordered(p, k),
+                    }
+                }
+            }
         }
     }
 
@@ -449,12 +434,12 @@ impl SupportCounter {
         self.distance_tests += tests;
     }
 
-    /// The count for each vertex, in vertex order; `hits` as given to `new`, counting the
-    /// samples that were added.
-    pub fn counts(&self, hits: &[u32]) -> Vec<usize> {
+    /// The count for each vertex, in vertex order; `placed` as given to `new`, once added.
+    fn counts(&self, placed: &[Placed]) -> Vec<usize> {
         let mut diff = self.diff.clone();
         for &(c, (lo, hi)) in &self.inside {
-            let h = hits[c as usize] as i64;
+            let h: usize = placed.iter().map(|p| p.samples.of(c as usize).len()).sum();
+            let h = h as i64;
             diff[lo as usize] += h;
             diff[hi as usize] -= h;
         }
@@ -919,12 +904,17 @@ fn axis_reach(q: f64, lo: f64, hi: f64) -> (f64, f64) {
     (near, (q - lo).abs().max((q - hi).abs()))
 }
 
-/// How many of the placed samples lie within the grid's radius of each of `vertices`; `hits`
-/// is their samples per cell (`pooled_hits`, or the one set's own).
-pub fn count(vertices: &[P2], grid: &SupportGrid, hits: &[u32], placed: &[Placed]) -> Vec<usize> {
-    let mut counter = SupportCounter::new(vertices, grid, hits);
+/// How many of the placed samples (in any number of sets) lie within the grid's radius of
+/// each of `vertices`.
+pub fn count(vertices: &[P2], grid: &SupportGrid, placed: &[Placed]) -> Vec<usize> {
+    counter(vertices, grid, placed).counts(placed)
+}
+
+/// The counter of `vertices` with the placed samples added.
+fn counter(vertices: &[P2], grid: &SupportGrid, placed: &[Placed]) -> SupportCounter {
+    let mut counter = SupportCounter::new(vertices, grid, placed);
     placed.iter().for_each(|p| counter.add_placed(p));
-    counter.counts(hits)
+    counter
 }
 
 /// How many of the samples (in any number of slices, all in [-1, 1]²) lie within `radius` of
@@ -932,7 +922,7 @@ pub fn count(vertices: &[P2], grid: &SupportGrid, hits: &[u32], placed: &[Placed
 pub fn support(vertices: &[P2], radius: f64, samples: &[&[P2]]) -> Vec<usize> {
     let grid = SupportGrid::new(radius);
     let placed: Vec<Placed> = samples.iter().map(|s| grid.place(s)).collect();
-    count(vertices, &grid, &pooled_hits(&placed), &placed)
+    count(vertices, &grid, &placed)
 }
 
 #[cfg(test)]
@@ -973,10 +963,9 @@ mod tests {
     /// The counts, and the squared distances the counter computed one by one.
     fn counted(vertices: &[P2], samples: &[P2], r: f64) -> (Vec<usize>, u64) {
         let grid = SupportGrid::new(r);
-        let hits = grid.place(samples).hits;
-        let mut c = SupportCounter::new(vertices, &grid, &hits);
-        samples.iter().for_each(|&p| c.add(p, grid.cell(p)));
-        (c.counts(&hits), c.distance_tests)
+        let placed = [grid.place(samples)];
+        let c = counter(vertices, &grid, &placed);
+        (c.counts(&placed), c.distance_tests)
     }
 
     #[test]
@@ -1095,8 +1084,7 @@ mod tests {
     /// many without an order, over the cells `samples` occupy.
     fn valleys(vertices: &[P2], samples: &[P2], r: f64) -> (usize, usize) {
         let grid = SupportGrid::new(r);
-        let hits = grid.place(samples).hits;
-        let c = SupportCounter::new(vertices, &grid, &hits);
+        let c = SupportCounter::new(vertices, &grid, &[grid.place(samples)]);
         let long = c
             .crossing
             .items
@@ -1181,18 +1169,15 @@ mod tests {
     /// squared distance strictly falling (rising) along the edges below (above) the band.
     fn check_valleys(vertices: &[P2], samples: &[P2], r: f64) {
         let grid = SupportGrid::new(r);
-        let hits = grid.place(samples).hits;
-        let c = SupportCounter::new(vertices, &grid, &hits);
+        let c = SupportCounter::new(vertices, &grid, &[grid.place(samples)]);
         let mut next = uniform(11);
         let f = |p: P2, q: P2| (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);
-        for cell in 0..grid.cells() {
+        for (slot, &cell) in c.cells.iter().enumerate() {
+            let cell = cell as usize;
             let (x, y) = (grid.bounds[cell / grid.side], grid.bounds[cell % grid.side]);
-            if c.slot[cell] == NONE {
-                continue;
-            }
             for piece in c
                 .crossing
-                .of(c.slot[cell] as usize)
+                .of(slot)
                 .iter()
                 .filter(|p| p.order == Order::Valley)
             {

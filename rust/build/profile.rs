@@ -12,7 +12,7 @@ use crate::mapping::Bins;
 use crate::parallel::{join, map_by_size, PARALLEL_SAMPLES};
 use crate::radial::{Gate, Reach};
 use crate::stats::{mean_std, quantile};
-use crate::support::{count, pooled_hits, SupportGrid};
+use crate::support::{count, SupportGrid};
 
 /// Quantile of the kept speed that bounds plausible motion for the guard.
 pub const SPEED_QUANTILE: f64 = 0.999;
@@ -78,7 +78,6 @@ pub fn vertex_support(
     let grid = SupportGrid::new(VERTEX_SUPPORT_RADIUS);
     let nb = samples.len();
     let placed = map_by_size(nb, |j| samples[j].len(), |j| grid.place(samples[j]));
-    let all_hits = pooled_hits(&placed);
     // Jobs 0..nb are the bins, job nb the pooled hull against every sample.
     let all = samples.iter().map(|s| s.len()).sum::<usize>();
     let mut counts = map_by_size(
@@ -86,9 +85,9 @@ pub fn vertex_support(
         |j| if j < nb { samples[j].len() } else { all },
         |j| {
             if j < nb {
-                count(&bin_hulls[j], &grid, &placed[j].hits, &placed[j..=j])
+                count(&bin_hulls[j], &grid, &placed[j..=j])
             } else {
-                count(pooled, &grid, &all_hits, &placed)
+                count(pooled, &grid, &placed)
             }
         },
     );
