@@ -5,22 +5,28 @@
 //! vertices, so counting pair by pair is quadratic. Here the work is a grid of cells over
 //! [-1, 1]² and runs of consecutive vertices:
 //!
+//! - the samples are sorted into their cells once (`Placed`), for every polygon counted against
+//!   them, leaving out those in a disk that is clear of every vertex's reach (`Clear`: where a
+//!   recording spends most of its time, well inside the reach);
 //! - per occupied cell, the vertices within the radius of some point of the cell, as runs of
 //!   consecutive indices;
 //! - a run whose vertices are within the radius of every point of the cell counts the cell's
-//!   samples at the end (one increment a sample, then one difference-array update per run);
-//! - the other runs are cut where the distance from the cell to the vertices may stop being
-//!   monotone along the run: the squared distance to consecutive vertices differs by a linear
-//!   function of the sample, so its sign over the cell is decided at the cell's corners. Along a
-//!   monotone run the vertices within the radius are a prefix or a suffix, found by bisection.
-//!   Runs that are not monotone (near the foot of a dense rim, hundreds of vertices) are mostly
-//!   valleys, the distance falling to the sample's foot and rising after it for every point of
-//!   the cell (decided at the corners too): the foot and both ends are found by bisection. The
-//!   rest are searched through bounding boxes of aligned blocks of vertices.
+//!   samples at the end (one difference-array update per run);
+//! - the vertices of short runs whose disk edge crosses the cell are tested one by one against
+//!   the cell's samples. Longer runs are cut where the distance from the cell to the vertices
+//!   may stop being monotone along the run: the squared distance to consecutive vertices
+//!   differs by a linear function of the sample, so its sign over the cell is decided at the
+//!   cell's corners. Along a monotone run the vertices within the radius are a prefix or a
+//!   suffix, found by bisection. Runs that are not monotone (near the foot of a dense rim,
+//!   hundreds of vertices) are mostly valleys, the distance falling to the sample's foot and
+//!   rising after it for every point of the cell (decided at the corners too): the foot and
+//!   both ends are found by bisection. The rest are searched through bounding boxes of aligned
+//!   blocks of vertices.
 //!
 //! Counts are exact: every decision is the same `dx² + dy² <= r²` a single pair gets, or a bound
-//! with room far beyond rounding. Cells and vertices are prepared only where samples are, so the
-//! work is linear in the samples (a bisection per crossing run) whatever the hull's shape.
+//! with room far beyond rounding. Cells and vertices are prepared only where samples are, and a
+//! polygon visits only the cells its vertices reach, so the work is linear in the samples (a
+//! bisection per crossing run) whatever the hull's shape.
 
 use crate::hull::P2;
 
@@ -86,11 +92,15 @@ impl SupportGrid {
         self.index(p[0]) * self.side + self.index(p[1])
     }
 
-    /// The points sorted into their cells.
-    pub fn place(&self, points: &[P2]) -> Placed {
-        let cells: Vec<u32> = points.iter().map(|&p| self.cell(p) as u32).collect();
+    /// The points sorted into their cells, except those in `clear` (which count toward no
+    /// vertex of the polygons it was made for).
+    pub fn place(&self, points: &[P2], clear: &Clear) -> Placed {
+        // One short loop a step (each keeps its values in registers, the cells' in vectors).
+        let mut kept = Vec::with_capacity(points.len());
+        kept.extend(points.iter().filter(|&&p| !clear.holds(p)));
+        let cells: Vec<u32> = kept.iter().map(|&p| self.cell(p) as u32).collect();
         Placed {
-            samples: CellLists::group(self.cells(), &cells, points),
+            samples: CellLists::group(self.cells(), &cells, &kept),
         }
     }
 
@@ -110,6 +120,47 @@ impl SupportGrid {
     }
 }
 
+/// A disk farther than the radius from every vertex of some polygons, found in a few
+/// instructions a sample: samples there count toward none of those vertices, and most samples of
+/// a recording lie there (a person rests and moves well inside their reach).
+#[derive(Clone, Copy, Debug)]
+pub struct Clear {
+    centre: P2,
+    /// Squared radius of the disk (negative when there is none).
+    r2: f64,
+}
+
+/// Room left between the clear disk and the vertices' disks, far beyond the rounding of any
+/// distance in [-1, 1]², so a sample in the disk is beyond the radius as computed too.
+const CLEAR_ROOM: f64 = 1e-9;
+
+impl Clear {
+    /// The disk around the vertices' mean, out to `radius` short of the nearest vertex.
+    pub fn new(radius: f64, polygons: &[&[P2]]) -> Self {
+        let vertices = || polygons.iter().flat_map(|p| p.iter());
+        let n = vertices().count() as f64;
+        let sum = vertices().fold([0.0, 0.0], |s, v| [s[0] + v[0], s[1] + v[1]]);
+        let centre = [sum[0] / n, sum[1] / n];
+        let nearest = vertices()
+            .map(|v| (v[0] - centre[0]).hypot(v[1] - centre[1]))
+            .fold(f64::INFINITY, f64::min);
+        let reach = nearest - radius - CLEAR_ROOM;
+        // No vertices (or a NaN among them, or too near): nothing is clear.
+        let r2 = if n > 0.0 && reach > 0.0 {
+            reach * reach
+        } else {
+            -1.0
+        };
+        Clear { centre, r2 }
+    }
+
+    #[inline]
+    fn holds(&self, p: P2) -> bool {
+        let (dx, dy) = (p[0] - self.centre[0], p[1] - self.centre[1]);
+        dx * dx + dy * dy < self.r2
+    }
+}
+
 /// Samples sorted into the cells of a grid (in their order within a cell), once for every
 /// polygon counted against them (a bin's hull and the pooled one): a polygon visits only the
 /// cells its vertices reach.
@@ -118,18 +169,24 @@ pub struct Placed {
     samples: CellLists<P2>,
 }
 
-/// Whether each cell of the grid holds any of the placed samples, so a vertex visits only the
-/// occupied cells near it.
-fn occupied(grid: &SupportGrid, placed: &[Placed]) -> Vec<bool> {
-    let mut occupied = vec![false; grid.cells()];
-    for p in placed {
-        let starts = p.samples.starts.windows(2);
-        occupied
-            .iter_mut()
-            .zip(starts)
-            .for_each(|(o, w)| *o |= w[1] > w[0]);
+/// Whether each cell holds any of the placed samples, so a vertex visits only the occupied cells
+/// near it (for several sets, their union, found once).
+fn occupied<'a>(cells: usize, placed: &'a [Placed]) -> impl Fn(usize) -> bool + 'a {
+    let union = (placed.len() != 1).then(|| {
+        let mut union = vec![false; cells];
+        for p in placed {
+            let starts = p.samples.starts.windows(2);
+            union
+                .iter_mut()
+                .zip(starts)
+                .for_each(|(o, w)| *o |= w[1] > w[0]);
+        }
+        union
+    });
+    move |c| match &union {
+        Some(union) => union[c],
+        None => !placed[0].samples.of(c).is_empty(),
     }
-    occupied
 }
 
 /// Rows of cells the disks of a block can reach along one axis: 2·CELLS_PER_RADIUS + 1, one
@@ -191,7 +248,7 @@ struct CellLists<T> {
 }
 
 impl<T: Copy> CellLists<T> {
-    /// Items of cells `keys[i]` (in any order), each cell's in their order.
+    /// Item i in cell `keys[i]` (keys in any order), each cell's items in their order.
     fn group(cells: usize, keys: &[u32], items: &[T]) -> Self {
         let mut starts = vec![0u32; cells + 1];
         keys.iter().for_each(|&c| starts[c as usize + 1] += 1);
@@ -202,9 +259,7 @@ impl<T: Copy> CellLists<T> {
         }
         let mut fill = starts.clone();
         // Every place is written once below; the first item stands in until then.
-        let mut sorted = items
-            .first()
-            .map_or(Vec::new(), |&first| vec![first; items.len()]);
+        let mut sorted = items.first().map_or(Vec::new(), |&f| vec![f; items.len()]);
         for (&c, &item) in keys.iter().zip(items) {
             sorted[fill[c as usize] as usize] = item;
             fill[c as usize] += 1;
@@ -215,7 +270,7 @@ impl<T: Copy> CellLists<T> {
         }
     }
 
-    /// From (cell, item) pairs in any order.
+    /// From (cell, item) pairs.
     fn group_pairs(cells: usize, pairs: &[(u32, T)]) -> Self {
         let (keys, items): (Vec<u32>, Vec<T>) = pairs.iter().copied().unzip();
         CellLists::group(cells, &keys, &items)
@@ -233,7 +288,7 @@ impl<T: Copy> CellLists<T> {
 }
 
 /// Counts, for every vertex of a polygon, the samples within the grid's radius of it: built
-/// for the cells `hits` says hold samples, fed those samples with `add`, read with `counts`.
+/// for the cells the placed samples occupy, fed them with `add_placed`, read with `counts`.
 #[derive(Clone, Debug)]
 struct SupportCounter {
     vertices: Vec<P2>,
@@ -254,8 +309,8 @@ struct SupportCounter {
     valleys: Valleys,
     /// Difference array over vertex indices: the running sum is the count.
     diff: Vec<i64>,
-    /// Squared distances computed one by one, to vertices or boxes (the work `add` does
-    /// beyond a cell look-up).
+    /// Squared distances computed one by one, to vertices or boxes (the work `add_placed`
+    /// does beyond the runs wholly within reach).
     distance_tests: u64,
 }
 
@@ -264,18 +319,19 @@ impl SupportCounter {
     fn new(vertices: &[P2], grid: &SupportGrid, placed: &[Placed]) -> Self {
         let r2 = grid.radius * grid.radius;
         let cells = grid.cells();
-        let occupied = occupied(grid, placed);
+        let occupied = occupied(cells, placed);
         let centres: Vec<f64> = grid.bounds.iter().map(|b| 0.5 * (b.0 + b.1)).collect();
         let half = 0.5 * (grid.bounds[0].1 - grid.bounds[0].0);
         // Vertices arrive in order, so each cell's runs grow at their end: the open run and
-        // piece of every cell, and those already closed (with their cell).
+        // piece of every cell, and those already closed (with their cell). Room for a typical
+        // polygon's from the start.
         let mut b = Builder {
             slot: vec![NONE; cells],
-            cells: Vec::new(),
-            open_run: Vec::new(),
-            open_piece: Vec::new(),
-            runs: Vec::new(),
-            pieces: Vec::new(),
+            cells: Vec::with_capacity(256),
+            open_run: Vec::with_capacity(256),
+            open_piece: Vec::with_capacity(256),
+            runs: Vec::with_capacity(256),
+            pieces: Vec::with_capacity(256),
         };
         // Blocks of consecutive vertices that lie close together (a dense chain) are placed in
         // a cell at once when the cell is wholly within reach of all of them, or wholly out of
@@ -304,7 +360,7 @@ impl SupportCounter {
                 let row = x0 + x;
                 for (y, &(ny, fy)) in ys[..nys].iter().enumerate() {
                     let c = row * grid.side + y0 + y;
-                    if !occupied[c] {
+                    if !occupied(c) {
                         continue;
                     }
                     if fx + fy <= r2 * (1.0 - MARGIN) {
@@ -921,13 +977,20 @@ fn counter(vertices: &[P2], grid: &SupportGrid, placed: &[Placed]) -> SupportCou
 /// each of `vertices`.
 pub fn support(vertices: &[P2], radius: f64, samples: &[&[P2]]) -> Vec<usize> {
     let grid = SupportGrid::new(radius);
-    let placed: Vec<Placed> = samples.iter().map(|s| grid.place(s)).collect();
+    let clear = Clear::new(radius, &[vertices]);
+    let placed: Vec<Placed> = samples.iter().map(|s| grid.place(s, &clear)).collect();
     count(vertices, &grid, &placed)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// No disk: every sample is placed.
+    const NOTHING_CLEAR: Clear = Clear {
+        centre: [0.0, 0.0],
+        r2: -1.0,
+    };
 
     fn brute(vertices: &[P2], samples: &[P2], r: f64) -> Vec<usize> {
         vertices
@@ -963,7 +1026,7 @@ mod tests {
     /// The counts, and the squared distances the counter computed one by one.
     fn counted(vertices: &[P2], samples: &[P2], r: f64) -> (Vec<usize>, u64) {
         let grid = SupportGrid::new(r);
-        let placed = [grid.place(samples)];
+        let placed = [grid.place(samples, &Clear::new(r, &[vertices]))];
         let c = counter(vertices, &grid, &placed);
         (c.counts(&placed), c.distance_tests)
     }
@@ -1084,7 +1147,7 @@ mod tests {
     /// many without an order, over the cells `samples` occupy.
     fn valleys(vertices: &[P2], samples: &[P2], r: f64) -> (usize, usize) {
         let grid = SupportGrid::new(r);
-        let c = SupportCounter::new(vertices, &grid, &[grid.place(samples)]);
+        let c = SupportCounter::new(vertices, &grid, &[grid.place(samples, &NOTHING_CLEAR)]);
         let long = c
             .crossing
             .items
@@ -1169,7 +1232,7 @@ mod tests {
     /// squared distance strictly falling (rising) along the edges below (above) the band.
     fn check_valleys(vertices: &[P2], samples: &[P2], r: f64) {
         let grid = SupportGrid::new(r);
-        let c = SupportCounter::new(vertices, &grid, &[grid.place(samples)]);
+        let c = SupportCounter::new(vertices, &grid, &[grid.place(samples, &NOTHING_CLEAR)]);
         let mut next = uniform(11);
         let f = |p: P2, q: P2| (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);
         for (slot, &cell) in c.cells.iter().enumerate() {
@@ -1259,5 +1322,135 @@ mod tests {
         let (small, large) = (work(20_000), work(80_000));
         assert!(large / small < 5.0, "{small} → {large}");
         assert!(large < 40.0 * 80_000.0, "{large} distance tests");
+    }
+
+    /// Recording-like samples for a polygon of reach `a` × `b` (rests near the centre, reaches
+    /// out to the rim and part way, a slow sweep along the rim) and sets of them split like the
+    /// twist bins, with duplicates and samples on a line of cell edges.
+    fn recording(next: &mut impl FnMut() -> f64, a: f64, b: f64, n: usize) -> Vec<P2> {
+        let mut samples: Vec<P2> = (0..n)
+            .map(|i| {
+                let t = std::f64::consts::TAU * next();
+                let reach = match i % 4 {
+                    0 => 0.1 * next(),
+                    1 => 1.0 - 0.02 * next(),
+                    _ => next(),
+                };
+                [a * reach * t.cos(), b * reach * t.sin()]
+            })
+            .collect();
+        samples.extend((0..n / 4).map(|i| {
+            let t = std::f64::consts::TAU * i as f64 / (n / 4) as f64;
+            [a * t.cos(), b * t.sin()]
+        }));
+        samples.extend_from_within(..n / 10);
+        samples.extend((0..40).map(|i| [0.0125 * (i - 20) as f64, 0.25]));
+        samples
+    }
+
+    #[test]
+    fn placed_sets_count_like_brute_force_for_bins_and_the_pool() {
+        // As the profile counts them: each set placed once with the disk clear of both its own
+        // hull and the pooled one, counted against its hull alone and, with the other sets,
+        // against the pooled hull. Random reaches, from tiny to the whole square.
+        let mut next = uniform(0x9e37_79b9_7f4a_7c15);
+        let r = 0.05;
+        let grid = SupportGrid::new(r);
+        for case in 0..24 {
+            let (a, b) = (0.02 + 0.98 * next(), 0.02 + 0.98 * next());
+            let sets: Vec<Vec<P2>> = (0..1 + case % 5)
+                .map(|_| {
+                    let scale = 0.5 + 0.5 * next();
+                    let n = 50 + (3000.0 * next()) as usize;
+                    recording(&mut next, a * scale, b * scale, n)
+                })
+                .collect();
+            let hulls: Vec<Vec<P2>> = sets
+                .iter()
+                .map(|s| crate::hull::convex_hull_ccw(s))
+                .collect();
+            let all: Vec<P2> = sets.concat();
+            let pooled = crate::hull::convex_hull_ccw(&all);
+            let placed: Vec<Placed> = sets
+                .iter()
+                .zip(&hulls)
+                .map(|(s, h)| grid.place(s, &Clear::new(r, &[h, &pooled])))
+                .collect();
+            assert_eq!(
+                count(&pooled, &grid, &placed),
+                brute(&pooled, &all, r),
+                "case {case}"
+            );
+            for (j, (s, h)) in sets.iter().zip(&hulls).enumerate() {
+                let counts = count(h, &grid, &placed[j..=j]);
+                assert_eq!(counts, brute(h, s, r), "case {case}, set {j}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_clear_disk_holds_only_samples_beyond_every_vertex() {
+        let mut next = uniform(7);
+        let r = 0.05;
+        let beyond = |p: P2, vertices: &[P2]| {
+            vertices
+                .iter()
+                .all(|q| (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) > r * r)
+        };
+        let mut held = 0;
+        for case in 0..32 {
+            let (a, b) = (0.05 + 0.9 * next(), 0.05 + 0.9 * next());
+            let vertices = crate::hull::convex_hull_ccw(&recording(&mut next, a, b, 400));
+            let clear = Clear::new(r, &[&vertices]);
+            // Samples everywhere, and crowding the disk's edge and the vertices' reach.
+            let mut samples: Vec<P2> = (0..4000)
+                .map(|_| [2.0 * next() - 1.0, 2.0 * next() - 1.0])
+                .collect();
+            let edge = clear.r2.max(0.0).sqrt();
+            for k in 0..2000 {
+                let t = std::f64::consts::TAU * next();
+                let d = edge * (1.0 + 1e-12 * (k as f64 - 1000.0));
+                samples.push([clear.centre[0] + d * t.cos(), clear.centre[1] + d * t.sin()]);
+            }
+            for &q in vertices.iter().take(50) {
+                let t = std::f64::consts::TAU * next();
+                samples.push([q[0] + r * t.cos(), q[1] + r * t.sin()]);
+            }
+            for &p in &samples {
+                if clear.holds(p) {
+                    held += 1;
+                    assert!(beyond(p, &vertices), "case {case}: {p:?} held");
+                }
+            }
+        }
+        // The disk is no empty promise: a good share of the square is in it.
+        assert!(held > 10_000, "{held} held");
+    }
+
+    #[test]
+    fn nothing_is_clear_without_vertices_or_with_a_nan_or_a_vertex_at_the_centre() {
+        let r = 0.05;
+        let nan = [[0.5, 0.0], [f64::NAN, 0.1], [-0.5, 0.2]];
+        let centred = [[0.5, 0.0], [0.0, 0.0], [-0.5, 0.0]];
+        for clear in [
+            Clear::new(r, &[]),
+            Clear::new(r, &[&[], &[]]),
+            Clear::new(r, &[&nan]),
+            Clear::new(r, &[&centred]),
+        ] {
+            assert!(
+                !clear.holds([0.0, 0.0]) && !clear.holds([0.01, -0.01]),
+                "{clear:?}"
+            );
+        }
+        // Support counts the same, clear disk or none.
+        let samples: Vec<P2> = (0..500)
+            .map(|i| [(i % 25) as f64 * 0.04 - 0.5, (i / 25) as f64 * 0.04 - 0.4])
+            .collect();
+        assert_eq!(
+            support(&centred, r, &[&samples]),
+            brute(&centred, &samples, r)
+        );
+        assert_eq!(support(&nan, r, &[&samples]), brute(&nan, &samples, r));
     }
 }

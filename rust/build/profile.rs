@@ -12,7 +12,7 @@ use crate::mapping::Bins;
 use crate::parallel::{join, map_by_size, PARALLEL_SAMPLES};
 use crate::radial::{Gate, Reach};
 use crate::stats::{mean_std, quantile};
-use crate::support::{count, SupportGrid};
+use crate::support::{count, Clear, SupportGrid};
 
 /// Quantile of the kept speed that bounds plausible motion for the guard.
 pub const SPEED_QUANTILE: f64 = 0.999;
@@ -77,7 +77,14 @@ pub fn vertex_support(
     let samples: Vec<&[P2]> = per_bin.iter().map(|p| &p[1.min(p.len())..]).collect();
     let grid = SupportGrid::new(VERTEX_SUPPORT_RADIUS);
     let nb = samples.len();
-    let placed = map_by_size(nb, |j| samples[j].len(), |j| grid.place(samples[j]));
+    let placed = map_by_size(
+        nb,
+        |j| samples[j].len(),
+        |j| {
+            let clear = Clear::new(VERTEX_SUPPORT_RADIUS, &[&bin_hulls[j], pooled]);
+            grid.place(samples[j], &clear)
+        },
+    );
     // Jobs 0..nb are the bins, job nb the pooled hull against every sample.
     let all = samples.iter().map(|s| s.len()).sum::<usize>();
     let mut counts = map_by_size(
@@ -258,6 +265,7 @@ impl Profile {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::hull::convex_hull_ccw;
 
     fn moving(n: usize, dt: f64) -> Samples {
         let xyz: Vec<f64> = (0..n)
@@ -292,5 +300,44 @@ mod tests {
         let kept: Vec<usize> = (0..5000).collect();
         let b = checked_speed_bound(&s, &kept).unwrap();
         assert!((b - 0.5 * 60.0).abs() < 1e-9, "{b}");
+    }
+
+    #[test]
+    fn vertex_support_counts_each_bin_and_the_pool_like_brute_force() {
+        // Bins of samples (each list led by the origin, which is no sample), their hulls and
+        // the pooled hull, as the profile has them; the pool's counts are over every bin.
+        let near = |p: &P2, q: &P2| {
+            (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)
+                <= VERTEX_SUPPORT_RADIUS * VERTEX_SUPPORT_RADIUS
+        };
+        let brute = |hull: &[P2], samples: &[P2]| -> Vec<usize> {
+            hull.iter()
+                .map(|q| samples.iter().filter(|p| near(p, q)).count())
+                .collect()
+        };
+        let per_bin: Vec<Vec<P2>> = (0..4)
+            .map(|b| {
+                let reach = 0.3 + 0.15 * b as f64;
+                std::iter::once([0.0, 0.0])
+                    .chain((0..3000).map(|i| {
+                        let a = i as f64 * 2.399_963_229_728_653;
+                        let r = reach * ((i % 7) as f64 / 6.0).sqrt();
+                        [r * a.cos(), 0.8 * r * a.sin()]
+                    }))
+                    .collect()
+            })
+            .collect();
+        let bin_hulls: Vec<Vec<P2>> = per_bin.iter().map(|p| convex_hull_ccw(&p[1..])).collect();
+        let all: Vec<P2> = per_bin
+            .iter()
+            .flat_map(|p| p[1..].iter().copied())
+            .collect();
+        let pooled = convex_hull_ccw(&all);
+        let (pooled_weights, bin_weights) = vertex_support(&per_bin, &pooled, &bin_hulls);
+        assert_eq!(pooled_weights, brute(&pooled, &all));
+        for (b, weights) in bin_weights.iter().enumerate() {
+            assert_eq!(weights, &brute(&bin_hulls[b], &per_bin[b][1..]), "bin {b}");
+        }
+        assert!(pooled_weights.iter().all(|&w| w > 0));
     }
 }
