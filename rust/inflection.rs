@@ -309,6 +309,7 @@ pub fn frequency_per_sample(xy: &[[f64; 2]], t: &[f64], p: InflectionParams) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_rng::uniform;
 
     /// The counter as it was first written, kept as the oracle of the streamlined `push`: every
     /// sample steps through its instants (with the same skip) and trims the window, and its
@@ -396,17 +397,6 @@ mod tests {
             }
             self.last_raw = Some((t, xy));
             self.frequency()
-        }
-    }
-
-    /// A xorshift in [0, 1), so the tests need no other crate.
-    fn uniform(seed: u64) -> impl FnMut() -> f64 {
-        let mut state = seed;
-        move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
         }
     }
 

@@ -26,5 +26,7 @@ pub mod star;
 pub mod stats;
 pub mod support;
 pub mod table;
+#[cfg(test)]
+mod test_rng;
 
 mod bindings;

@@ -985,6 +985,7 @@ pub fn support(vertices: &[P2], radius: f64, samples: &[&[P2]]) -> Vec<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_rng::uniform;
 
     /// No disk: every sample is placed.
     const NOTHING_CLEAR: Clear = Clear {
@@ -1155,17 +1156,6 @@ mod tests {
             .filter(|p| (p.hi - p.lo) as usize >= VALLEY_MIN);
         let count = |order: Order| long.clone().filter(|p| p.order == order).count();
         (count(Order::Valley), count(Order::Each))
-    }
-
-    /// Uniform numbers in [0, 1) from a seed (xorshift).
-    fn uniform(seed: u64) -> impl FnMut() -> f64 {
-        let mut state = seed;
-        move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        }
     }
 
     #[test]

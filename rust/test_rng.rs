@@ -1,0 +1,12 @@
+//! Random numbers for the unit tests, so that they need no other crate.
+
+/// Uniform numbers in [0, 1) from a seed (xorshift).
+pub fn uniform(seed: u64) -> impl FnMut() -> f64 {
+    let mut state = seed;
+    move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
