@@ -79,6 +79,8 @@ pub struct Reach {
     /// fixed number of entries and a run of queries has no branch of its own. 0 otherwise.
     width: usize,
     padded: Vec<P2>,
+    /// The same of a star polygon's entries, each with the span of its edge.
+    star_padded: Vec<(P2, Arc)>,
 }
 
 /// Buckets an index has at least and at most.
@@ -142,16 +144,16 @@ fn longest(starts: &[u32]) -> usize {
         .unwrap_or(0)
 }
 
-/// Every bucket's run out to `width` entries, its last entry repeated (an empty bucket's as the
-/// zero vector, whose dot 0 gives distance 0 as an empty run does).
-fn pad_buckets(starts: &[u32], listed: &[P2], width: usize) -> Vec<P2> {
+/// Every bucket's run out to `width` entries, its last entry repeated (an empty bucket's as
+/// `empty`, an entry whose dot is 0, which gives distance 0 as an empty run does).
+fn pad_buckets<T: Copy>(starts: &[u32], listed: &[T], width: usize, empty: T) -> Vec<T> {
     if width == 0 {
         return Vec::new();
     }
     let mut padded = Vec::with_capacity((starts.len() - 1) * width);
     for w in starts.windows(2) {
         let run = &listed[w[0] as usize..w[1] as usize];
-        let fill = run.last().copied().unwrap_or([0.0, 0.0]);
+        let fill = run.last().copied().unwrap_or(empty);
         padded.extend_from_slice(run);
         padded.extend(std::iter::repeat_n(fill, width - run.len()));
     }
@@ -281,12 +283,20 @@ impl Reach {
                 }
             }
         }
-        let width = if convex_clear && longest(&starts) <= MAX_PADDED {
+        // A star polygon has no edges through the origin that bound it (see below).
+        let width = if (convex_clear || star) && longest(&starts) <= MAX_PADDED {
             longest(&starts)
         } else {
             0
         };
-        let padded = pad_buckets(&starts, &listed, width);
+        // One of the two listings is empty: a polygon is convex or star-shaped.
+        let padded = pad_buckets(&starts, &listed, if star { 0 } else { width }, [0.0; 2]);
+        let star_padded = pad_buckets(
+            &starts,
+            &star_listed,
+            if star { width } else { 0 },
+            ([0.0; 2], Arc::new(0.0, 0.0)),
+        );
         Reach {
             // A star polygon's edges through the origin do not bound it to one side.
             through_origin: if star { Vec::new() } else { through_origin },
@@ -296,6 +306,7 @@ impl Reach {
             per_pseudo: buckets as f64 / 4.0,
             width,
             padded,
+            star_padded,
         }
     }
 
@@ -353,20 +364,24 @@ impl Reach {
         ((pseudo * self.per_pseudo) as i32 as usize).min(buckets - 1)
     }
 
-    /// The distance through the padded index: W entries a query, no run bounds to read.
+    /// The distance through the padded index: W entries a query, no run bounds to read. A star
+    /// polygon's entries count only where their edge's span holds the direction.
     #[inline(always)]
     fn padded_distance<const W: usize>(&self, d: P2, pseudo: f64) -> f64 {
-        let (rows, _) = self.padded.as_chunks::<W>();
-        let row = &rows[self.bucket(pseudo, rows.len())];
+        let dot = |q: &P2| q[0] * d[0] + q[1] * d[1];
         // The largest dot; a select, not f64::max, which also tests for NaN (d is finite).
-        let most = row.iter().fold(0.0, |most, q| {
-            let v = q[0] * d[0] + q[1] * d[1];
-            if v > most {
-                v
-            } else {
-                most
-            }
-        });
+        let larger = |most: f64, v: f64| if v > most { v } else { most };
+        let most = if self.star_padded.is_empty() {
+            let (rows, _) = self.padded.as_chunks::<W>();
+            let row = &rows[self.bucket(pseudo, rows.len())];
+            row.iter().map(dot).fold(0.0, larger)
+        } else {
+            let (rows, _) = self.star_padded.as_chunks::<W>();
+            let row = &rows[self.bucket(pseudo, rows.len())];
+            row.iter()
+                .map(|(q, arc)| if arc.holds(pseudo) { dot(q) } else { 0.0 })
+                .fold(0.0, larger)
+        };
         if most > 0.0 {
             1.0 / most
         } else {
@@ -543,8 +558,34 @@ mod tests {
         (0..count).map(move |k| unit(k as f64 * std::f64::consts::TAU / count as f64 + 1e-4))
     }
 
+    /// Star polygons around the origin: 40 rays with a deep bay around 135°, and the same
+    /// with one ray at the origin (a spike of no reach).
+    fn star_cases() -> Vec<Vec<P2>> {
+        let bay = |spike: bool| -> Vec<P2> {
+            (0..40)
+                .map(|i| {
+                    let a = std::f64::consts::TAU * i as f64 / 40.0;
+                    let bay = 0.5 * (-((a - 2.356) / 0.25).powi(2)).exp();
+                    let r = if spike && i == 30 { 0.0 } else { 0.8 - bay };
+                    [r * a.cos(), r * a.sin()]
+                })
+                .collect()
+        };
+        vec![bay(false), bay(true)]
+    }
+
     #[test]
     fn padded_index_gives_the_listed_distance_bit_for_bit() {
+        for h in star_cases() {
+            let r = Reach::from_hull(&h);
+            assert!(r.width > 0 && !r.star_padded.is_empty(), "star not padded");
+            for d in directions(20_000) {
+                let p = pseudo_angle(d);
+                let (padded, listed) = (r.distance_at(d, p), r.listed_distance(d, p));
+                assert_eq!(padded.to_bits(), listed.to_bits(), "star, {d:?}");
+                assert!((padded - star_distance_by_scan(&h, d)).abs() < 1e-12);
+            }
+        }
         for h in convex_cases() {
             let r = Reach::from_hull(&h);
             assert!(r.width > 0, "{} vertices: not padded", h.len());
@@ -613,6 +654,7 @@ mod tests {
                 per_pseudo: buckets as f64 / 4.0,
                 width: 0,
                 padded: Vec::new(),
+                star_padded: Vec::new(),
             };
             for &(pa, pb) in &spans {
                 let listed: Vec<usize> = bucket_run((pa, pb), buckets)
