@@ -73,10 +73,11 @@ pub struct Reach {
     star_listed: Option<Vec<(P2, Arc)>>,
     /// buckets / 4: a pseudo-angle times this is its bucket.
     per_pseudo: f64,
-    /// For a convex polygon clear of the origin whose buckets list at most MAX_PADDED edges:
-    /// the longest bucket's length, and every bucket's run repeated out to that many entries
-    /// in `padded` (a repeated edge leaves the largest dot unchanged), so that a query reads a
-    /// fixed number of entries and a run of queries has no branch of its own. 0 otherwise.
+    /// For a polygon whose buckets list at most MAX_PADDED edges (and, if convex, none through
+    /// the origin): the longest bucket's length, and every bucket's run repeated out to that
+    /// many entries in `padded` (a repeated edge leaves the largest dot unchanged), so that a
+    /// query reads a fixed number of entries and a run of queries has no branch of its own.
+    /// 0 otherwise, and queries read the listed runs.
     width: usize,
     padded: Vec<P2>,
     /// The same of a star polygon's entries, each with the span of its edge.
@@ -87,8 +88,8 @@ pub struct Reach {
 const MIN_BUCKETS: usize = 128;
 const MAX_BUCKETS: usize = 1 << 17;
 
-/// Most entries a padded bucket holds: a ray near a vertex needs its two edges, and rounding
-/// slack one more.
+/// Most entries a padded bucket holds: past this (many tiny edges in one bucket) padding every
+/// bucket would cost more than it saves.
 const MAX_PADDED: usize = 8;
 
 /// Slack, in pseudo-angle, on the span an edge is listed over: far beyond the rounding of the
@@ -256,8 +257,8 @@ impl Reach {
         let star = !is_convex(hull);
         let mut buckets = (if star { 16 * n } else { 4 * n }).clamp(MIN_BUCKETS, MAX_BUCKETS);
         let mut starts = bucket_starts(&spans, buckets);
-        // A convex polygon's buckets are made finer until none lists more than MAX_PADDED
-        // edges, so that every query can read the same number of entries (see `padded`).
+        // A convex polygon's buckets are made finer, up to 16 an edge, until none lists more
+        // than two edges: the padded width is the longest run (see `padded`).
         let convex_clear = !star && through_origin.is_empty();
         let finest = (16 * n).clamp(MIN_BUCKETS, MAX_BUCKETS);
         while convex_clear && longest(&starts) > 2 && 2 * buckets <= finest {
