@@ -73,7 +73,9 @@ pub fn cell_centre(i: usize, m: usize) -> f64 {
 
 impl Tables {
     /// Fills every cell of every bin: `phi(centre, out)` writes the cell's value for each bin
-    /// into `out` (one entry per bin), so work that depends only on the cell is done once.
+    /// into `out` (one entry per bin). A cell at a time, for the tests of the lookups; maps fill
+    /// their tables with `fill_columns`.
+    #[cfg(test)]
     pub fn fill(resolution: usize, bins: usize, phi: impl Fn(P2, &mut [P2]) + Sync) -> Self {
         Self::fill_columns(resolution, bins, |x, ys, columns| {
             let mut cell = vec![[0.0; 2]; bins];
