@@ -3,7 +3,8 @@
 Run with ``python benches/bench_runtime.py`` (optionally ``--calls N --samples N``). Prints a
 Markdown table with the machine it ran on, then the targets beside what was measured: one `step`
 ≤ 10 µs median, and `Remapper.run` ≥ 30 M samples/s for ADR_s with the guard (judged on the
-thread's CPU time, which load from other processes does not inflate; wall time beside it).
+process's CPU time over all its threads, which load from other processes does not inflate and
+which a second core does not shrink; wall time beside it).
 """
 
 from __future__ import annotations
@@ -75,15 +76,15 @@ def run_throughput(
     remap: adr.RemapSet, options: dict, xyz: np.ndarray, t: np.ndarray, repeats: int = 5
 ) -> tuple[float, float]:
     """Samples per second of `run` over the whole signal (median of `repeats` runs), by wall
-    clock and by the thread's CPU time (the latter shows the code's speed on a busy machine)."""
+    clock and by the process's CPU time over all threads (the code's speed on a busy machine)."""
     r = adr.Remapper(remap, **options)
     wall, cpu = [], []
     for _ in range(repeats):
         r.reset()
-        a, b = time.perf_counter(), time.thread_time()
+        a, b = time.perf_counter(), time.process_time()
         r.run(xyz, t)
         wall.append(len(t) / (time.perf_counter() - a))
-        cpu.append(len(t) / (time.thread_time() - b))
+        cpu.append(len(t) / (time.process_time() - b))
     return float(np.median(wall)), float(np.median(cpu))
 
 

@@ -3,11 +3,12 @@
 //! One `step` serves both live control and offline replay (`run` is a loop over `step`), so a
 //! recording replayed offline gives exactly what the person got live.
 
-use std::sync::Arc;
+use std::sync::{mpsc, Arc};
 
 use crate::guard::{Fault, Guard, GuardParams, Verdict};
 use crate::inflection::{InflectionCounter, InflectionParams};
 use crate::mapping::MapModel;
+use crate::parallel::cores;
 use crate::saturation::{Saturation, SaturationParams};
 use crate::smoothing::{Smoother, SmoothingParams};
 
@@ -267,11 +268,8 @@ impl Runtime {
     }
 
     fn mapped(&self, c: [f64; 3]) -> [f64; 3] {
-        if self.fade.progress >= 1.0 {
-            // Settled: the target's weight is exactly 1 and every other's 0, so the mix below
-            // is 0 + v (which turns -0 into +0, as the mix does).
-            let v = self.contexts[self.fade.target].map.apply(c);
-            return v.map(|x| 0.0 + x);
+        if self.settled() {
+            return settled_mix(self.contexts[self.fade.target].map.apply(c));
         }
         let mut out = [0.0; 3];
         for (i, ctx) in self.contexts.iter().enumerate() {
@@ -286,8 +284,32 @@ impl Runtime {
         out
     }
 
+    /// No crossfade under way: φ is the target's map alone.
+    fn settled(&self) -> bool {
+        self.fade.progress >= 1.0
+    }
+
     /// One tick: the command for sample `u` (None when missing) at time `t` (seconds).
     pub fn step(&mut self, u: Option<[f64; 3]>, t: f64) -> [f64; 3] {
+        let (st, trusted) = self.tick(u, t, |rt, c| rt.mapped(c));
+        if let Some(c) = trusted {
+            self.saturation
+                .update(&self.contexts[self.fade.target].map, c, t);
+        }
+        self.state = st;
+        st.output
+    }
+
+    /// The work of one tick but the saturation monitor's, with φ of the clipped sample from
+    /// `map`. Returns the tick's state and, for a trusted sample, the clipped sample that the
+    /// saturation monitor is to be given next (it changes nothing else, so it may come later).
+    #[inline(always)]
+    fn tick(
+        &mut self,
+        u: Option<[f64; 3]>,
+        t: f64,
+        map: impl FnOnce(&Self, [f64; 3]) -> [f64; 3],
+    ) -> (TickState, Option<[f64; 3]>) {
         self.fade.advance(t);
         let mut st = TickState {
             t,
@@ -296,6 +318,7 @@ impl Runtime {
             fade: self.fade.progress,
             ..Self::idle_state(self.fade.target)
         };
+        let mut trusted = None;
         let verdict = self.guard.check(u, t);
         match verdict {
             Verdict::Fault {
@@ -322,12 +345,11 @@ impl Runtime {
                     st.mapped = [0.0; 3];
                     st.smoothed = [0.0; 3];
                     st.frequency = self.frequency(t, None);
-                    self.state = st;
-                    return st.output;
+                    st.interlocked = self.guard.interlocked();
+                    return (st, None);
                 }
-                let mapped = self.mapped(c);
-                self.saturation
-                    .update(&self.contexts[self.fade.target].map, c, t);
+                let mapped = map(self, c);
+                trusted = Some(c);
                 st.frequency = self.frequency(t, Some([c[0], c[1]]));
                 st.mapped = mapped;
                 st.smoothed = mapped;
@@ -349,23 +371,126 @@ impl Runtime {
             }
         }
         st.interlocked = self.guard.interlocked();
-        self.state = st;
-        st.output
+        (st, trusted)
     }
 
-    /// Replays rows of `cols` (2 or 3) values with their times through `step`; a row with a
-    /// non-finite value is a faulty sample, as it would be live.
+    /// Replays rows of `cols` (2 or 3) values with their times; a row with a non-finite value
+    /// is a faulty sample, as it would be live. Exactly a loop over `step`, in outputs and in
+    /// the state it leaves. Once no crossfade is under way (none can start inside a run), the
+    /// ticks go in blocks: φ of a block's clipped rows is looked up in one batch, and the
+    /// block's trusted samples go to the saturation monitor afterwards, on another core when
+    /// the run is long, since neither depends on what the ticks do.
     pub fn run(&mut self, rows: &[f64], cols: usize, t: &[f64], out: &mut [f64]) {
-        for ((row, &ti), dst) in rows
+        let n = t.len().min(rows.len() / cols).min(out.len() / cols);
+        let mut i = 0;
+        let step = |rt: &mut Self, out: &mut [f64], i: usize| {
+            let v = rt.step(Some(row_sample(&rows[i * cols..], cols)), t[i]);
+            out[i * cols..(i + 1) * cols].copy_from_slice(&v[..cols]);
+        };
+        while i + 1 < n && !self.settled() {
+            step(self, out, i);
+            i += 1;
+        }
+        // The last tick goes through `step`, which leaves the whole state behind.
+        let last = n.saturating_sub(1);
+        if i < last {
+            let span = i * cols..last * cols;
+            self.run_blocks(&rows[span.clone()], cols, &t[i..last], &mut out[span]);
+        }
+        if n > 0 {
+            step(self, out, last);
+        }
+    }
+
+    /// `run` over ticks with no crossfade under way, a block at a time.
+    fn run_blocks(&mut self, rows: &[f64], cols: usize, t: &[f64], out: &mut [f64]) {
+        let map = self.contexts[self.fade.target].map.clone();
+        let blocks = rows
+            .chunks(RUN_BLOCK * cols)
+            .zip(t.chunks(RUN_BLOCK))
+            .zip(out.chunks_mut(RUN_BLOCK * cols));
+        if t.len() < PARALLEL_TICKS || cores() < 2 {
+            for ((rows, t), out) in blocks {
+                let trusted = self.run_block(&map, rows, cols, t, out);
+                self.saturation.feed(&map, &trusted);
+            }
+            return;
+        }
+        let mut saturation = self.saturation.clone();
+        let (send, receive) = mpsc::sync_channel::<Vec<([f64; 3], f64)>>(4);
+        self.saturation = std::thread::scope(|scope| {
+            let worker = scope.spawn(|| {
+                for trusted in receive {
+                    saturation.feed(&map, &trusted);
+                }
+                saturation
+            });
+            for ((rows, t), out) in blocks {
+                let trusted = self.run_block(&map, rows, cols, t, out);
+                // The worker only ends early by a panic, which its join passes on.
+                if send.send(trusted).is_err() {
+                    break;
+                }
+            }
+            drop(send);
+            worker.join().unwrap()
+        });
+    }
+
+    /// One block of `run_blocks`: φ of its clipped rows in one batch, then the ticks. Returns
+    /// the trusted samples (clipped) with their times, for the saturation monitor.
+    fn run_block(
+        &mut self,
+        map: &MapModel,
+        rows: &[f64],
+        cols: usize,
+        t: &[f64],
+        out: &mut [f64],
+    ) -> Vec<([f64; 3], f64)> {
+        // Every trusted sample is its row clipped to U.
+        let clipped: Vec<f64> = rows
+            .chunks_exact(cols)
+            .flat_map(|row| row_sample(row, cols).map(|v| v.clamp(-1.0, 1.0)))
+            .collect();
+        let mut mapped = vec![0.0; clipped.len()];
+        map.apply_rows(&clipped, 3, &mut mapped);
+        let mut trusted = Vec::with_capacity(t.len());
+        for (((row, &tj), dst), phi) in rows
             .chunks_exact(cols)
             .zip(t)
             .zip(out.chunks_exact_mut(cols))
+            .zip(mapped.chunks_exact(3))
         {
-            let z = if cols == 3 { row[2] } else { 0.0 };
-            let v = self.step(Some([row[0], row[1], z]), ti);
-            dst.copy_from_slice(&v[..cols]);
+            let phi = settled_mix([phi[0], phi[1], phi[2]]);
+            let (st, c) = self.tick(Some(row_sample(row, cols)), tj, |_, _| phi);
+            if let Some(c) = c {
+                trusted.push((c, tj));
+            }
+            dst.copy_from_slice(&st.output[..cols]);
         }
+        trusted
     }
+}
+
+/// Ticks from which `run` feeds the saturation monitor on another core (a few ms of work,
+/// against tens of µs to start a thread).
+const PARALLEL_TICKS: usize = 1 << 15;
+
+/// Ticks that `run` looks up in one batch: large enough that the batch's fixed costs vanish,
+/// small enough that its buffers stay in the cache.
+const RUN_BLOCK: usize = 4096;
+
+/// A settled mix is 0 + φ (which turns -0 into +0, as a mix of several maps does).
+#[inline(always)]
+fn settled_mix(v: [f64; 3]) -> [f64; 3] {
+    v.map(|x| 0.0 + x)
+}
+
+/// The sample of a row of `cols` (2 or 3) values: twist 0 for a two-axis row.
+#[inline(always)]
+fn row_sample(row: &[f64], cols: usize) -> [f64; 3] {
+    let z = if cols == 3 { row[2] } else { 0.0 };
+    [row[0], row[1], z]
 }
 
 #[cfg(test)]
@@ -474,6 +599,87 @@ mod tests {
                 assert_eq!(format!("{:?}", a.state()), format!("{:?}", b.state()));
                 assert_eq!(a.saturation(), b.saturation());
             }
+        }
+    }
+
+    /// A signal long enough for `run` to go in blocks on two cores: a shaky sweep from neutral with a
+    /// dropout, a burst of NaN rows, a jump the guard refuses and a clock that goes back.
+    fn long_signal(n: usize, cols: usize) -> (Vec<f64>, Vec<f64>) {
+        let mut rows = Vec::with_capacity(cols * n);
+        let mut t = Vec::with_capacity(n);
+        for i in 0..n {
+            let s = i as f64 / 250.0;
+            let mut row = [
+                0.6 * (0.9 * s).sin() + 0.04 * (60.0 * s).sin(),
+                0.5 * (0.4 * s).sin(),
+                0.5 * (0.3 * s).sin(),
+            ];
+            if (20_000..20_030).contains(&i) || i % 997 == 5 {
+                row[i % 3] = f64::NAN;
+            }
+            if i == 30_000 {
+                row = [1.0, -1.0, 1.0]; // far faster than the speed bound
+            }
+            rows.extend_from_slice(&row[..cols]);
+            t.push(if (25_000..25_010).contains(&i) {
+                s - 1.0
+            } else {
+                s
+            });
+        }
+        (rows, t)
+    }
+
+    #[test]
+    fn a_long_run_in_blocks_equals_repeated_step_even_mid_crossfade() {
+        let n = 2 * PARALLEL_TICKS + RUN_BLOCK / 2;
+        let exact = half_reach_map();
+        let mut nearest = (*exact).clone();
+        nearest.lookup = Lookup::Nearest;
+        let contexts = vec![
+            Context {
+                name: "exact".into(),
+                map: exact,
+                speed_bound: 5.0,
+                inflection: InflectionParams::default(),
+            },
+            Context {
+                name: "nearest".into(),
+                map: Arc::new(nearest),
+                speed_bound: 5.0,
+                inflection: InflectionParams::default(),
+            },
+        ];
+        for (cols, guard, smoothing) in [(3, true, true), (2, true, false), (3, false, true)] {
+            let (rows, t) = long_signal(n, cols);
+            let make = || {
+                let p = RuntimeParams {
+                    guard_enabled: guard,
+                    ..params(smoothing)
+                };
+                let mut rt = Runtime::new(p, contexts.clone(), 0).unwrap();
+                // The run starts in a crossfade that ends 2 s in, inside its first block.
+                rt.switch(1, 2.0).unwrap();
+                rt
+            };
+            let (mut a, mut b) = (make(), make());
+            let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            let mut out = vec![f64::NAN; rows.len()];
+            a.run(&rows, cols, &t, &mut out);
+            for (i, (row, o)) in rows
+                .chunks_exact(cols)
+                .zip(out.chunks_exact(cols))
+                .enumerate()
+            {
+                let z = if cols == 3 { row[2] } else { 0.0 };
+                let v = b.step(Some([row[0], row[1], z]), t[i]);
+                assert_eq!(bits(o), bits(&v[..cols]), "row {i}");
+            }
+            assert_eq!(format!("{:?}", a.state()), format!("{:?}", b.state()));
+            assert_eq!(a.saturation(), b.saturation());
+            // The stick was driven (not held by the interlock) and reached the edge.
+            assert!(out.iter().filter(|v| v.abs() > 0.1).count() > rows.len() / 2);
+            assert!(a.saturation().edge_share().iter().any(|&s| s > 0.0));
         }
     }
 
