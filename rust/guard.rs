@@ -54,11 +54,10 @@ pub struct Guard {
     p: GuardParams,
     /// Latest finite time that advanced (faulty ticks with a good clock count too).
     last_time: Option<f64>,
-    /// Last trusted sample (time, clipped raw) and the output given for it.
+    /// Last trusted sample (time, clipped raw).
     last_good: Option<(f64, [f64; 3])>,
     /// The latest sample refused as too fast since then (time, clipped raw).
     refused: Option<(f64, [f64; 3])>,
-    last_output: [f64; 3],
     /// Typical tick period, to keep the fault clock going when time itself is broken.
     period: f64,
     /// Seconds since the last good sample, while in a fault.
@@ -76,12 +75,27 @@ pub enum Verdict {
     Released([f64; 3]),
     /// Trusted, but the interlock holds the output at neutral until the stick is centred.
     Interlocked([f64; 3]),
-    /// Not trusted: output this instead. `neutral` is true once the hold has run out.
+    /// Not trusted: output `hold` times the last output given (see `Verdict::held`), or, once
+    /// the hold has run out (`neutral`), exactly neutral.
     Fault {
         fault: Fault,
-        output: [f64; 3],
+        hold: f64,
         neutral: bool,
     },
+}
+
+impl Verdict {
+    /// What to output instead of φ, given the output of the last tick that was not a fault
+    /// (neutral for an interlocked tick): None for a trusted sample, which goes through φ.
+    /// The guard judges from the samples alone; what it holds is the caller's to keep.
+    #[inline]
+    pub fn held(&self, last: [f64; 3]) -> Option<[f64; 3]> {
+        match *self {
+            Verdict::Good(_) | Verdict::Released(_) => None,
+            Verdict::Interlocked(_) | Verdict::Fault { neutral: true, .. } => Some([0.0; 3]),
+            Verdict::Fault { hold, .. } => Some(last.map(|o| o * hold)),
+        }
+    }
 }
 
 impl Guard {
@@ -91,7 +105,6 @@ impl Guard {
             last_time: None,
             last_good: None,
             refused: None,
-            last_output: [0.0; 3],
             period: DEFAULT_PERIOD,
             fault_elapsed: None,
             interlocked: p.enabled,
@@ -160,8 +173,8 @@ impl Guard {
             && c[2].abs() <= self.p.neutral_radius
     }
 
-    /// Judges one tick. A Good or Released verdict must be followed by `accept` with the output
-    /// given.
+    /// Judges one tick, from the samples alone. A Good or Released verdict with a finite
+    /// sample must be followed by `accept`.
     pub fn check(&mut self, u: Option<[f64; 3]>, t: f64) -> Verdict {
         if !self.p.enabled {
             // Trust everything finite. A missing or non-finite sample comes out as NaN (not
@@ -193,7 +206,6 @@ impl Guard {
                 if self.interlocked {
                     // Track the stick so that its return to neutral is not taken for a jump.
                     self.last_good = Some((t, c));
-                    self.last_output = [0.0; 3];
                     Verdict::Interlocked(c)
                 } else if released {
                     Verdict::Released(c)
@@ -224,29 +236,25 @@ impl Guard {
                 // The slack lets a tick exactly at max_hold count despite rounding in t.
                 if elapsed >= self.p.max_hold - 1e-9 {
                     self.interlocked = true;
-                    self.last_output = [0.0; 3];
                     return Verdict::Fault {
                         fault,
-                        output: [0.0; 3],
+                        hold: 0.0,
                         neutral: true,
                     };
                 }
-                let k = (-elapsed / self.p.decay).exp();
-                let o = self.last_output;
                 Verdict::Fault {
                     fault,
-                    output: [o[0] * k, o[1] * k, o[2] * k],
+                    hold: (-elapsed / self.p.decay).exp(),
                     neutral: false,
                 }
             }
         }
     }
 
-    /// Records the output given for a Good sample, the one a later fault holds.
-    pub fn accept(&mut self, t: f64, clipped: [f64; 3], output: [f64; 3]) {
+    /// Records a Good or Released sample as trusted: later jumps are measured from it.
+    pub fn accept(&mut self, t: f64, clipped: [f64; 3]) {
         if self.p.enabled {
             self.last_good = Some((t, clipped));
-            self.last_output = output;
         }
     }
 
@@ -300,7 +308,7 @@ mod tests {
 
     fn centred(g: &mut Guard) {
         assert!(matches!(g.check(Some([0.0; 3]), 0.0), Verdict::Good(_)));
-        g.accept(0.0, [0.0; 3], [0.0; 3]);
+        g.accept(0.0, [0.0; 3]);
     }
 
     #[test]
@@ -325,28 +333,24 @@ mod tests {
             g.check(Some([0.2, 0.0, 0.0]), 0.05),
             Verdict::Good(_)
         ));
-        g.accept(0.05, [0.2, 0.0, 0.0], [0.8, 0.0, 0.0]);
-        let Verdict::Fault {
-            output,
-            neutral,
-            fault,
-        } = g.check(None, 0.15)
-        else {
+        g.accept(0.05, [0.2, 0.0, 0.0]);
+        let last = [0.8, -0.4, 0.0];
+        let v = g.check(None, 0.15);
+        let Verdict::Fault { neutral, fault, .. } = v else {
             panic!()
         };
         assert_eq!(fault, Fault::Missing);
         assert!(!neutral);
+        // 0.1 s of the 0.1 s decay: e^-1 of the last output is held.
+        let output = v.held(last).unwrap();
+        let k = (-1.0f64).exp();
         assert!(
-            (output[0] - 0.8 * (-1.0f64).exp()).abs() < 1e-12,
+            (output[0] - 0.8 * k).abs() < 1e-12 && (output[1] + 0.4 * k).abs() < 1e-12,
             "{output:?}"
         );
-        let Verdict::Fault {
-            output, neutral, ..
-        } = g.check(None, 0.35)
-        else {
-            panic!()
-        };
-        assert!(neutral && output == [0.0; 3]);
+        let v = g.check(None, 0.35);
+        assert!(matches!(v, Verdict::Fault { neutral: true, .. }));
+        assert_eq!(v.held(last), Some([0.0; 3]));
         // Good samples away from neutral: still neutral (interlock).
         assert!(matches!(
             g.check(Some([0.2, 0.0, 0.0]), 0.4),
@@ -363,7 +367,7 @@ mod tests {
         let mut g = Guard::new(params());
         centred(&mut g);
         g.check(Some([0.1, 0.0, 0.0]), 0.02);
-        g.accept(0.02, [0.1, 0.0, 0.0], [0.3, 0.0, 0.0]);
+        g.accept(0.02, [0.1, 0.0, 0.0]);
         assert!(matches!(
             g.check(Some([f64::NAN, 0.0, 0.0]), 0.04),
             Verdict::Fault { .. }
@@ -402,7 +406,7 @@ mod tests {
             g.check(Some([0.9, 0.0, 0.0]), 0.2),
             Verdict::Good(_)
         ));
-        g.accept(0.2, [0.9, 0.0, 0.0], [0.9, 0.0, 0.0]);
+        g.accept(0.2, [0.9, 0.0, 0.0]);
         // Springing back to neutral at once is not a fault either.
         assert!(matches!(
             g.check(Some([0.0, 0.0, 0.0]), 0.2 + 1.0 / 60.0),
@@ -416,7 +420,7 @@ mod tests {
         for i in 0..10 {
             let t = i as f64 / 60.0;
             g.check(Some([0.0; 3]), t);
-            g.accept(t, [0.0; 3], [0.0; 3]);
+            g.accept(t, [0.0; 3]);
         }
         let stuck = 9.0 / 60.0;
         assert!(matches!(
@@ -456,14 +460,14 @@ mod tests {
         let mut g = Guard::new(params());
         centred(&mut g);
         g.check(Some([0.0; 3]), 100.0);
-        g.accept(100.0, [0.0; 3], [0.0; 3]);
+        g.accept(100.0, [0.0; 3]);
         let mut t = 0.0;
         let mut faults = 0;
         for _ in 0..60 {
             t += 1.0 / 60.0;
             match g.check(Some([0.0; 3]), t) {
                 Verdict::Fault { .. } => faults += 1,
-                Verdict::Good(c) | Verdict::Released(c) => g.accept(t, c, [0.0; 3]),
+                Verdict::Good(c) | Verdict::Released(c) => g.accept(t, c),
                 Verdict::Interlocked(_) => {}
             }
         }
@@ -480,7 +484,7 @@ mod tests {
         let mut g = Guard::new(params());
         centred(&mut g);
         g.check(Some([0.1, 0.0, 0.0]), 0.02);
-        g.accept(0.02, [0.1, 0.0, 0.0], [0.3, 0.0, 0.0]);
+        g.accept(0.02, [0.1, 0.0, 0.0]);
         // Nothing for two seconds, then a deflected sample: not trusted to drive.
         assert!(matches!(
             g.check(Some([0.4, 0.0, 0.0]), 2.0),
@@ -503,7 +507,7 @@ mod tests {
             for i in 1..=10 {
                 let (t, u) = (0.02 * i as f64, start.map(|v| v * i as f64 / 10.0));
                 g.check(Some(u), t);
-                g.accept(t, u, u);
+                g.accept(t, u);
             }
             g.check(Some(to), 0.21)
         };

@@ -1,7 +1,11 @@
 //! The per-tick runtime: guard → φ (context crossfade) → ADR_s smoothing → command.
 //!
-//! One `step` serves both live control and offline replay (`run` is a loop over `step`), so a
-//! recording replayed offline gives exactly what the person got live.
+//! A tick has two sides. The input side (`Judge`: the guard and the inflection counters)
+//! depends on the samples alone; the output side (`Command`: φ, the smoothing and the output a
+//! fault holds) follows from the judgement. `step` runs both for live control; `run`, for
+//! offline replay, gives exactly what a loop over `step` would (so a recording replayed offline
+//! gives exactly what the person got live), but on long runs judges a block ahead on a second
+//! core.
 
 use std::sync::{mpsc, Arc};
 
@@ -128,13 +132,135 @@ pub struct Runtime {
     p: RuntimeParams,
     contexts: Vec<Context>,
     fade: Crossfade,
-    guard: Guard,
-    /// One inflection counter per context (each its own definition), all fed every tick.
-    counters: Vec<InflectionCounter>,
-    smoother: Option<Smoother>,
+    judge: Judge,
+    command: Command,
     state: TickState,
     /// The rebuild hint's statistic (reported only; it never changes the output).
     saturation: Saturation,
+}
+
+/// The input side of a tick, which depends on the samples alone: the guard, and one inflection
+/// counter per context (each its own definition), all fed every tick.
+#[derive(Clone, Debug)]
+struct Judge {
+    guard: Guard,
+    counters: Vec<InflectionCounter>,
+}
+
+/// A tick as its sample alone decides it.
+#[derive(Clone, Copy, Debug)]
+struct Judged {
+    verdict: Verdict,
+    /// The clipped sample, when it is trusted and finite: what goes through φ.
+    trusted: Option<[f64; 3]>,
+    /// Inflection frequency of the raw signal (Hz), by the target context's definition.
+    frequency: f64,
+    interlocked: bool,
+}
+
+impl Judge {
+    fn judge(&mut self, u: Option<[f64; 3]>, t: f64, target: usize) -> Judged {
+        let verdict = self.guard.check(u, t);
+        let mut trusted = None;
+        let xy = match verdict {
+            Verdict::Fault { neutral, .. } => {
+                if neutral {
+                    // The signal is gone: start afresh when it comes back.
+                    self.forget();
+                }
+                None
+            }
+            Verdict::Interlocked(c) => Some([c[0], c[1]]),
+            // Only with the guard off is a trusted sample not finite: the runtime gives exact
+            // neutral for it, and the histories go on as if the tick had not happened.
+            Verdict::Good(c) | Verdict::Released(c) => c.iter().all(|v| v.is_finite()).then(|| {
+                self.guard.accept(t, c);
+                trusted = Some(c);
+                [c[0], c[1]]
+            }),
+        };
+        if let Some(xy) = xy {
+            for c in &mut self.counters {
+                c.push(t, xy);
+            }
+        }
+        Judged {
+            verdict,
+            trusted,
+            frequency: self.counters[target].frequency(),
+            interlocked: self.guard.interlocked(),
+        }
+    }
+
+    fn forget(&mut self) {
+        self.counters.iter_mut().for_each(InflectionCounter::reset);
+    }
+}
+
+/// The output side of a tick: φ, the smoothing, and the output a fault holds.
+#[derive(Clone, Debug)]
+struct Command {
+    smoother: Option<Smoother>,
+    /// The output of the last tick that was not a fault still holding on (neutral after one
+    /// that ran out, or after an interlocked tick).
+    held: [f64; 3],
+}
+
+impl Command {
+    /// Completes the tick `st` (time, sample and context filled in) from its judgement, with
+    /// `phi` giving φ of the trusted sample.
+    #[inline(always)]
+    fn command(
+        &mut self,
+        mut st: TickState,
+        j: &Judged,
+        phi: impl FnOnce([f64; 3]) -> [f64; 3],
+    ) -> TickState {
+        st.frequency = j.frequency;
+        st.interlocked = j.interlocked;
+        if let Verdict::Fault { fault, neutral, .. } = j.verdict {
+            st.fault = Some(fault);
+            if neutral {
+                self.forget();
+            }
+        }
+        match (j.verdict.held(self.held), j.trusted) {
+            (Some(output), _) => st.output = output,
+            (None, None) => {
+                st.mapped = [0.0; 3];
+                st.smoothed = [0.0; 3];
+            }
+            (None, Some(c)) => {
+                let mapped = phi(c);
+                st.mapped = mapped;
+                st.smoothed = mapped;
+                st.output = mapped;
+                if let Some(s) = &mut self.smoother {
+                    if matches!(j.verdict, Verdict::Released(_)) {
+                        // A released stick: the smoothing lets go of the old deflection at once.
+                        s.clear();
+                    }
+                    let filtered = s.push(st.t, mapped);
+                    let a = s.params().alpha(st.frequency);
+                    st.smoothed = filtered;
+                    st.alpha = a;
+                    for k in 0..3 {
+                        st.output[k] = (1.0 - a) * mapped[k] + a * filtered[k];
+                    }
+                }
+            }
+        }
+        if !matches!(j.verdict, Verdict::Fault { neutral: false, .. }) {
+            self.held = st.output;
+        }
+        st
+    }
+
+    fn forget(&mut self) {
+        if let Some(s) = &mut self.smoother {
+            s.clear();
+        }
+    }
 }
 
 impl Runtime {
@@ -151,24 +277,27 @@ impl Runtime {
                 .validate()
                 .map_err(|e| format!("context {:?}: {e}", c.name))?;
         }
-        let guard = Guard::new(Self::guard_params(&p, &contexts[active]));
-        let n = contexts.len();
-        let counters = contexts
-            .iter()
-            .map(|c| InflectionCounter::new(c.inflection))
-            .collect();
+        let judge = Judge {
+            guard: Guard::new(Self::guard_params(&p, &contexts[active])),
+            counters: contexts
+                .iter()
+                .map(|c| InflectionCounter::new(c.inflection))
+                .collect(),
+        };
         let saturation = Saturation::new(SaturationParams::default(), &contexts[active].map);
         let mut rt = Runtime {
             p,
+            fade: Crossfade::settled(contexts.len(), active),
             contexts,
-            fade: Crossfade::settled(n, active),
-            guard,
-            counters,
-            smoother: p.smoothing.map(Smoother::new),
+            judge,
+            command: Command {
+                smoother: p.smoothing.map(Smoother::new),
+                held: [0.0; 3],
+            },
             state: Self::idle_state(active),
             saturation,
         };
-        rt.state.interlocked = rt.guard.interlocked();
+        rt.state.interlocked = rt.judge.guard.interlocked();
         Ok(rt)
     }
 
@@ -221,30 +350,13 @@ impl Runtime {
     pub fn reset(&mut self) {
         let target = self.fade.target;
         self.fade = Crossfade::settled(self.contexts.len(), target);
-        self.guard = Guard::new(Self::guard_params(&self.p, &self.contexts[target]));
-        self.forget();
+        self.judge.guard = Guard::new(Self::guard_params(&self.p, &self.contexts[target]));
+        self.judge.forget();
+        self.command.forget();
+        self.command.held = [0.0; 3];
         self.saturation.reset(&self.contexts[target].map);
         self.state = Self::idle_state(target);
-        self.state.interlocked = self.guard.interlocked();
-    }
-
-    /// Empties the inflection and smoothing histories.
-    fn forget(&mut self) {
-        self.counters.iter_mut().for_each(InflectionCounter::reset);
-        if let Some(s) = &mut self.smoother {
-            s.clear();
-        }
-    }
-
-    /// The inflection frequency by the target context's definition, after feeding the sample
-    /// (when there is one) to every context's counter.
-    fn frequency(&mut self, t: f64, xy: Option<[f64; 2]>) -> f64 {
-        if let Some(xy) = xy {
-            for c in &mut self.counters {
-                c.push(t, xy);
-            }
-        }
-        self.counters[self.fade.target].frequency()
+        self.state.interlocked = self.judge.guard.interlocked();
     }
 
     /// Crossfades to context `index` over `seconds` (0: at once) from the current mix.
@@ -260,28 +372,12 @@ impl Runtime {
         self.fade.switch(index, seconds);
         // Measured against another map's reach from now on.
         self.saturation.reset(&self.contexts[index].map);
-        self.guard
+        self.judge
+            .guard
             .retarget(Self::guard_params(&self.p, &self.contexts[index]));
         self.state.context = index;
         self.state.fade = self.fade.progress;
         Ok(())
-    }
-
-    fn mapped(&self, c: [f64; 3]) -> [f64; 3] {
-        if self.settled() {
-            return settled_mix(self.contexts[self.fade.target].map.apply(c));
-        }
-        let mut out = [0.0; 3];
-        for (i, ctx) in self.contexts.iter().enumerate() {
-            let w = self.fade.weight(i);
-            if w > 0.0 {
-                let v = ctx.map.apply(c);
-                for k in 0..3 {
-                    out[k] += w * v[k];
-                }
-            }
-        }
-        out
     }
 
     /// No crossfade under way: φ is the target's map alone.
@@ -289,104 +385,48 @@ impl Runtime {
         self.fade.progress >= 1.0
     }
 
-    /// One tick: the command for sample `u` (None when missing) at time `t` (seconds).
-    pub fn step(&mut self, u: Option<[f64; 3]>, t: f64) -> [f64; 3] {
-        let (st, trusted) = self.tick(u, t, |rt, c| rt.mapped(c));
-        if let Some(c) = trusted {
-            self.saturation
-                .update(&self.contexts[self.fade.target].map, c, t);
-        }
-        self.state = st;
-        st.output
-    }
-
-    /// The work of one tick but the saturation monitor's, with φ of the clipped sample from
-    /// `map`. Returns the tick's state and, for a trusted sample, the clipped sample that the
-    /// saturation monitor is to be given next (it changes nothing else, so it may come later).
-    #[inline(always)]
-    fn tick(
-        &mut self,
-        u: Option<[f64; 3]>,
-        t: f64,
-        map: impl FnOnce(&Self, [f64; 3]) -> [f64; 3],
-    ) -> (TickState, Option<[f64; 3]>) {
-        self.fade.advance(t);
-        let mut st = TickState {
+    /// The tick's state before it is judged: its time, its sample and the context.
+    fn blank(&self, u: Option<[f64; 3]>, t: f64) -> TickState {
+        TickState {
             t,
             raw: u.unwrap_or([f64::NAN; 3]),
             context: self.fade.target,
             fade: self.fade.progress,
             ..Self::idle_state(self.fade.target)
-        };
-        let mut trusted = None;
-        let verdict = self.guard.check(u, t);
-        match verdict {
-            Verdict::Fault {
-                fault,
-                output,
-                neutral,
-            } => {
-                if neutral {
-                    // The signal is gone: start afresh when it comes back.
-                    self.forget();
-                }
-                st.fault = Some(fault);
-                st.output = output;
-                st.frequency = self.frequency(t, None);
-            }
-            Verdict::Interlocked(c) => {
-                st.frequency = self.frequency(t, Some([c[0], c[1]]));
-                st.output = [0.0; 3];
-            }
-            Verdict::Good(c) | Verdict::Released(c) => {
-                if !c.iter().all(|v| v.is_finite()) {
-                    // Only with the guard off: a missing or non-finite sample is exact neutral,
-                    // and the histories go on as if the tick had not happened.
-                    st.mapped = [0.0; 3];
-                    st.smoothed = [0.0; 3];
-                    st.frequency = self.frequency(t, None);
-                    st.interlocked = self.guard.interlocked();
-                    return (st, None);
-                }
-                let mapped = map(self, c);
-                trusted = Some(c);
-                st.frequency = self.frequency(t, Some([c[0], c[1]]));
-                st.mapped = mapped;
-                st.smoothed = mapped;
-                st.output = mapped;
-                if let Some(s) = &mut self.smoother {
-                    if matches!(verdict, Verdict::Released(_)) {
-                        // A released stick: the smoothing lets go of the old deflection at once.
-                        s.clear();
-                    }
-                    let filtered = s.push(t, mapped);
-                    let a = s.params().alpha(st.frequency);
-                    st.smoothed = filtered;
-                    st.alpha = a;
-                    for k in 0..3 {
-                        st.output[k] = (1.0 - a) * mapped[k] + a * filtered[k];
-                    }
-                }
-                self.guard.accept(t, c, st.output);
-            }
         }
-        st.interlocked = self.guard.interlocked();
-        (st, trusted)
+    }
+
+    /// One tick: the command for sample `u` (None when missing) at time `t` (seconds).
+    pub fn step(&mut self, u: Option<[f64; 3]>, t: f64) -> [f64; 3] {
+        self.fade.advance(t);
+        let target = self.fade.target;
+        let j = self.judge.judge(u, t, target);
+        let blank = self.blank(u, t);
+        let (fade, contexts) = (&self.fade, &self.contexts);
+        let st = self
+            .command
+            .command(blank, &j, |c| mixed(fade, contexts, c));
+        if let Some(c) = j.trusted {
+            self.saturation.update(&contexts[target].map, c, t);
+        }
+        self.state = st;
+        st.output
     }
 
     /// Replays rows of `cols` (2 or 3) values with their times; a row with a non-finite value
     /// is a faulty sample, as it would be live. Exactly a loop over `step`, in outputs and in
     /// the state it leaves. Once no crossfade is under way (none can start inside a run), the
-    /// ticks go in blocks: φ of a block's clipped rows is looked up in one batch, and the
-    /// block's trusted samples go to the saturation monitor afterwards, on another core when
-    /// the run is long, since neither depends on what the ticks do.
+    /// ticks go in blocks: φ of a block's clipped rows is looked up in one batch, and in long
+    /// runs the input side of each block (guard, inflection counters, saturation monitor) is
+    /// judged on a second core a block ahead of the output side, since it depends on the
+    /// samples alone.
     pub fn run(&mut self, rows: &[f64], cols: usize, t: &[f64], out: &mut [f64]) {
         let n = t.len().min(rows.len() / cols).min(out.len() / cols);
-        let mut i = 0;
         let step = |rt: &mut Self, out: &mut [f64], i: usize| {
             let v = rt.step(Some(row_sample(&rows[i * cols..], cols)), t[i]);
             out[i * cols..(i + 1) * cols].copy_from_slice(&v[..cols]);
         };
+        let mut i = 0;
         while i + 1 < n && !self.settled() {
             step(self, out, i);
             i += 1;
@@ -395,7 +435,7 @@ impl Runtime {
         let last = n.saturating_sub(1);
         if i < last {
             let span = i * cols..last * cols;
-            self.run_blocks(&rows[span.clone()], cols, &t[i..last], &mut out[span]);
+            self.run_settled(&rows[span.clone()], cols, &t[i..last], &mut out[span]);
         }
         if n > 0 {
             step(self, out, last);
@@ -403,77 +443,114 @@ impl Runtime {
     }
 
     /// `run` over ticks with no crossfade under way, a block at a time.
-    fn run_blocks(&mut self, rows: &[f64], cols: usize, t: &[f64], out: &mut [f64]) {
-        let map = self.contexts[self.fade.target].map.clone();
-        let blocks = rows
+    fn run_settled(&mut self, rows: &[f64], cols: usize, t: &[f64], out: &mut [f64]) {
+        let target = self.fade.target;
+        let blank = self.blank(None, f64::NAN);
+        let map = self.contexts[target].map.clone();
+        let (judge, command, saturation) =
+            (&mut self.judge, &mut self.command, &mut self.saturation);
+        let input = rows.chunks(RUN_BLOCK * cols).zip(t.chunks(RUN_BLOCK));
+        let mut judge_block = |(rows, t): (&[f64], &[f64])| {
+            let judged: Vec<Judged> = rows
+                .chunks_exact(cols)
+                .zip(t)
+                .map(|(row, &tj)| judge.judge(Some(row_sample(row, cols)), tj, target))
+                .collect();
+            for (j, &tj) in judged.iter().zip(t) {
+                if let Some(c) = j.trusted {
+                    saturation.update(&map, c, tj);
+                }
+            }
+            judged
+        };
+        let output = rows
             .chunks(RUN_BLOCK * cols)
             .zip(t.chunks(RUN_BLOCK))
             .zip(out.chunks_mut(RUN_BLOCK * cols));
+        let mut output_block = |judged: &[Judged], ((rows, t), out)| {
+            command_block(command, &map, blank, rows, cols, t, judged, out)
+        };
         if t.len() < PARALLEL_TICKS || cores() < 2 {
-            for ((rows, t), out) in blocks {
-                let trusted = self.run_block(&map, rows, cols, t, out);
-                self.saturation.feed(&map, &trusted);
+            for (block, o) in input.zip(output) {
+                output_block(&judge_block(block), o);
             }
             return;
         }
-        let mut saturation = self.saturation.clone();
-        let (send, receive) = mpsc::sync_channel::<Vec<([f64; 3], f64)>>(4);
-        self.saturation = std::thread::scope(|scope| {
-            let worker = scope.spawn(|| {
-                for trusted in receive {
-                    saturation.feed(&map, &trusted);
+        let (send, receive) = mpsc::sync_channel::<Vec<Judged>>(2);
+        std::thread::scope(|scope| {
+            scope.spawn(move || {
+                for block in input {
+                    if send.send(judge_block(block)).is_err() {
+                        return;
+                    }
                 }
-                saturation
             });
-            for ((rows, t), out) in blocks {
-                let trusted = self.run_block(&map, rows, cols, t, out);
-                // The worker only ends early by a panic, which its join passes on.
-                if send.send(trusted).is_err() {
-                    break;
-                }
+            for o in output {
+                // Only a panic on the other core ends its blocks early; the scope passes it on.
+                let Ok(judged) = receive.recv() else { break };
+                output_block(&judged, o);
             }
-            drop(send);
-            worker.join().unwrap()
         });
-    }
-
-    /// One block of `run_blocks`: φ of its clipped rows in one batch, then the ticks. Returns
-    /// the trusted samples (clipped) with their times, for the saturation monitor.
-    fn run_block(
-        &mut self,
-        map: &MapModel,
-        rows: &[f64],
-        cols: usize,
-        t: &[f64],
-        out: &mut [f64],
-    ) -> Vec<([f64; 3], f64)> {
-        // Every trusted sample is its row clipped to U.
-        let clipped: Vec<f64> = rows
-            .chunks_exact(cols)
-            .flat_map(|row| row_sample(row, cols).map(|v| v.clamp(-1.0, 1.0)))
-            .collect();
-        let mut mapped = vec![0.0; clipped.len()];
-        map.apply_rows(&clipped, 3, &mut mapped);
-        let mut trusted = Vec::with_capacity(t.len());
-        for (((row, &tj), dst), phi) in rows
-            .chunks_exact(cols)
-            .zip(t)
-            .zip(out.chunks_exact_mut(cols))
-            .zip(mapped.chunks_exact(3))
-        {
-            let phi = settled_mix([phi[0], phi[1], phi[2]]);
-            let (st, c) = self.tick(Some(row_sample(row, cols)), tj, |_, _| phi);
-            if let Some(c) = c {
-                trusted.push((c, tj));
-            }
-            dst.copy_from_slice(&st.output[..cols]);
-        }
-        trusted
     }
 }
 
-/// Ticks from which `run` feeds the saturation monitor on another core (a few ms of work,
-/// against tens of µs to start a thread).
+/// The output side of `run_settled` for one block: φ of its clipped rows in one batch, then
+/// each tick's command from its judgement.
+#[allow(clippy::too_many_arguments)]
+fn command_block(
+    command: &mut Command,
+    map: &MapModel,
+    blank: TickState,
+    rows: &[f64],
+    cols: usize,
+    t: &[f64],
+    judged: &[Judged],
+    out: &mut [f64],
+) {
+    // Every trusted sample is its row clipped to U.
+    let clipped: Vec<f64> = rows
+        .chunks_exact(cols)
+        .flat_map(|row| row_sample(row, cols).map(|v| v.clamp(-1.0, 1.0)))
+        .collect();
+    let mut mapped = vec![0.0; clipped.len()];
+    map.apply_rows(&clipped, 3, &mut mapped);
+    for ((((row, &tj), j), phi), dst) in rows
+        .chunks_exact(cols)
+        .zip(t)
+        .zip(judged)
+        .zip(mapped.chunks_exact(3))
+        .zip(out.chunks_exact_mut(cols))
+    {
+        let st = TickState {
+            t: tj,
+            raw: row_sample(row, cols),
+            ..blank
+        };
+        let st = command.command(st, j, |_| settled_mix([phi[0], phi[1], phi[2]]));
+        dst.copy_from_slice(&st.output[..cols]);
+    }
+}
+
+/// φ of `c` under the crossfade `fade` between the maps of `contexts`.
+fn mixed(fade: &Crossfade, contexts: &[Context], c: [f64; 3]) -> [f64; 3] {
+    if fade.progress >= 1.0 {
+        return settled_mix(contexts[fade.target].map.apply(c));
+    }
+    let mut out = [0.0; 3];
+    for (i, ctx) in contexts.iter().enumerate() {
+        let w = fade.weight(i);
+        if w > 0.0 {
+            let v = ctx.map.apply(c);
+            for k in 0..3 {
+                out[k] += w * v[k];
+            }
+        }
+    }
+    out
+}
+
+/// Ticks from which `run` judges the input side on a second core (a few ms of work, against
+/// tens of µs to start a thread).
 const PARALLEL_TICKS: usize = 1 << 15;
 
 /// Ticks that `run` looks up in one batch: large enough that the batch's fixed costs vanish,
