@@ -151,8 +151,8 @@ struct Judge {
 #[derive(Clone, Copy, Debug)]
 struct Judged {
     verdict: Verdict,
-    /// The clipped sample, when it is trusted and finite: what goes through φ.
-    trusted: Option<[f64; 3]>,
+    /// The sample is trusted and finite (only with the guard off can a trusted one not be).
+    finite: bool,
     /// Inflection frequency of the raw signal (Hz), by the target context's definition.
     frequency: f64,
     interlocked: bool,
@@ -161,7 +161,10 @@ struct Judged {
 impl Judge {
     fn judge(&mut self, u: Option<[f64; 3]>, t: f64, target: usize) -> Judged {
         let verdict = self.guard.check(u, t);
-        let mut trusted = None;
+        // Only with the guard off is a trusted sample not finite: the runtime gives exact
+        // neutral for it, and the histories go on as if the tick had not happened.
+        let finite = matches!(verdict, Verdict::Good(c) | Verdict::Released(c)
+            if c.iter().all(|v| v.is_finite()));
         let xy = match verdict {
             Verdict::Fault { neutral, .. } => {
                 if neutral {
@@ -171,11 +174,8 @@ impl Judge {
                 None
             }
             Verdict::Interlocked(c) => Some([c[0], c[1]]),
-            // Only with the guard off is a trusted sample not finite: the runtime gives exact
-            // neutral for it, and the histories go on as if the tick had not happened.
-            Verdict::Good(c) | Verdict::Released(c) => c.iter().all(|v| v.is_finite()).then(|| {
+            Verdict::Good(c) | Verdict::Released(c) => finite.then(|| {
                 self.guard.accept(t, c);
-                trusted = Some(c);
                 [c[0], c[1]]
             }),
         };
@@ -186,7 +186,7 @@ impl Judge {
         }
         Judged {
             verdict,
-            trusted,
+            finite,
             frequency: self.counters[target].frequency(),
             interlocked: self.guard.interlocked(),
         }
@@ -194,6 +194,17 @@ impl Judge {
 
     fn forget(&mut self) {
         self.counters.iter_mut().for_each(InflectionCounter::reset);
+    }
+}
+
+impl Judged {
+    /// The clipped sample, when it is trusted and finite: what goes through φ.
+    #[inline(always)]
+    fn trusted(&self) -> Option<[f64; 3]> {
+        match self.verdict {
+            Verdict::Good(c) | Verdict::Released(c) if self.finite => Some(c),
+            _ => None,
+        }
     }
 }
 
@@ -224,7 +235,7 @@ impl Command {
                 self.forget();
             }
         }
-        match (j.verdict.held(self.held), j.trusted) {
+        match (j.verdict.held(self.held), j.trusted()) {
             (Some(output), _) => st.output = output,
             (None, None) => {
                 st.mapped = [0.0; 3];
@@ -406,7 +417,7 @@ impl Runtime {
         let st = self
             .command
             .command(blank, &j, |c| mixed(fade, contexts, c));
-        if let Some(c) = j.trusted {
+        if let Some(c) = j.trusted() {
             self.saturation.update(&contexts[target].map, c, t);
         }
         self.state = st;
@@ -457,7 +468,7 @@ impl Runtime {
                 .map(|(row, &tj)| judge.judge(Some(row_sample(row, cols)), tj, target))
                 .collect();
             for (j, &tj) in judged.iter().zip(t) {
-                if let Some(c) = j.trusted {
+                if let Some(c) = j.trusted() {
                     saturation.update(&map, c, tj);
                 }
             }
