@@ -120,31 +120,54 @@ fn fast_angle(p: P2) -> f64 {
     a
 }
 
-/// The nearest ray (mod K) and ⌊position in rays⌋ of a point past REST whose `fast_angle` is
-/// `a`: exactly those of `exact_angle(p) · K / 2π`. That exact position lies within `margin`
-/// of f = a · K / 2π (the angle's error, scaled); when no whole number or half lies that close
-/// to f, f has the same answers. Otherwise (f near a ray, a half-way line or the wrap at 0)
-/// the exact angle decides.
-fn position(p: P2, a: f64, per_radian: f64, rays: usize) -> (usize, usize) {
-    let f = a * per_radian;
-    let margin = ANGLE_ERROR * per_radian;
-    if f >= margin && f + margin < rays as f64 {
-        let floor = whole(f);
-        let frac = f - floor as f64;
-        if frac >= margin && frac <= 1.0 - margin && (frac - 0.5).abs() >= margin {
-            let near = floor + usize::from(frac >= 0.5);
-            return (if near == rays { 0 } else { near }, floor);
-        }
-    }
-    let f = exact_angle(p) * per_radian; // in [0, K]
-    (nearest(f) % rays, whole(f))
+/// The K rays of a polygon: their unit directions, and the scales `position` needs.
+struct Rays {
+    dirs: Vec<P2>,
+    per_radian: f64,
+    /// ANGLE_ERROR in half-rays: how far 2·fast position may be from 2·exact position.
+    half_margin: f64,
 }
 
-/// ⌊f⌋ for a position f in [0, MAX_RAYS]: through i32, which x86-64 converts in one
-/// instruction (a saturating cast to usize takes about ten).
+impl Rays {
+    fn new(rays: usize) -> Self {
+        let per_radian = rays as f64 / TAU;
+        Rays {
+            dirs: (0..rays).map(|k| ray(k, rays)).collect(),
+            per_radian,
+            half_margin: 2.0 * ANGLE_ERROR * per_radian,
+        }
+    }
+
+    fn count(&self) -> usize {
+        self.dirs.len()
+    }
+
+    /// The nearest ray (mod K) and ⌊position in rays⌋ of a point past REST whose `fast_angle`
+    /// is `a`: exactly those of `exact_angle(p) · K / 2π`. The rays and the half-way lines
+    /// between them are the whole numbers of h = 2·a·K / 2π, and the exact 2·position lies
+    /// within `half_margin` of h (the angle's error, scaled); when no whole number lies that
+    /// close to h, ⌊⌊h⌋ / 2⌋ and ⌈⌊h⌋ / 2⌉ are the answers. Otherwise (h near a ray, a
+    /// half-way line or the wrap at 0) the exact angle decides.
+    #[inline]
+    fn position(&self, p: P2, a: f64) -> (usize, usize) {
+        let rays = self.count();
+        let h = 2.0 * (a * self.per_radian); // in [0, 2K]: a is in [0, 2π]
+        let half = whole(h);
+        let frac = h - half as f64;
+        if frac >= self.half_margin && frac <= 1.0 - self.half_margin {
+            let near = half.div_ceil(2);
+            return (if near == rays { 0 } else { near }, half / 2);
+        }
+        let f = exact_angle(p) * self.per_radian; // in [0, K]
+        (nearest(f) % rays, whole(f))
+    }
+}
+
+/// ⌊f⌋ for a position f in [0, 2·MAX_RAYS] (in rays or half-rays): through i32, which x86-64
+/// converts in one instruction (a saturating cast to usize takes about ten).
 #[inline]
 fn whole(f: f64) -> usize {
-    debug_assert!((0.0..=MAX_RAYS as f64).contains(&f));
+    debug_assert!((0.0..=2.0 * MAX_RAYS as f64).contains(&f));
     f as i32 as usize
 }
 
@@ -160,14 +183,13 @@ fn nearest(f: f64) -> usize {
     }
 }
 
-/// Every ray's observations (`dirs` are the K ray directions): the nearest-ray distance of each sample and the crossings of each
-/// joined segment.
-fn observations(track: impl Iterator<Item = Visit>, len: usize, dirs: &[P2]) -> Vec<Vec<f64>> {
-    let rays = dirs.len();
-    let per_radian = rays as f64 / TAU;
+/// Every ray's observations: the distance of each sample past REST for its nearest ray, and
+/// the crossings of each joined segment.
+fn observations(track: impl Iterator<Item = Visit>, len: usize, rays: &Rays) -> Vec<Vec<f64>> {
+    let k = rays.count();
     // Each ray sees about its share of the samples, and as many crossings again.
-    let share = 2 * len / rays + 4;
-    let mut obs: Vec<Vec<f64>> = (0..rays).map(|_| Vec::with_capacity(share)).collect();
+    let share = 2 * len / k + 4;
+    let mut obs: Vec<Vec<f64>> = (0..k).map(|_| Vec::with_capacity(share)).collect();
     // The previous sample, when it is past the rest radius: point, ⌊position in rays⌋.
     let mut prev: Option<(P2, usize)> = None;
     for Visit {
@@ -180,27 +202,35 @@ fn observations(track: impl Iterator<Item = Visit>, len: usize, dirs: &[P2]) -> 
             prev = None;
             continue;
         }
-        let (near, f) = position(p, a, per_radian, rays);
+        let (near, f) = rays.position(p, a);
         obs[near].push(r);
-        if let (true, Some((q, fq))) = (joined, prev) {
-            // Rays strictly between the two ends, walked the short way round; the exact
-            // crossing test decides (the positions only choose which rays to test).
-            let turn = cross(q, p);
-            let (first, last) = if turn > 0.0 { (fq, f) } else { (f, fq) };
-            if turn != 0.0 && first != last {
-                let steps = (last + rays - first) % rays;
-                for s in 1..=steps.min(rays - 1) {
-                    let j = (first + s) % rays;
-                    match crossing(dirs[j], q, p) {
-                        Some(d) if d > REST => obs[j].push(d),
-                        _ => {}
-                    }
-                }
-            }
+        match prev {
+            Some((q, fq)) if joined && fq != f => crossings(q, fq, p, f, rays, &mut obs),
+            _ => {}
         }
         prev = Some((p, f));
     }
     obs
+}
+
+/// The crossings of the segment q→p (⌊positions⌋ fq ≠ f) with the rays strictly between its
+/// ends, walked the short way round; the exact crossing test decides (the positions only
+/// choose which rays to test).
+fn crossings(q: P2, fq: usize, p: P2, f: usize, rays: &Rays, obs: &mut [Vec<f64>]) {
+    let k = rays.count();
+    let turn = cross(q, p);
+    if turn == 0.0 {
+        return;
+    }
+    let (first, last) = if turn > 0.0 { (fq, f) } else { (f, fq) };
+    let steps = (last + k - first) % k;
+    for s in 1..=steps.min(k - 1) {
+        let j = (first + s) % k;
+        match crossing(rays.dirs[j], q, p) {
+            Some(d) if d > REST => obs[j].push(d),
+            _ => {}
+        }
+    }
 }
 
 /// The (trim + 1)-th largest of `values` (more than trim positive distances), selected from a
@@ -236,9 +266,9 @@ fn bridge(rays: usize, radii: &[f64], a: usize, k: usize, b: usize) -> f64 {
 /// The star polygon of one bin: K counter-clockwise vertices, vertex k at angle 2πk/K.
 pub fn star_polygon(track: impl ExactSizeIterator<Item = Visit>) -> Vec<P2> {
     let len = track.len();
-    let rays = ray_count(len);
-    let dirs: Vec<P2> = (0..rays).map(|k| ray(k, rays)).collect();
-    let obs = observations(track, len, &dirs);
+    let grid = Rays::new(ray_count(len));
+    let rays = grid.count();
+    let obs = observations(track, len, &grid);
     let mut radii = vec![0.0; rays];
     let mut supported = vec![false; rays];
     let total: usize = obs.iter().map(Vec::len).sum();
@@ -272,7 +302,7 @@ pub fn star_polygon(track: impl ExactSizeIterator<Item = Visit>) -> Vec<P2> {
             let r = 0.25 * filled[(k + rays - 1) % rays]
                 + 0.5 * filled[k]
                 + 0.25 * filled[(k + 1) % rays];
-            let e = dirs[k];
+            let e = grid.dirs[k];
             [r * e[0], r * e[1]]
         })
         .collect()
@@ -380,8 +410,8 @@ mod tests {
         // largest, with points exactly on them (as near as f64 gets) and a few ulps either
         // side in x and in y, and the axes' signed zeros.
         let mut checked = 0;
-        for rays in [MIN_RAYS, 96, 216, MAX_RAYS] {
-            let per_radian = rays as f64 / TAU;
+        for rays in [MIN_RAYS, 88, 96, 216, MAX_RAYS] {
+            let grid = Rays::new(rays);
             for half in 0..2 * rays {
                 let t = TAU * half as f64 / (2 * rays) as f64;
                 for r in [0.06, 0.7, 1.0] {
@@ -391,7 +421,7 @@ mod tests {
                             let p = [x, y];
                             let (_, a) = polar(p);
                             assert_eq!(
-                                position(p, a, per_radian, rays),
+                                grid.position(p, a),
                                 exact_position(p, rays),
                                 "K = {rays}, boundary {half}/2, p = {p:?}"
                             );
@@ -410,7 +440,7 @@ mod tests {
             [-0.0, -0.5],
         ] {
             let (_, a) = polar(p);
-            assert_eq!(position(p, a, 1.0 / TAU * 32.0, 32), exact_position(p, 32));
+            assert_eq!(Rays::new(32).position(p, a), exact_position(p, 32));
         }
         assert!(checked > 100_000);
     }
@@ -418,14 +448,14 @@ mod tests {
     #[test]
     fn positions_of_scattered_points_follow_the_exact_rule() {
         // A golden-angle spiral: positions everywhere between the boundaries too.
+        let grids = [MIN_RAYS, 216, MAX_RAYS].map(Rays::new);
         for i in 0..100_000 {
             let t = i as f64 * 2.399_963_229_728_653;
             let r = 0.06 + 0.94 * (i as f64 / 100_000.0);
             let p = [r * t.cos(), r * t.sin()];
             let (_, a) = polar(p);
-            for rays in [MIN_RAYS, 216, MAX_RAYS] {
-                let per_radian = rays as f64 / TAU;
-                assert_eq!(position(p, a, per_radian, rays), exact_position(p, rays));
+            for grid in &grids {
+                assert_eq!(grid.position(p, a), exact_position(p, grid.count()));
             }
         }
     }

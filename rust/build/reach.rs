@@ -201,17 +201,15 @@ pub fn robust_hull(points: &[P2], hull: &[P2]) -> Vec<P2> {
     convex_hull_ccw(&kept)
 }
 
-/// The star model's tracks, as positions in `kept` (no copies of the samples): each kept
-/// sample's `polar`, and each bin's kept positions in recording order.
-pub struct Tracks<'a> {
-    s: &'a Samples,
-    kept: &'a [usize],
-    polar: Vec<(f64, f64)>,
+/// The star model's tracks: every kept sample once as a visit of the pooled track (its
+/// `polar` computed once for all tracks), and each bin's kept positions in recording order.
+pub struct Tracks {
+    pooled: Vec<Visit>,
     bins: Vec<Vec<u32>>,
 }
 
-impl<'a> Tracks<'a> {
-    pub fn new(s: &'a Samples, kept: &'a [usize], bins: &Bins) -> Self {
+impl Tracks {
+    pub fn new(s: &Samples, kept: &[usize], bins: &Bins) -> Self {
         let index = bin_indices(s, kept, bins);
         let mut counts = vec![0usize; bins.count];
         index.iter().for_each(|&b| counts[b as usize] += 1);
@@ -220,10 +218,20 @@ impl<'a> Tracks<'a> {
         for (j, &b) in index.iter().enumerate() {
             lists[b as usize].push(j as u32);
         }
+        let pooled = kept
+            .iter()
+            .enumerate()
+            .map(|(j, &i)| {
+                let p = s.xy[i];
+                Visit {
+                    p,
+                    polar: polar(p),
+                    joined: j > 0 && kept[j - 1] + 1 == i,
+                }
+            })
+            .collect();
         Tracks {
-            s,
-            kept,
-            polar: kept.iter().map(|&i| polar(s.xy[i])).collect(),
+            pooled,
             bins: lists,
         }
     }
@@ -235,29 +243,24 @@ impl<'a> Tracks<'a> {
 
     /// How many samples track `t` visits.
     pub fn size(&self, t: usize) -> usize {
-        self.bins.get(t).map_or(self.kept.len(), Vec::len)
-    }
-
-    /// Kept position j as a visit; `joined` when the sample before it in the recording is
-    /// kept and is the visit before it in the track.
-    #[inline]
-    fn visit(&self, j: usize, after: Option<usize>) -> Visit {
-        let i = self.kept[j];
-        Visit {
-            p: self.s.xy[i],
-            polar: self.polar[j],
-            joined: after.is_some_and(|a| self.kept[a] + 1 == i),
-        }
+        self.bins.get(t).map_or(self.pooled.len(), Vec::len)
     }
 
     /// Track `t`'s star polygon.
     pub fn star_polygon(&self, t: usize) -> Vec<P2> {
         match self.bins.get(t) {
             Some(list) => star_polygon((0..list.len()).map(|k| {
-                let before = k.checked_sub(1).map(|k| list[k] as usize);
-                self.visit(list[k] as usize, before)
+                let j = list[k] as usize;
+                let visit = self.pooled[j];
+                // Kept positions increase with the recording's, so the sample before this one
+                // is the visit before it only when it is the kept position before it too.
+                let follows = k > 0 && list[k - 1] as usize + 1 == j;
+                Visit {
+                    joined: visit.joined && follows,
+                    ..visit
+                }
             })),
-            None => star_polygon((0..self.kept.len()).map(|j| self.visit(j, j.checked_sub(1)))),
+            None => star_polygon(self.pooled.iter().copied()),
         }
     }
 }
@@ -454,6 +457,71 @@ mod tests {
             .collect();
         let robust = robust_hull(&pts, &convex_hull_ccw(&pts));
         assert!(polygon_area(&robust) < MIN_HULL_AREA);
+    }
+
+    /// A track by the definition: the kept samples `in_track` admits, in recording order, each
+    /// joined to the visit before when that visit is the sample just before it in the recording.
+    fn track_by_definition(
+        s: &Samples,
+        kept: &[usize],
+        in_track: impl Fn(usize) -> bool,
+    ) -> Vec<P2> {
+        let mut visits = Vec::new();
+        let mut before: Option<usize> = None;
+        for &i in kept.iter().filter(|&&i| in_track(i)) {
+            let p = s.xy[i];
+            let joined = before.is_some_and(|b| b + 1 == i);
+            visits.push(Visit {
+                p,
+                polar: polar(p),
+                joined,
+            });
+            before = Some(i);
+        }
+        star_polygon(visits.into_iter())
+    }
+
+    #[test]
+    fn each_track_joins_exactly_the_samples_adjacent_in_the_recording() {
+        // A jumpy walk that changes bin often, with runs of omitted samples, so that a bin's
+        // consecutive visits are often not adjacent samples and joining them would add crossings.
+        let mut next = crate::test_rng::uniform(0x5eed_1234_abcd_ef01);
+        let n = 20_000;
+        let mut xy = Vec::with_capacity(n);
+        let mut z = Vec::with_capacity(n);
+        let (mut a, mut zz) = (0.0f64, 0.0f64);
+        for _ in 0..n {
+            a += 0.4 * (next() - 0.3);
+            let r = 0.2 + 0.7 * next();
+            xy.push([r * a.cos(), r * a.sin()]);
+            zz = (zz + 0.6 * (next() - 0.5)).clamp(-1.0, 1.0);
+            z.push(zz);
+        }
+        let s = Samples {
+            xy,
+            z,
+            t: (0..n).map(|i| i as f64).collect(),
+            two_axis: false,
+        };
+        let kept: Vec<usize> = (0..n).filter(|&i| i % 11 > 2 && next() > 0.1).collect();
+        let bins = Bins {
+            count: 4,
+            z_lo: -1.0,
+            z_hi: 1.0,
+            blend: 0.0,
+        };
+        let tracks = Tracks::new(&s, &kept, &bins);
+        assert_eq!(tracks.count(), bins.count + 1);
+        for b in 0..bins.count {
+            let want = track_by_definition(&s, &kept, |i| bins.index(s.z[i]) == b);
+            assert!(want.len() >= 32);
+            assert_eq!(tracks.star_polygon(b), want, "bin {b}");
+        }
+        let want = track_by_definition(&s, &kept, |_| true);
+        assert_eq!(tracks.star_polygon(bins.count), want, "pooled");
+        // An empty recording has empty tracks and no polygons.
+        let none = Tracks::new(&s, &[], &bins);
+        assert!((0..none.count()).all(|t| none.size(t) == 0 && none.star_polygon(t).is_empty()));
     }
 
     #[test]
