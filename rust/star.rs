@@ -233,10 +233,41 @@ fn crossings(q: P2, fq: usize, p: P2, f: usize, rays: &Rays, obs: &mut [Vec<f64>
     }
 }
 
-/// The (trim + 1)-th largest of `values` (more than trim positive distances), selected from a
-/// few of them: trim + 1 disjoint blocks each hold a value at least as large as the smallest of
-/// their maxima, so the answer is at least that, and only values that large are selected from.
-fn trimmed_max(mut values: Vec<f64>, trim: usize) -> f64 {
+/// A trim below this is found with a running list of the largest values; a larger one (a ray
+/// of thousands of observations) by selection.
+const FEW: usize = 16;
+
+/// The (trim + 1)-th largest of `values` (more than trim positive distances).
+fn trimmed_max(values: Vec<f64>, trim: usize) -> f64 {
+    if trim < FEW {
+        largest_few(&values, trim)
+    } else {
+        selected(values, trim)
+    }
+}
+
+/// The (trim + 1)-th largest of `values`, trim < FEW, in one pass: most values are below the
+/// smallest of the largest trim + 1 so far and cost one comparison.
+fn largest_few(values: &[f64], trim: usize) -> f64 {
+    let mut top = [0.0; FEW]; // the largest trim + 1 so far, falling (values are positive)
+    let last = trim;
+    for &v in values {
+        if v > top[last] {
+            let mut i = last;
+            while i > 0 && v > top[i - 1] {
+                top[i] = top[i - 1];
+                i -= 1;
+            }
+            top[i] = v;
+        }
+    }
+    top[last]
+}
+
+/// The (trim + 1)-th largest of `values`, selected from a few of them: trim + 1 disjoint
+/// blocks each hold a value at least as large as the smallest of their maxima, so the answer
+/// is at least that, and only values that large are selected from.
+fn selected(mut values: Vec<f64>, trim: usize) -> f64 {
     let size = values.len() / (trim + 1);
     let floor = values
         .chunks(size)
@@ -475,8 +506,12 @@ mod tests {
             rising.sort_by(f64::total_cmp);
             let falling: Vec<f64> = rising.iter().rev().copied().collect();
             let few: Vec<f64> = random.iter().map(|v| (v * 4.0).round() / 4.0).collect();
-            for values in [random, rising, falling, few, vec![0.5; n]] {
-                for trim in [3, n / 100, n / 3, n - 1] {
+            let extreme: Vec<f64> = random
+                .iter()
+                .map(|v| if *v < 0.5 { 1e-300 } else { 1e300 })
+                .collect();
+            for values in [random, rising, falling, few, extreme, vec![0.5; n]] {
+                for trim in [3, n / 100, FEW - 1, FEW, n / 3, n - 1] {
                     let trim = trim.clamp(TRIM.min(n - 1), n - 1);
                     let mut all = values.clone();
                     let want = *all.select_nth_unstable_by(n - 1 - trim, f64::total_cmp).1;
