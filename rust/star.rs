@@ -145,29 +145,47 @@ impl Rays {
     /// The nearest ray (mod K) and ⌊position in rays⌋ of a point past REST whose `fast_angle`
     /// is `a`: exactly those of `exact_angle(p) · K / 2π`. The rays and the half-way lines
     /// between them are the whole numbers of h = 2·a·K / 2π, and the exact 2·position lies
-    /// within `half_margin` of h (the angle's error, scaled); when no whole number lies that
-    /// close to h, ⌊⌊h⌋ / 2⌋ and ⌈⌊h⌋ / 2⌉ are the answers. Otherwise (h near a ray, a
-    /// half-way line or the wrap at 0) the exact angle decides.
+    /// within `half_margin` of h (the angle's error, scaled); when the whole number nearest h
+    /// is farther than that, ⌊⌊h⌋ / 2⌋ and ⌈⌊h⌋ / 2⌉ are the answers. Otherwise (h near a ray,
+    /// a half-way line or the wrap at 0) the exact angle decides.
     #[inline]
     fn position(&self, p: P2, a: f64) -> (usize, usize) {
         let rays = self.count();
         let h = 2.0 * (a * self.per_radian); // in [0, 2K]: a is in [0, 2π]
-        let half = whole(h);
-        let frac = h - half as f64;
-        if frac >= self.half_margin && frac <= 1.0 - self.half_margin {
+        let (round, off) = round_whole(h);
+        if off.abs() >= self.half_margin {
+            let half = round - usize::from(off < 0.0); // ⌊h⌋
             let near = half.div_ceil(2);
             return (if near == rays { 0 } else { near }, half / 2);
         }
+        self.by_exact_angle(p)
+    }
+
+    /// `position` from the exact angle: out of the way of the common case, whose registers
+    /// the libm call would otherwise clobber.
+    #[cold]
+    #[inline(never)]
+    fn by_exact_angle(&self, p: P2) -> (usize, usize) {
         let f = exact_angle(p) * self.per_radian; // in [0, K]
-        (nearest(f) % rays, whole(f))
+        (nearest(f) % self.count(), whole(f))
     }
 }
 
-/// ⌊f⌋ for a position f in [0, 2·MAX_RAYS] (in rays or half-rays): through i32, which x86-64
-/// converts in one instruction (a saturating cast to usize takes about ten).
+/// The whole number nearest h ≥ 0 (h < 2³¹) and h minus it, exactly: h + 2⁵² is rounded to a
+/// whole number, which its low bits hold (a few instructions, where a checked float-to-integer
+/// conversion and back takes a dozen).
+#[inline]
+fn round_whole(h: f64) -> (usize, f64) {
+    const SHIFT: f64 = (1u64 << 52) as f64;
+    let shifted = h + SHIFT;
+    (shifted.to_bits() as u32 as usize, h - (shifted - SHIFT))
+}
+
+/// ⌊f⌋ for a position f in [0, MAX_RAYS]: through i32, which x86-64 converts in one
+/// instruction (a saturating cast to usize takes about ten).
 #[inline]
 fn whole(f: f64) -> usize {
-    debug_assert!((0.0..=2.0 * MAX_RAYS as f64).contains(&f));
+    debug_assert!((0.0..=MAX_RAYS as f64).contains(&f));
     f as i32 as usize
 }
 
@@ -400,6 +418,31 @@ mod tests {
             360.0,
         ] {
             assert_eq!(nearest(f), f.round() as usize, "{f}");
+        }
+    }
+
+    #[test]
+    fn round_whole_splits_h_into_a_nearest_whole_number_and_the_exact_rest() {
+        let mut next = crate::test_rng::uniform(0x0dd_ba11);
+        let mut hs: Vec<f64> = (0..10_000)
+            .map(|_| 2.0 * MAX_RAYS as f64 * next())
+            .collect();
+        for k in 0..=2 * MAX_RAYS {
+            for x in [k as f64, k as f64 + 0.5] {
+                hs.extend(around(x, 2).filter(|h| *h >= 0.0));
+            }
+        }
+        hs.extend([
+            f64::from_bits(1),
+            f64::MIN_POSITIVE,
+            1e-300,
+            0.49999999999999994,
+        ]);
+        for h in hs {
+            let (round, off) = round_whole(h);
+            assert_eq!(round as f64 + off, h, "{h}");
+            assert!(off.abs() <= 0.5, "{h}");
+            assert_eq!((round - usize::from(off < 0.0)) as f64, h.floor(), "{h}");
         }
     }
 
