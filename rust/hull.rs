@@ -1,12 +1,12 @@
 //! Convex hulls of 2-D point sets: the reach model of one twist bin.
 //!
-//! Andrew's monotone chain after an Akl–Toussaint prefilter: one pass drops the points strictly
-//! inside the octagon of the eight extreme points (most samples of a reach), a sort orders the
-//! rest, and two chain walks keep the strict left turns. O(n log n) in the candidates, which for
-//! recorded reach are few; degenerate input (no points, one point, collinear points) gives a
-//! degenerate hull, never a panic.
+//! Andrew's monotone chain after an Akl–Toussaint prefilter: one pass drops the points well
+//! inside the hull of a sparse subsample (most samples of a reach), a sort orders the rest, and
+//! two chain walks keep the strict left turns. O(n log n) in the candidates, which for recorded
+//! reach are few; degenerate input (no points, one point, collinear points) gives a degenerate
+//! hull, never a panic.
 
-use crate::radial::pseudo_angle;
+use crate::table::index_below;
 
 pub type P2 = [f64; 2];
 
@@ -18,10 +18,6 @@ fn cross(a: P2, b: P2, c: P2) -> f64 {
 
 /// Below this a triangle of points in [-1, 1]² counts as flat (rounding, not geometry).
 const FLAT: f64 = 1e-14;
-
-/// A point counts as inside the prefilter's octagon only this far (in cross-product units)
-/// inside every edge: far beyond rounding, so no point that could be a hull vertex is dropped.
-const INSIDE: f64 = 1e-9;
 
 /// Counter-clockwise hull vertices without repeats or collinear vertices, starting at the
 /// lexicographically smallest point.
@@ -96,8 +92,9 @@ fn from_order_key(key: u64) -> f64 {
 }
 
 /// The points that can be hull vertices: all but those well inside Q, the hull of a sparse
-/// subsample (an Akl–Toussaint filter with a finer polygon than the extreme points'). Q's vertices are input points, so Q lies inside the hull
-/// and a point strictly inside Q is no vertex. Small inputs are passed through.
+/// subsample (an Akl–Toussaint filter with a finer polygon than the extreme points'). Q's
+/// vertices are input points, so Q lies inside the hull and a point well inside Q is no vertex.
+/// Small inputs are passed through.
 fn candidates(points: &[P2]) -> Vec<P2> {
     let n = points.len();
     if n < 1024 {
@@ -108,110 +105,136 @@ fn candidates(points: &[P2]) -> Vec<P2> {
     if q.len() < 3 {
         return points.to_vec();
     }
-    // Seen from c (the vertex mean, strictly inside Q), each of SECTORS equal pseudo-angle
-    // sectors gets a radius within which the disc sector lies in Q: the least distance, over
-    // the sector's directions, to the line of each edge that crosses it. Neighbouring sectors'
-    // radii are folded in, so rounding of the angle near a sector's edge cannot put a point in
-    // a sector with a larger radius.
-    let k = q.len() as f64;
-    let c = [
-        q.iter().map(|v| v[0]).sum::<f64>() / k,
-        q.iter().map(|v| v[1]).sum::<f64>() / k,
-    ];
-    let per = SECTORS as f64 / 4.0;
-    let sector =
-        |v: P2| ((pseudo_angle([v[0] - c[0], v[1] - c[1]]) * per) as i32 as usize).min(SECTORS - 1);
-    let rays: Vec<P2> = (0..=SECTORS).map(|s| direction(s as f64 / per)).collect();
-    let mut radius = [f64::INFINITY; SECTORS];
-    // The edges of Q that cross each sector (as seen from c).
-    let mut crossing: Vec<Vec<usize>> = vec![Vec::new(); SECTORS];
-    for i in 0..q.len() {
-        let (a, b) = (q[i], q[(i + 1) % q.len()]);
-        let len = (b[0] - a[0]).hypot(b[1] - a[1]);
-        let line = cross(a, b, c) / len; // c's distance to the edge's line
-        let normal = [(b[1] - a[1]) / len, (a[0] - b[0]) / len]; // outward
-        let foot = sector([c[0] + normal[0], c[1] + normal[1]]);
-        let (from, to) = (sector(a), sector(b));
-        let mut s = from;
-        loop {
-            // Along direction u the line is line / (u·normal) away: least at the foot.
-            let cos = |u: P2| u[0] * normal[0] + u[1] * normal[1];
-            let r = if s == foot {
-                line
-            } else {
-                line / cos(rays[s]).max(cos(rays[s + 1])).max(1e-300)
-            };
-            radius[s] = radius[s].min(r);
-            crossing[s].push(i);
-            if s == to {
-                break;
-            }
-            s = (s + 1) % SECTORS;
-        }
-    }
-    // Neighbouring sectors' radii and edges are folded in, so rounding of an angle near a
-    // sector's edge (a point's, or a vertex's) cannot give a point a larger radius or leave out
-    // the edge its ray from c crosses.
-    let around = |s: usize| [(s + SECTORS - 1) % SECTORS, s, (s + 1) % SECTORS];
-    let inner: Vec<f64> = (0..SECTORS)
-        .map(|s| {
-            let r = around(s)
-                .iter()
-                .map(|&t| radius[t])
-                .fold(f64::INFINITY, f64::min);
-            let r = (r * (1.0 - 1e-9) - INSIDE).max(0.0);
-            r * r
-        })
-        .collect();
-    let mut starts = Vec::with_capacity(SECTORS + 1);
-    let mut edges: Vec<(P2, P2)> = Vec::new();
-    let mut listed: Vec<usize> = Vec::new();
-    for s in 0..SECTORS {
-        starts.push(edges.len());
-        listed.clear();
-        for t in around(s) {
-            for &i in &crossing[t] {
-                if !listed.contains(&i) {
-                    listed.push(i);
-                    edges.push((q[i], q[(i + 1) % q.len()]));
-                }
-            }
-        }
-    }
-    starts.push(edges.len());
-    // Q is convex and c strictly inside it, so a point on the inner side of the edge its ray
-    // from c crosses is inside Q; this asks it of every edge that ray may cross, with a margin.
-    let in_q = |p: P2, s: usize| {
-        edges[starts[s]..starts[s + 1]]
-            .iter()
-            .all(|&(a, b)| cross(a, b, p) > INSIDE)
-    };
+    let inner = Bands::inside(&q);
     let mut out = Vec::with_capacity(n / 8);
-    for &p in points {
-        let d = [p[0] - c[0], p[1] - c[1]];
-        let s = sector(p);
-        if d[0] * d[0] + d[1] * d[1] >= inner[s] && !in_q(p, s) {
-            out.push(p);
-        }
-    }
+    out.extend(points.iter().filter(|&&p| !inner.holds(p)));
     out
 }
 
-/// The unit direction at pseudo-angle a (the inverse of `pseudo_angle`).
-fn direction(a: f64) -> P2 {
-    let f = a - a.floor();
-    let d = match a as usize % 4 {
-        0 => [1.0 - f, f],
-        1 => [-f, 1.0 - f],
-        2 => [f - 1.0, -f],
-        _ => [f, f - 1.0],
-    };
-    let n = d[0].hypot(d[1]);
-    [d[0] / n, d[1] / n]
+/// Horizontal bands of the prefilter's inner polygon.
+const BANDS: usize = 64;
+
+/// How far inside Q a point must be to be dropped: far beyond rounding, so a point that could
+/// be a hull vertex never is.
+const MARGIN: f64 = 1e-9;
+
+/// Q cut into BANDS horizontal bands, each with the edges of Q that meet it (and 2 MARGIN
+/// beyond it, more than rounding can misplace a point by), so that a point is inside Q when it
+/// is inside its band's edges: Q is convex, and the edges where a horizontal line through the
+/// point meets Q's boundary are among them. Most points are inside the rectangle each band
+/// holds in Q, which costs a product and two comparisons; the edges are asked of the others.
+struct Bands {
+    y0: f64,
+    per_y: f64,
+    /// Per band, x within which the band's rectangle lies MARGIN inside Q.
+    spans: [[f64; 2]; BANDS],
+    /// Band b's edges are edges[starts[b]..starts[b + 1]].
+    starts: [u32; BANDS + 1],
+    edges: Vec<Edge>,
 }
 
-/// Sectors of the prefilter's inner polygon.
-const SECTORS: usize = 256;
+/// An edge of Q as the line a point must be MARGIN inside (left of `from` → `from` + `d`).
+#[derive(Clone, Copy)]
+struct Edge {
+    from: P2,
+    d: P2,
+    at_least: f64,
+}
+
+impl Edge {
+    fn new(a: P2, b: P2) -> Self {
+        let d = [b[0] - a[0], b[1] - a[1]];
+        Edge {
+            from: a,
+            d,
+            at_least: MARGIN * d[0].hypot(d[1]),
+        }
+    }
+
+    #[inline]
+    fn holds(&self, p: P2) -> bool {
+        let (a, d) = (self.from, self.d);
+        d[0] * (p[1] - a[1]) - d[1] * (p[0] - a[0]) > self.at_least
+    }
+}
+
+impl Bands {
+    /// The bands of Q: convex, counter-clockwise, at least 3 vertices, not collinear. Linear in
+    /// Q's vertices and the bands: each edge visits only the bands it meets.
+    fn inside(q: &[P2]) -> Self {
+        let y0 = q.iter().map(|v| v[1]).fold(f64::INFINITY, f64::min);
+        let y1 = q.iter().map(|v| v[1]).fold(f64::NEG_INFINITY, f64::max);
+        let h = (y1 - y0) / BANDS as f64;
+        let bottom = |k: usize| y0 + k as f64 * h - 2.0 * MARGIN;
+        let top = |k: usize| y0 + (k + 1) as f64 * h + 2.0 * MARGIN;
+        let sides: Vec<(P2, P2)> = (0..q.len()).map(|i| (q[i], q[(i + 1) % q.len()])).collect();
+        // The bands a side meets: those of its ends' heights (and a band more each side than
+        // rounding could need), each checked exactly.
+        let meets = |&(a, b): &(P2, P2)| {
+            let (lo, hi) = (a[1].min(b[1]), a[1].max(b[1]));
+            let band = |y: f64| index_below((y - y0) / h, BANDS as u32) as usize;
+            let near =
+                band(lo - 2.0 * MARGIN).saturating_sub(2)..BANDS.min(band(hi + 2.0 * MARGIN) + 3);
+            near.filter(move |&k| lo <= top(k) && bottom(k) <= hi)
+        };
+        let mut starts = [0u32; BANDS + 1];
+        for side in &sides {
+            meets(side).for_each(|k| starts[k + 1] += 1);
+        }
+        for k in 0..BANDS {
+            starts[k + 1] += starts[k];
+        }
+        let mut next = starts;
+        let mut edges = vec![Edge::new([0.0; 2], [0.0; 2]); starts[BANDS] as usize];
+        // Where the band's bottom and top lines meet Q's boundary: the least and greatest x
+        // (none where a line misses Q; a horizontal side's ends are its neighbours' too).
+        let mut under = [[f64::INFINITY, f64::NEG_INFINITY]; BANDS];
+        let mut over = under;
+        let widen = |x: &mut [f64; 2], (a, b): (P2, P2), y: f64| {
+            let (lo, hi) = (a[1].min(b[1]), a[1].max(b[1]));
+            if lo <= y && y <= hi && lo < hi {
+                let at = a[0] + (y - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
+                *x = [x[0].min(at), x[1].max(at)];
+            }
+        };
+        for side in &sides {
+            for k in meets(side) {
+                edges[next[k] as usize] = Edge::new(side.0, side.1);
+                next[k] += 1;
+                widen(&mut under[k], *side, bottom(k));
+                widen(&mut over[k], *side, top(k));
+            }
+        }
+        // Q is convex, so over a band it is narrowest at the bottom or the top (the first and
+        // last bands reach past Q and have no rectangle).
+        let spans = std::array::from_fn(|k| {
+            [
+                under[k][0].max(over[k][0]) + MARGIN,
+                under[k][1].min(over[k][1]) - MARGIN,
+            ]
+        });
+        Bands {
+            y0,
+            per_y: 1.0 / h,
+            spans,
+            starts,
+            edges,
+        }
+    }
+
+    /// Whether p is MARGIN inside Q. A point below or above Q is put in the first or last band,
+    /// whose edges include those at Q's lowest (highest) point: it is
+    /// outside one of them.
+    #[inline]
+    fn holds(&self, p: P2) -> bool {
+        let b = index_below((p[1] - self.y0) * self.per_y, BANDS as u32) as usize;
+        let [lo, hi] = self.spans[b];
+        (lo <= p[0] && p[0] <= hi)
+            || self.edges[self.starts[b] as usize..self.starts[b + 1] as usize]
+                .iter()
+                .all(|e| e.holds(p))
+    }
+}
 
 /// Area of a counter-clockwise polygon (shoelace); 0 for fewer than three vertices.
 pub fn polygon_area(poly: &[P2]) -> f64 {
@@ -366,6 +389,113 @@ mod tests {
             })
             .collect();
         assert_eq!(convex_hull_ccw(&ring).len(), 3000);
+    }
+
+    /// Whether p is at least `by` inside convex, counter-clockwise Q: by brute force, from
+    /// every edge.
+    fn inside_by(q: &[P2], p: P2, by: f64) -> bool {
+        (0..q.len()).all(|i| {
+            let (a, b) = (q[i], q[(i + 1) % q.len()]);
+            cross(a, b, p) > by * (b[0] - a[0]).hypot(b[1] - a[1])
+        })
+    }
+
+    /// Point sets that stress the prefilter: a dense rim, a square clipped like a gate (flat
+    /// edges at ±1 with points along them and repeats of its corners), a sliver, a tiny cloud,
+    /// a circle (every point a vertex), and the same cloud at many scales.
+    fn hostile_sets() -> Vec<Vec<P2>> {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut sets = Vec::new();
+        let rim: Vec<P2> = (0..20_000)
+            .map(|_| {
+                let (a, r) = (std::f64::consts::TAU * next(), 0.8 * next().powf(0.1));
+                [r * a.cos(), 0.7 * r * a.sin()]
+            })
+            .collect();
+        sets.push(rim);
+        let mut gate: Vec<P2> = (0..5000)
+            .map(|_| {
+                [
+                    (2.4 * next() - 1.2).clamp(-1.0, 1.0),
+                    (2.4 * next() - 1.2).clamp(-1.0, 1.0),
+                ]
+            })
+            .collect();
+        gate.extend_from_slice(&[[1.0, 1.0]; 5]);
+        sets.push(gate);
+        let sliver: Vec<P2> = (0..3000).map(|_| [next() - 0.5, 1e-7 * next()]).collect();
+        sets.push(sliver);
+        let tiny: Vec<P2> = (0..3000)
+            .map(|_| [1e-8 * next(), 0.3 + 1e-8 * next()])
+            .collect();
+        sets.push(tiny);
+        let circle: Vec<P2> = (0..3000)
+            .map(|i| {
+                let a = i as f64 * std::f64::consts::TAU / 3000.0;
+                [0.6 * a.cos(), 0.6 * a.sin()]
+            })
+            .collect();
+        sets.push(circle);
+        for scale in [1e-6, 1e-3, 1.0] {
+            sets.push(
+                (0..2000)
+                    .map(|_| [scale * next(), scale * next()])
+                    .collect(),
+            );
+        }
+        sets
+    }
+
+    #[test]
+    fn the_bands_hold_exactly_the_points_well_inside_q() {
+        for (case, pts) in hostile_sets().iter().enumerate() {
+            let q = chain(pts.iter().step_by(pts.len() / 256).copied().collect());
+            if q.len() < 3 {
+                continue;
+            }
+            let bands = Bands::inside(&q);
+            for &p in pts {
+                // Held: MARGIN inside Q. Not held: not 3 MARGIN inside (outside Q, or near it).
+                if bands.holds(p) {
+                    assert!(inside_by(&q, p, MARGIN), "case {case}: {p:?} held");
+                } else {
+                    assert!(
+                        !inside_by(&q, p, 3.0 * MARGIN),
+                        "case {case}: {p:?} not held"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_prefilter_keeps_every_vertex_and_drops_only_inner_points() {
+        for (case, pts) in hostile_sets().iter().enumerate() {
+            let hull = chain(pts.clone());
+            // Below this area FLAT is no longer negligible and the chain's output depends on
+            // interior points too (as it did before the bands); the profile refuses such hulls.
+            if polygon_area(&hull) < 1e-6 {
+                continue;
+            }
+            assert_eq!(convex_hull_ccw(pts), hull, "case {case}");
+            let bits = |p: &P2| (p[0].to_bits(), p[1].to_bits());
+            let mut kept: Vec<_> = candidates(pts).iter().map(bits).collect();
+            assert!(
+                kept.len() < pts.len() / 3 || case == 4,
+                "case {case}: {}",
+                kept.len()
+            );
+            kept.sort_unstable();
+            for p in pts.iter().filter(|p| kept.binary_search(&bits(p)).is_err()) {
+                assert!(inside_by(&hull, *p, MARGIN), "case {case}: {p:?} dropped");
+            }
+        }
     }
 
     #[test]
