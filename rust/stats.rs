@@ -1,16 +1,21 @@
 //! Small statistics the bias profile needs: moments and a quantile.
 
-/// Mean and population standard deviation of `values` (0, 0 when empty).
-pub fn mean_std(values: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
-    let (n, sum) = values
-        .clone()
-        .fold((0usize, 0.0), |(n, s), v| (n + 1, s + v));
+/// Mean and population standard deviation of each column of `rows` (0, 0 when empty). Each
+/// column is summed in row order, as on its own; the columns share the passes over the rows.
+pub fn mean_std<const N: usize>(rows: impl Iterator<Item = [f64; N]> + Clone) -> [(f64, f64); N] {
+    let (n, sum) = rows.clone().fold((0usize, [0.0; N]), |(n, mut s), r| {
+        (0..N).for_each(|c| s[c] += r[c]);
+        (n + 1, s)
+    });
     if n == 0 {
-        return (0.0, 0.0);
+        return [(0.0, 0.0); N];
     }
-    let mean = sum / n as f64;
-    let var = values.map(|v| (v - mean) * (v - mean)).sum::<f64>() / n as f64;
-    (mean, var.sqrt())
+    let mean = sum.map(|s| s / n as f64);
+    let var = rows.fold([0.0; N], |mut v, r| {
+        (0..N).for_each(|c| v[c] += (r[c] - mean[c]) * (r[c] - mean[c]));
+        v
+    });
+    std::array::from_fn(|c| (mean[c], (var[c] / n as f64).sqrt()))
 }
 
 /// The q-quantile (0 ≤ q ≤ 1) with linear interpolation between order statistics, as numpy's
@@ -95,8 +100,49 @@ mod tests {
 
     #[test]
     fn mean_and_population_std_of_a_worked_set() {
-        let (m, s) = mean_std([2.0, 4.0, 4.0, 4.0, 5.0, 5.0, 7.0, 9.0].into_iter());
+        let [(m, s)] = mean_std(
+            [2.0, 4.0, 4.0, 4.0, 5.0, 5.0, 7.0, 9.0]
+                .map(|v| [v])
+                .into_iter(),
+        );
         assert_eq!((m, s), (5.0, 2.0));
+        assert_eq!(mean_std(std::iter::empty::<[f64; 3]>()), [(0.0, 0.0); 3]);
+    }
+
+    /// The definition, one column at a time: sum in order, then the squared deviations.
+    fn column_mean_std(values: &[f64]) -> (f64, f64) {
+        let n = values.len() as f64;
+        let mean = values.iter().sum::<f64>() / n;
+        let var = values.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n;
+        (mean, var.sqrt())
+    }
+
+    #[test]
+    fn columns_together_have_the_bits_of_each_column_alone() {
+        // Values whose sums depend on the order of addition: any other order shows in the bits.
+        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let rows: Vec<[f64; 3]> = (0..10_001)
+            .map(|i| {
+                [
+                    next() * 1e8,
+                    next() - 0.5,
+                    if i % 2 == 0 { 1e-9 } else { 1.0 },
+                ]
+            })
+            .collect();
+        let together = mean_std(rows.iter().copied());
+        for (c, &got) in together.iter().enumerate() {
+            let column: Vec<f64> = rows.iter().map(|r| r[c]).collect();
+            let want = column_mean_std(&column);
+            assert_eq!(got.0.to_bits(), want.0.to_bits(), "column {c} mean");
+            assert_eq!(got.1.to_bits(), want.1.to_bits(), "column {c} std");
+        }
     }
 
     #[test]

@@ -147,12 +147,52 @@ fn speeds(s: &Samples, kept: &[usize]) -> Vec<f64> {
         .collect()
 }
 
+/// What one pass over the samples finds: the kept ones, how many were omitted and why, and
+/// the stable z range (twist reach and bins come from every stable sample, deadzone or not:
+/// twisting with the stick centred is real twist reach).
+struct Census {
+    kept: Vec<usize>,
+    n_unstable: usize,
+    n_deadzone: usize,
+    /// (+inf, -inf) when no sample is stable.
+    z_lo: f64,
+    z_hi: f64,
+}
+
+impl Census {
+    fn new(s: &Samples, om: &Omission) -> Self {
+        let mut c = Census {
+            kept: Vec::with_capacity(s.len()),
+            n_unstable: 0,
+            n_deadzone: 0,
+            z_lo: f64::INFINITY,
+            z_hi: f64::NEG_INFINITY,
+        };
+        for (i, (&unstable, &in_deadzone)) in om.unstable.iter().zip(&om.in_deadzone).enumerate() {
+            c.n_unstable += unstable as usize;
+            c.n_deadzone += in_deadzone as usize;
+            if !unstable {
+                c.z_lo = c.z_lo.min(s.z[i]);
+                c.z_hi = c.z_hi.max(s.z[i]);
+                if !in_deadzone {
+                    c.kept.push(i);
+                }
+            }
+        }
+        c
+    }
+}
+
 impl Profile {
     pub fn new(s: &Samples, om: &Omission, o: &Options) -> Result<Self, String> {
         let n = s.len();
-        let kept: Vec<usize> = (0..n).filter(|&i| om.kept(i)).collect();
-        let n_unstable = om.unstable.iter().filter(|&&u| u).count();
-        let n_deadzone = om.in_deadzone.iter().filter(|&&d| d).count();
+        let Census {
+            kept,
+            n_unstable,
+            n_deadzone,
+            z_lo,
+            z_hi,
+        } = Census::new(s, om);
         let too_few = |why: String| {
             format!(
                 "too few usable samples to build a map: {why}; {} of {n} samples kept, \
@@ -167,11 +207,6 @@ impl Profile {
             return Err(too_few("at least 3 are needed".to_string()));
         }
 
-        // Twist reach and bins come from every stable sample, deadzone or not: twisting with
-        // the stick centred is real twist reach.
-        let stable_z = (0..n).filter(|&i| om.stable(i)).map(|i| s.z[i]);
-        let z_lo = stable_z.clone().fold(f64::INFINITY, f64::min);
-        let z_hi = stable_z.fold(f64::NEG_INFINITY, f64::max);
         let z_bins = if s.two_axis { 1 } else { o.z_bins };
         let bins = Bins {
             count: z_bins,
@@ -182,13 +217,8 @@ impl Profile {
 
         // The speed bound and the moments read only the kept samples: they run beside the
         // reach polygons and their support.
-        let stat = |axis: usize| {
-            mean_std(
-                kept.iter()
-                    .map(move |&i| if axis < 2 { s.xy[i][axis] } else { s.z[i] }),
-            )
-        };
-        let beside = || (checked_speed_bound(s, &kept), [stat(0), stat(1), stat(2)]);
+        let moments = || mean_std(kept.iter().map(|&i| [s.xy[i][0], s.xy[i][1], s.z[i]]));
+        let beside = || (checked_speed_bound(s, &kept), moments());
         let (reached, (speed_bound, [(mx, sx), (my, sy), (mz, sz)])) = join(
             kept.len() >= PARALLEL_SAMPLES,
             || {
@@ -279,6 +309,51 @@ mod tests {
             .collect();
         let t: Vec<f64> = (0..n).map(|i| i as f64 * dt).collect();
         Samples::new(&xyz, 3, Some(&t), 60.0).unwrap()
+    }
+
+    #[test]
+    fn the_census_counts_and_ranges_like_separate_passes() {
+        let s = moving(500, 1.0 / 60.0);
+        // z with both zeros (their order shows in min and max) and a range to find.
+        let mut s = s;
+        s.z = (0..500)
+            .map(|i| match i % 4 {
+                0 => 0.0,
+                1 => -0.0,
+                _ => ((i * 37 % 101) as f64 - 50.0) / 60.0,
+            })
+            .collect();
+        let flags = |every: usize, offset: usize| (0..500).map(|i| i % every == offset).collect();
+        for om in [
+            Omission {
+                frequency: vec![0.0; 500],
+                unstable: flags(3, 0),
+                in_deadzone: flags(5, 1),
+            },
+            // Every sample unstable: nothing kept, no z range.
+            Omission {
+                frequency: vec![0.0; 500],
+                unstable: vec![true; 500],
+                in_deadzone: flags(2, 0),
+            },
+            Omission {
+                frequency: vec![0.0; 500],
+                unstable: vec![false; 500],
+                in_deadzone: vec![true; 500],
+            },
+        ] {
+            let c = Census::new(&s, &om);
+            let n = s.len();
+            let kept: Vec<usize> = (0..n).filter(|&i| om.kept(i)).collect();
+            let stable_z = (0..n).filter(|&i| om.stable(i)).map(|i| s.z[i]);
+            let z_lo = stable_z.clone().fold(f64::INFINITY, f64::min);
+            let z_hi = stable_z.fold(f64::NEG_INFINITY, f64::max);
+            assert_eq!(c.kept, kept);
+            assert_eq!(c.n_unstable, om.unstable.iter().filter(|&&u| u).count());
+            assert_eq!(c.n_deadzone, om.in_deadzone.iter().filter(|&&d| d).count());
+            assert_eq!(c.z_lo.to_bits(), z_lo.to_bits());
+            assert_eq!(c.z_hi.to_bits(), z_hi.to_bits());
+        }
     }
 
     #[test]
