@@ -39,11 +39,14 @@ impl Samples {
         // `f64::clamp` would, without the latter's test that its bounds are in order.
         let unit = |v: f64| clip(v, -1.0, 1.0);
         let rows = xyz.chunks_exact(cols);
-        let xy: Vec<P2> = rows.clone().map(|r| [unit(r[0]), unit(r[1])]).collect();
-        let z: Vec<f64> = if cols == 3 {
-            rows.map(|r| unit(r[2])).collect()
+        // One pass over the rows fills both columns' vectors.
+        let (xy, z): (Vec<P2>, Vec<f64>) = if cols == 3 {
+            rows.map(|r| ([unit(r[0]), unit(r[1])], unit(r[2]))).unzip()
         } else {
-            vec![0.0; n]
+            (
+                rows.map(|r| [unit(r[0]), unit(r[1])]).collect(),
+                vec![0.0; n],
+            )
         };
         let t = match t {
             None => {
@@ -173,6 +176,32 @@ mod tests {
             Samples::new(&[0.1, 0.2, 9.0], 2, None, 60.0).unwrap().len(),
             1
         );
+    }
+
+    #[test]
+    fn the_columns_are_the_rows_values_clipped() {
+        // Rounding excess at both ends and a negative zero, as 3 columns and as 2.
+        let xyz: Vec<f64> = (0..300)
+            .map(|k| match k % 7 {
+                0 => 1.0 + 1e-10,
+                1 => -1.0 - 1e-10,
+                2 => -0.0,
+                _ => (k as f64 * 0.37).sin(),
+            })
+            .collect();
+        for cols in [2, 3] {
+            let s = Samples::new(&xyz, cols, None, 60.0).unwrap();
+            let rows: Vec<&[f64]> = xyz.chunks_exact(cols).collect();
+            let unit = |v: f64| v.clamp(-1.0, 1.0);
+            let xy: Vec<P2> = rows.iter().map(|r| [unit(r[0]), unit(r[1])]).collect();
+            let z: Vec<f64> = rows
+                .iter()
+                .map(|r| if cols == 3 { unit(r[2]) } else { 0.0 })
+                .collect();
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(s.xy.as_flattened()), bits(xy.as_flattened()), "{cols}");
+            assert_eq!(bits(&s.z), bits(&z), "{cols}");
+        }
     }
 
     #[test]
