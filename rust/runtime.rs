@@ -772,6 +772,33 @@ mod tests {
     }
 
     #[test]
+    fn a_dropout_that_runs_out_clears_the_smoothing_so_the_return_is_neutral() {
+        // Fully smoothed, so any deflection left in the moving average would show.
+        let mut p = params(true);
+        p.smoothing = p.smoothing.map(|s| SmoothingParams {
+            alpha: Alpha::Fixed(1.0),
+            ..s
+        });
+        let mut rt = Runtime::new(p, runtime(true).contexts, 0).unwrap();
+        rt.step(Some([0.0; 3]), 0.0);
+        let mut t = 0.0;
+        for i in 1..=50 {
+            t = i as f64 / 100.0;
+            rt.step(Some([0.4 * (i as f64 / 50.0), 0.0, 0.0]), t);
+        }
+        assert!(rt.state().output[0] > 0.3);
+        // Missing for longer than max_hold (0.3 s) but less than the window (1/3 s): the
+        // deflection from before the dropout would still be inside the window.
+        for i in 1..=31 {
+            rt.step(None, t + i as f64 / 100.0);
+        }
+        assert_eq!(rt.state().output, [0.0; 3]);
+        assert!(rt.state().interlocked);
+        assert_eq!(rt.step(Some([0.0; 3]), t + 0.32), [0.0; 3]);
+        assert!(!rt.state().interlocked);
+    }
+
+    #[test]
     fn crossfade_moves_monotonically_and_arrives_on_time() {
         let a = half_reach_map();
         let ctx = vec![
