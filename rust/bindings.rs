@@ -739,7 +739,8 @@ impl PyRuntime {
             .into_any())
     }
 
-    /// Replays (n, columns) samples at times (n,) through `step`; returns (n, columns).
+    /// Replays (n, columns) samples at times (n,) as `step` would, one by one; returns
+    /// (n, columns).
     fn run<'py>(
         &mut self,
         py: Python<'py>,

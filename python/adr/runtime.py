@@ -273,7 +273,8 @@ class Remapper:
         return self._rt.step(u, t)
 
     def run(self, xyz: ArrayLike, t: ArrayLike) -> NDArray[np.float64]:
-        """Replays a recording through the same code path as `step` (from the current state)."""
+        """Replays a recording from the current state: exactly the outputs, and the state left
+        behind, of calling `step` on each sample in turn (long recordings use a second core)."""
         x = np.ascontiguousarray(xyz, dtype=np.float64)
         tt = np.ascontiguousarray(t, dtype=np.float64)
         if x.ndim != 2 or tt.ndim != 1:
