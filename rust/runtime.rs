@@ -212,8 +212,8 @@ impl Judged {
 #[derive(Clone, Debug)]
 struct Command {
     smoother: Option<Smoother>,
-    /// The output of the last tick that was not a fault still holding on (neutral after one
-    /// that ran out, or after an interlocked tick).
+    /// The output a fault holds: that of the latest tick other than a fault still holding on
+    /// (so neutral after an interlocked tick, or after a hold that ran out).
     held: [f64; 3],
 }
 
@@ -237,6 +237,7 @@ impl Command {
         }
         match (j.verdict.held(self.held), j.trusted()) {
             (Some(output), _) => st.output = output,
+            // Trusted but not finite (the guard is off): exact neutral.
             (None, None) => {
                 st.mapped = [0.0; 3];
                 st.smoothed = [0.0; 3];
