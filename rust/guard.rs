@@ -4,6 +4,8 @@
 //! the person can move) holds the last good output and lets it decay to neutral; once the fault
 //! has lasted `max_hold` the output is exactly neutral and stays so until the stick has been
 //! seen back at neutral (the start-up interlock that power-wheelchair controllers use too).
+//! The guard judges from the samples alone: a fault's verdict says how much of the last output
+//! to hold, and the caller, which gave that output, applies it (`Verdict::held`).
 //!
 //! The one move faster than the person's speed bound that is trusted is a return toward
 //! neutral: a released stick springing back, overshooting by at most the neutral radius. A jump
