@@ -404,13 +404,7 @@ mod tests {
     /// edges at ±1 with points along them and repeats of its corners), a sliver, a tiny cloud,
     /// a circle (every point a vertex), and the same cloud at many scales.
     fn hostile_sets() -> Vec<Vec<P2>> {
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::test_rng::uniform(0x2545_f491_4f6c_dd1d);
         let mut sets = Vec::new();
         let rim: Vec<P2> = (0..20_000)
             .map(|_| {
@@ -501,17 +495,12 @@ mod tests {
     #[test]
     fn vertex_set_matches_parrys_quickhull() {
         use parry2d_f64::na::Point2;
-        // Random point sets in general position (a xorshift, so the test needs no other crate):
+        // Random point sets in general position (the tests' xorshift):
         // uniform in a square, and on a circle with jitter. Lattices with collinear runs and
         // repeats are checked against Qhull in the Python tests (parry keeps some collinear
         // points, which the monotone chain drops on purpose).
-        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut uniform = crate::test_rng::uniform(0x9E37_79B9_7F4A_7C15);
+        let mut next = move || uniform() * 2.0 - 1.0;
         for case in 0..60 {
             let n = 3 + case * 37;
             let pts: Vec<P2> = (0..n)

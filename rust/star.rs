@@ -536,13 +536,8 @@ mod tests {
 
     #[test]
     fn trimmed_max_is_the_value_a_full_selection_finds() {
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            0.05 + (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut uniform = crate::test_rng::uniform(0x9e37_79b9_7f4a_7c15);
+        let mut next = || 0.05 + uniform();
         for n in [7, 8, 50, 401, 5000] {
             let random: Vec<f64> = (0..n).map(|_| next()).collect();
             let mut rising = random.clone();

@@ -120,13 +120,7 @@ mod tests {
     #[test]
     fn columns_together_have_the_bits_of_each_column_alone() {
         // Values whose sums depend on the order of addition: any other order shows in the bits.
-        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::test_rng::uniform(0x9E37_79B9_7F4A_7C15);
         let rows: Vec<[f64; 3]> = (0..10_001)
             .map(|i| {
                 [
@@ -172,13 +166,7 @@ mod tests {
 
     #[test]
     fn the_banded_quantile_equals_the_sorted_one_on_large_inputs() {
-        let mut state = 0x2545_F491_4F6C_DD1D_u64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::test_rng::uniform(0x2545_F491_4F6C_DD1D);
         for (case, n) in [4096usize, 5000, 50_000, 200_001].into_iter().enumerate() {
             let mut values: Vec<f64> = (0..n)
                 .map(|i| match case {

@@ -405,13 +405,7 @@ mod tests {
     #[test]
     fn hulls_in_chunks_are_the_hulls_of_the_whole_lists() {
         // Lists longer than CHUNK are hulled as several jobs and merged; short ones are one.
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::test_rng::uniform(0x2545_f491_4f6c_dd1d);
         let long: Vec<P2> = (0..CHUNK * 2 + 1000)
             .map(|_| {
                 let (a, r) = (std::f64::consts::TAU * next(), 0.7 * next().sqrt());
