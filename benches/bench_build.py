@@ -166,25 +166,31 @@ def shape_cloud(shape: str, n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def shape_builds(counts: tuple[int, ...], repeats: int) -> list[dict[str, Any]]:
-    """Build time (160×160×5) per sample count and shape: linear whatever the shape."""
+    """Build time (160×160×5) per sample count, shape and reach model (the convex hull, and the
+    star, whose track crosses rays between samples): linear whatever the shape."""
     out = []
     for n in counts:
         for shape in ("uniform", "circle", "sweep"):
             xyz, t = shape_cloud(shape, n)
-            # Uniform jumps would all be omitted as unstable: keep them, to build from all n.
-            options = {"omit_unstable": shape != "uniform"}
-            cpu: list[float] = []
-            build = partial(adr.build_map, xyz, t, **options)
-            times = [timed(build, cpu) for _ in range(repeats)]
-            out.append(
-                {
-                    "n": n,
-                    "shape": shape,
-                    "median": statistics.median(times),
-                    "cpu_median": statistics.median(cpu),
-                }
-            )
-            print(f"shape {shape:>7} n={n:>9,}: {ms(out[-1]['median'])}", file=sys.stderr)
+            for reach in ("hull", "star"):
+                # Uniform jumps would all be omitted as unstable: keep them, to build from all n.
+                options = {"omit_unstable": shape != "uniform", "reach": reach}
+                cpu: list[float] = []
+                build = partial(adr.build_map, xyz, t, **options)
+                times = [timed(build, cpu) for _ in range(repeats)]
+                out.append(
+                    {
+                        "n": n,
+                        "shape": shape,
+                        "reach": reach,
+                        "median": statistics.median(times),
+                        "cpu_median": statistics.median(cpu),
+                    }
+                )
+                print(
+                    f"shape {shape:>7} {reach:>4} n={n:>9,}: {ms(out[-1]['median'])}",
+                    file=sys.stderr,
+                )
     return out
 
 
@@ -283,18 +289,22 @@ def report(r: dict[str, Any]) -> str:
     largest = [b for b in r["shapes"] if b["n"] == max(SHAPE_SAMPLES)]
     lines += [
         "",
-        "| samples | shape | build | build CPU | per sample |",
-        "| ---: | --- | ---: | ---: | ---: |",
+        "| samples | shape | reach | build | build CPU | per sample |",
+        "| ---: | --- | --- | ---: | ---: | ---: |",
     ]
     for b in r["shapes"]:
         lines.append(
-            f"| {b['n']:,} | {b['shape']} | {ms(b['median'])} | {ms(b['cpu_median'])} "
-            f"| {b['median'] / b['n'] * 1e9:.0f} ns |"
+            f"| {b['n']:,} | {b['shape']} | {b['reach']} | {ms(b['median'])} "
+            f"| {ms(b['cpu_median'])} | {b['median'] / b['n'] * 1e9:.0f} ns |"
         )
-    worst = max(b["median"] for b in largest) if largest else float("nan")
+    verdicts = []
+    for reach in ("hull", "star"):
+        worst = max((b["median"] for b in largest if b["reach"] == reach), default=float("nan"))
+        verdicts.append(f"{reach} {ok(worst <= TARGET_SHAPE_S)} (slowest {ms(worst)})")
     lines.append(
         f"\n{max(SHAPE_SAMPLES):,} samples whatever their shape ≤ {TARGET_SHAPE_S:.0f} s: "
-        f"{ok(worst <= TARGET_SHAPE_S)} (slowest {ms(worst)})."
+        + "; ".join(verdicts)
+        + "."
     )
     lines += [
         "",

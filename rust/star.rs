@@ -7,7 +7,12 @@
 //! it crosses (at the crossing), which keeps sparse, fast sweeps from leaving gaps. The radius is
 //! a trimmed maximum (a high quantile), so a stray sample or two cannot set it; rays with too few
 //! observations (fewer than the mean per ray: directions the person did not work in) are bridged
-//! from their supported neighbours, as a hull would; one light circular smoothing pass follows. See docs/definitions.md for the exact rule.
+//! from their supported neighbours, as a hull would; one light circular smoothing pass follows.
+//! See docs/definitions.md for the exact rule.
+//!
+//! A hand moves a ray or so a sample, so a track's observations are about as many as its
+//! samples and are stored. A track of jumps across the stick crosses up to half the rays a
+//! sample: its observations are counted, and only the largest a radius can be are kept.
 
 use crate::hull::P2;
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
@@ -201,14 +206,70 @@ fn nearest(f: f64) -> usize {
     }
 }
 
+/// Every ray's observations: how many it has, and those its radius can depend on.
+struct Observations {
+    counts: Vec<usize>,
+    /// Per ray: all its observations, or (for a track of long jumps) a part that holds every
+    /// value its trimmed maximum can be (`Largest`), and nothing for a ray without a radius.
+    values: Vec<Vec<f64>>,
+}
+
+/// Crossings the direct pass may store per visit before the track counts as one of long jumps:
+/// a recording of hand movements has at most about 0.1 a visit (at 60 Hz to 1 kHz), while a
+/// jump across the stick crosses up to half the rays, and storing each crossing took gigabytes
+/// for a long recording.
+const CROSSINGS_PER_VISIT: usize = 1;
+
+/// The (trim + 1)-th largest of its n observations sets a supported ray's radius.
+fn trim(n: usize) -> usize {
+    TRIM.max((TAIL * n as f64) as usize)
+}
+
+/// Fewest observations a ray needs for a radius of its own, of `total` over `rays`.
+fn least(total: usize, rays: usize) -> usize {
+    MIN_OBSERVATIONS.max(total.div_ceil(rays))
+}
+
 /// Every ray's observations: the distance of each sample past REST for its nearest ray, and
-/// the crossings of each joined segment.
-fn observations(track: impl Iterator<Item = Visit>, len: usize, rays: &Rays) -> Vec<Vec<f64>> {
-    let k = rays.count();
-    // Each ray sees about its share of the samples, and as many crossings again.
-    let share = 2 * len / k + 4;
-    let mut obs: Vec<Vec<f64>> = (0..k).map(|_| Vec::with_capacity(share)).collect();
-    // The previous sample, when it is past the rest radius: point, ⌊position in rays⌋.
+/// the crossings of each joined segment. Stored one by one up to `budget` crossings; past it,
+/// counted first and then only the largest kept (the same radii, in bounded memory).
+fn observations(
+    track: impl Iterator<Item = Visit> + Clone,
+    len: usize,
+    rays: &Rays,
+    budget: usize,
+) -> Observations {
+    if let Some(values) = all_observations(track.clone(), len, rays, budget) {
+        return Observations {
+            counts: values.iter().map(Vec::len).collect(),
+            values,
+        };
+    }
+    let counts = counted(track.clone(), rays);
+    let least = least(counts.iter().sum(), rays.count());
+    // A ray's radius is its (trim + 1)-th largest: keep that many of the largest.
+    let keep: Vec<usize> = counts
+        .iter()
+        .map(|&n| if n < least { 0 } else { trim(n) + 1 })
+        .collect();
+    let values = largest(track, rays, keep);
+    Observations { counts, values }
+}
+
+/// A visit past REST, as the passes over a track see it.
+struct Step {
+    p: P2,
+    r: f64,
+    /// The nearest ray, and ⌊position in rays⌋.
+    near: usize,
+    f: usize,
+    /// The visit before, with its ⌊position⌋, when the segment from it counts: both past
+    /// REST, joined, and on different rays' sides.
+    from: Option<(P2, usize)>,
+}
+
+/// `step` for each visit of `track` past REST, in order, while it returns true.
+fn each_step(track: impl Iterator<Item = Visit>, rays: &Rays, mut step: impl FnMut(Step) -> bool) {
     let mut prev: Option<(P2, usize)> = None;
     for Visit {
         p,
@@ -221,34 +282,247 @@ fn observations(track: impl Iterator<Item = Visit>, len: usize, rays: &Rays) -> 
             continue;
         }
         let (near, f) = rays.position(p, a);
-        obs[near].push(r);
-        match prev {
-            Some((q, fq)) if joined && fq != f => crossings(q, fq, p, f, rays, &mut obs),
-            _ => {}
+        let from = prev.filter(|&(_, fq)| joined && fq != f);
+        if !step(Step {
+            p,
+            r,
+            near,
+            f,
+            from,
+        }) {
+            return;
         }
         prev = Some((p, f));
     }
-    obs
 }
 
-/// The crossings of the segment q→p (⌊positions⌋ fq ≠ f) with the rays strictly between its
-/// ends, walked the short way round; the exact crossing test decides (the positions only
-/// choose which rays to test).
-fn crossings(q: P2, fq: usize, p: P2, f: usize, rays: &Rays, obs: &mut [Vec<f64>]) {
+/// Every observation, one list a ray; None once more than `budget` crossings are stored (the
+/// samples are one each).
+fn all_observations(
+    track: impl Iterator<Item = Visit>,
+    len: usize,
+    rays: &Rays,
+    budget: usize,
+) -> Option<Vec<Vec<f64>>> {
     let k = rays.count();
-    let turn = cross(q, p);
-    if turn == 0.0 {
-        return;
-    }
-    let (first, last) = if turn > 0.0 { (fq, f) } else { (f, fq) };
-    let steps = (last + k - first) % k;
-    for s in 1..=steps.min(k - 1) {
-        let j = (first + s) % k;
-        match crossing(rays.dirs[j], q, p) {
-            Some(d) if d > REST => obs[j].push(d),
-            _ => {}
+    // Each ray sees about its share of the samples, and as many crossings again.
+    let share = 2 * len / k + 4;
+    let mut obs: Vec<Vec<f64>> = (0..k).map(|_| Vec::with_capacity(share)).collect();
+    let mut crossed = 0;
+    each_step(track, rays, |s| {
+        obs[s.near].push(s.r);
+        let Some((q, fq)) = s.from else {
+            return true;
+        };
+        crossed += crossings(q, fq, s.p, s.f, rays, &mut obs);
+        crossed <= budget
+    });
+    (crossed <= budget).then_some(obs)
+}
+
+/// Stores the crossings of the segment q→p past REST; returns how many. Out of line: most
+/// visits have none to store.
+#[inline(never)]
+fn crossings(q: P2, fq: usize, p: P2, f: usize, rays: &Rays, obs: &mut [Vec<f64>]) -> usize {
+    let k = rays.count();
+    let Some((first, steps)) = span(q, fq, p, f, k) else {
+        return 0;
+    };
+    let mut stored = 0;
+    for j in (first + 1..=first + steps).map(|j| j % k) {
+        if let Some(d) = crossing_past_rest(rays.dirs[j], q, p) {
+            obs[j].push(d);
+            stored += 1;
         }
     }
+    stored
+}
+
+/// The rays the segment q→p (⌊positions⌋ fq ≠ f) may cross: first + 1 ..= first + steps (mod
+/// K), the rays strictly past one end up to the other, walked the short way round; None when
+/// q and p are in line with neutral. The exact crossing test decides; the positions only
+/// choose which rays to test.
+fn span(q: P2, fq: usize, p: P2, f: usize, k: usize) -> Option<(usize, usize)> {
+    let turn = cross(q, p);
+    if turn == 0.0 {
+        return None;
+    }
+    let (first, last) = if turn > 0.0 { (fq, f) } else { (f, fq) };
+    Some((first, (last + k - first) % k))
+}
+
+/// The crossing of ray e with the segment q→p, when there is one past REST.
+#[inline]
+fn crossing_past_rest(e: P2, q: P2, p: P2) -> Option<f64> {
+    crossing(e, q, p).filter(|&d| d > REST)
+}
+
+/// How far past REST a segment must pass for every ray well inside its span to cross it past
+/// REST (the rounding of a crossing is some 1e-16).
+const CLEAR: f64 = 1e-6;
+
+/// Whether the segment q→p passes within REST + CLEAR of neutral.
+fn near_neutral(q: P2, p: P2) -> bool {
+    let (dx, dy) = (p[0] - q[0], p[1] - q[1]);
+    let (length2, toward) = (dx * dx + dy * dy, -(q[0] * dx + q[1] * dy));
+    let clear2 = (REST + CLEAR) * (REST + CLEAR);
+    if (0.0..=length2).contains(&toward) {
+        // The foot of the perpendicular from neutral is on the segment.
+        let turn = cross(q, p);
+        turn * turn <= clear2 * length2
+    } else {
+        (q[0] * q[0] + q[1] * q[1]).min(p[0] * p[0] + p[1] * p[1]) <= clear2
+    }
+}
+
+/// Calls `go` on 1, 2, ... and on steps, steps - 1, ... (each number once), each way until it
+/// returns false. Along a segment's span the crossing distance falls from each end to the foot
+/// of the perpendicular from neutral and rises again, so the rays between the two stops are
+/// crossed nearer than both stops, or not at all.
+fn walk_in(steps: usize, mut go: impl FnMut(usize) -> bool) {
+    let mut lo = 1;
+    while lo <= steps {
+        let on = go(lo);
+        lo += 1;
+        if !on {
+            break;
+        }
+    }
+    let mut hi = steps;
+    while hi >= lo && go(hi) {
+        hi -= 1;
+    }
+}
+
+/// Every ray's observation count, as `all_observations` would store them, in O(1) a segment:
+/// a ray strictly inside a segment's span (a whole ray spacing from either end) is crossed,
+/// and past REST when the segment's line passes clear of it, so those are counted as a run;
+/// the two end rays take the exact test. Of a segment near neutral only the rays near its
+/// ends are crossed past REST: they are walked in to, each tested.
+fn counted(track: impl Iterator<Item = Visit>, rays: &Rays) -> Vec<usize> {
+    let k = rays.count();
+    let mut counts = vec![0usize; k];
+    // The runs as +1 at their first ray and -1 past their last, on ray numbers unwrapped to
+    // [0, 2K): a span starts at most at ray K (an angle that rounds to 2π).
+    let mut runs = vec![0isize; 2 * k + 1];
+    each_step(track, rays, |s| {
+        counts[s.near] += 1;
+        let Some((q, fq)) = s.from else {
+            return true;
+        };
+        let Some((first, steps)) = span(q, fq, s.p, s.f, k) else {
+            return true;
+        };
+        let mut exact = |j: usize| {
+            counts[j % k] += usize::from(crossing_past_rest(rays.dirs[j % k], q, s.p).is_some());
+        };
+        if steps <= 2 {
+            (first + 1..=first + steps).for_each(exact);
+        } else if near_neutral(q, s.p) {
+            // Inward from each end while the crossings are past REST: those between the stops
+            // are nearer, inside REST - CLEAR.
+            walk_in(steps, |i| {
+                let j = (first + i) % k;
+                match crossing(rays.dirs[j], q, s.p) {
+                    Some(d) => {
+                        counts[j] += usize::from(d > REST);
+                        d > REST - CLEAR
+                    }
+                    None => true,
+                }
+            });
+        } else {
+            exact(first + 1);
+            exact(first + steps);
+            runs[first + 2] += 1;
+            runs[first + steps] -= 1;
+        }
+        true
+    });
+    let mut run = 0;
+    for (j, step) in runs[..2 * k].iter().enumerate() {
+        run += step;
+        counts[j % k] += run as usize;
+    }
+    counts
+}
+
+/// The largest values offered to one ray: at least its `keep` largest, in at most 2·keep.
+struct Largest {
+    keep: usize,
+    values: Vec<f64>,
+    /// The keep-th largest offered so far (0 before there were keep): a value no larger
+    /// cannot be among the keep largest.
+    floor: f64,
+}
+
+impl Largest {
+    /// Takes v if it may be among the keep largest; true when that raised the floor.
+    #[inline]
+    fn offer(&mut self, v: f64) -> bool {
+        if self.keep == 0 || v <= self.floor {
+            return false;
+        }
+        self.values.push(v);
+        if self.values.len() < 2 * self.keep {
+            return false;
+        }
+        let cut = self.values.len() - self.keep;
+        self.values.select_nth_unstable_by(cut, f64::total_cmp);
+        self.values.drain(..cut);
+        self.floor = self.values[0]; // the selected one: the keep-th largest
+        true
+    }
+}
+
+/// Relative margin under the lowest floor below which a crossing ends a walk into a span:
+/// far above the rounding of a crossing.
+const BELOW: f64 = 1e-9;
+
+/// Each ray's `keep` largest observations (with some smaller ones), from every sample and
+/// every crossing that can be among them: each span is walked in from both ends (`walk_in`)
+/// until a crossing is below every ray's floor, or inside REST, and the rays between the two
+/// stops would turn their crossings away.
+fn largest(track: impl Iterator<Item = Visit>, rays: &Rays, keep: Vec<usize>) -> Vec<Vec<f64>> {
+    let k = rays.count();
+    let mut tops: Vec<Largest> = keep
+        .into_iter()
+        .map(|keep| Largest {
+            keep,
+            values: Vec::with_capacity(2 * keep),
+            floor: 0.0,
+        })
+        .collect();
+    let lowest = |tops: &[Largest]| {
+        let floor = tops.iter().filter(|t| t.keep > 0).map(|t| t.floor);
+        (floor.fold(f64::INFINITY, f64::min) * (1.0 - BELOW)).max(REST - CLEAR)
+    };
+    let mut stop = lowest(&tops);
+    each_step(track, rays, |s| {
+        let mut raised = tops[s.near].offer(s.r);
+        if let Some((q, fq)) = s.from {
+            if let Some((first, steps)) = span(q, fq, s.p, s.f, k) {
+                // Ray first + i's crossing is offered; true while it is not below `stop`.
+                walk_in(steps, |i| {
+                    let j = (first + i) % k;
+                    match crossing(rays.dirs[j], q, s.p) {
+                        Some(d) => {
+                            if d > REST {
+                                raised |= tops[j].offer(d);
+                            }
+                            d >= stop
+                        }
+                        None => true,
+                    }
+                });
+            }
+        }
+        if raised {
+            stop = lowest(&tops);
+        }
+        true
+    });
+    tops.into_iter().map(|t| t.values).collect()
 }
 
 /// A trim below this is found with a running list of the largest values; a larger one (a ray
@@ -313,21 +587,28 @@ fn bridge(rays: usize, radii: &[f64], a: usize, k: usize, b: usize) -> f64 {
 }
 
 /// The star polygon of one bin: K counter-clockwise vertices, vertex k at angle 2πk/K.
-pub fn star_polygon(track: impl ExactSizeIterator<Item = Visit>) -> Vec<P2> {
+pub fn star_polygon(track: impl ExactSizeIterator<Item = Visit> + Clone) -> Vec<P2> {
+    let len = track.len();
+    star_polygon_within(track, CROSSINGS_PER_VISIT * len + 1024)
+}
+
+/// `star_polygon`, storing at most `budget` crossings one by one.
+fn star_polygon_within(
+    track: impl ExactSizeIterator<Item = Visit> + Clone,
+    budget: usize,
+) -> Vec<P2> {
     let len = track.len();
     let grid = Rays::new(ray_count(len));
     let rays = grid.count();
-    let obs = observations(track, len, &grid);
+    let Observations { counts, values } = observations(track, len, &grid, budget);
     let mut radii = vec![0.0; rays];
     let mut supported = vec![false; rays];
-    let total: usize = obs.iter().map(Vec::len).sum();
-    let least = MIN_OBSERVATIONS.max(total.div_ceil(rays));
-    for (k, o) in obs.into_iter().enumerate() {
-        let n = o.len();
+    let least = least(counts.iter().sum(), rays);
+    for (k, (n, o)) in counts.into_iter().zip(values).enumerate() {
         if n < least {
             continue;
         }
-        radii[k] = trimmed_max(o, TRIM.max((TAIL * n as f64) as usize));
+        radii[k] = trimmed_max(o, trim(n));
         supported[k] = true;
     }
     let own: Vec<usize> = (0..rays).filter(|&k| supported[k]).collect();
@@ -365,7 +646,7 @@ mod tests {
     /// A slow sweep around a circle of radius r with a bay: between 120° and 150° the reach dips
     /// to `bay`.
     /// A track of every point, each joined to the one before.
-    fn track(points: &[P2]) -> impl ExactSizeIterator<Item = Visit> + '_ {
+    fn track(points: &[P2]) -> impl ExactSizeIterator<Item = Visit> + Clone + '_ {
         points.iter().map(|&p| Visit {
             p,
             polar: polar(p),
@@ -557,6 +838,131 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Tracks that cross many rays a segment: jumps over the square and across neutral
+    /// (some exactly through it), points on the rays and at an angle that rounds to 2π, a
+    /// slow sweep with bursts of jumps, and gaps that unjoin the track.
+    fn jumpy_tracks() -> Vec<Vec<Visit>> {
+        let mut uniform = crate::test_rng::uniform(0x51ed_270b_2702_53f1);
+        let mut jumps = |n: usize, half: f64| -> Vec<P2> {
+            (0..n)
+                .map(|_| {
+                    [
+                        half * (2.0 * uniform() - 1.0),
+                        half * (2.0 * uniform() - 1.0),
+                    ]
+                })
+                .collect()
+        };
+        let square = jumps(20_000, 0.6);
+        // Jumps over a disk: every ray's largest crossings are alike, so the lowest floor is
+        // close to every ray's own.
+        let disk: Vec<P2> = jumps(40_000, 0.7)
+            .into_iter()
+            .filter(|p| p[0] * p[0] + p[1] * p[1] <= 0.49)
+            .collect();
+        let wide = jumps(6_000, 1.0);
+        let mut through: Vec<P2> = Vec::new();
+        for (i, &p) in jumps(3_000, 0.9).iter().enumerate() {
+            through.push(p);
+            if i % 3 == 0 {
+                through.push([-p[0], -p[1]]); // the segment runs through neutral
+            }
+        }
+        let mut on_rays: Vec<P2> = Vec::new();
+        for i in 0..4_000 {
+            let rays = ray_count(8_000);
+            let a = TAU * (i % rays) as f64 / rays as f64;
+            let r = 0.3 + 0.6 * ((i * 7919) % 1000) as f64 / 1000.0;
+            on_rays.push([r * a.cos(), r * a.sin()]);
+            on_rays.push([0.5, -1e-320]); // fast_angle rounds this to 2π
+        }
+        let mut swept = bay_sweep(12_000, 0.7, 0.4);
+        let burst = jumps(3_000, 0.8);
+        for (b, chunk) in burst.chunks(300).enumerate() {
+            let at = 1_000 * (b + 1);
+            swept.splice(at..at, chunk.iter().copied());
+        }
+        let joined = |points: &[P2], gap: usize| -> Vec<Visit> {
+            points
+                .iter()
+                .enumerate()
+                .map(|(i, &p)| Visit {
+                    p,
+                    polar: polar(p),
+                    joined: gap == 0 || i % gap != 0,
+                })
+                .collect()
+        };
+        vec![
+            joined(&square, 0),
+            joined(&square, 7),
+            joined(&disk, 0),
+            joined(&wide, 0),
+            joined(&through, 0),
+            joined(&on_rays, 0),
+            joined(&swept, 0),
+            joined(&swept, 50),
+        ]
+    }
+
+    #[test]
+    fn counting_and_keeping_the_largest_find_what_storing_every_observation_finds() {
+        for (t, visits) in jumpy_tracks().iter().enumerate() {
+            let rays = Rays::new(ray_count(visits.len()));
+            let every = all_observations(visits.iter().copied(), visits.len(), &rays, usize::MAX)
+                .expect("no budget");
+            let counts: Vec<usize> = every.iter().map(Vec::len).collect();
+            assert_eq!(counted(visits.iter().copied(), &rays), counts, "track {t}");
+            let bounded = observations(visits.iter().copied(), visits.len(), &rays, 0);
+            assert_eq!(bounded.counts, counts, "track {t}");
+            let least = least(counts.iter().sum(), rays.count());
+            let mut supported = 0;
+            for (k, (all, kept)) in every.into_iter().zip(bounded.values).enumerate() {
+                if counts[k] < least {
+                    assert!(kept.is_empty(), "track {t} ray {k}");
+                    continue;
+                }
+                supported += 1;
+                let trim = trim(counts[k]);
+                assert!(
+                    kept.len() <= 2 * (trim + 1),
+                    "track {t} ray {k}: {}",
+                    kept.len()
+                );
+                assert_eq!(
+                    trimmed_max(kept, trim).to_bits(),
+                    trimmed_max(all, trim).to_bits(),
+                    "track {t} ray {k}"
+                );
+            }
+            assert!(
+                supported >= rays.count() / 4,
+                "track {t}: {supported} supported rays"
+            );
+            // And so the same polygon, bit for bit.
+            assert_eq!(
+                star_polygon_within(visits.iter().copied(), 0),
+                star_polygon_within(visits.iter().copied(), usize::MAX),
+                "track {t}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_track_of_long_jumps_keeps_a_small_share_of_its_observations() {
+        // 20,000 jumps over the square cross about a quarter of the 136 rays each: storing
+        // every crossing took some 700,000 values, where the radii need the largest 1%.
+        let visits = &jumpy_tracks()[0];
+        let len = visits.len();
+        let rays = Rays::new(ray_count(len));
+        let budget = CROSSINGS_PER_VISIT * len + 1024;
+        let obs = observations(visits.iter().copied(), len, &rays, budget);
+        let total: usize = obs.counts.iter().sum();
+        let stored: usize = obs.values.iter().map(Vec::len).sum();
+        assert!(total > 20 * len, "{total}");
+        assert!(stored <= total / 40, "{stored} of {total}");
     }
 
     #[test]

@@ -28,3 +28,30 @@ def test_samples_on_the_hull_build_in_linear_time():
     # Nearly every sample is a hull vertex, and each is supported by thousands of samples.
     assert vertices > 50_000
     assert support > vertices * 1000
+
+
+# Regression test: a star build stored every crossing of every segment with every ray. A
+# recording of jumps across the stick (omission off) crosses about a quarter of the 360 rays a
+# sample, so 1,000,000 samples took 1.1 GB and 2.2 s (5,000,000: 9.4 s). The star's radii need
+# only each ray's count and its largest 1%.
+STAR_JUMPS = """
+import resource, numpy as np, adr
+n = 1_000_000
+xyz = np.random.default_rng(7).uniform(-0.6, 0.6, (n, 3))
+t = np.arange(n) / 1000.0
+before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+m = adr.build_map(xyz, t, omit_unstable=False, reach="star")
+after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print((after - before) // 1024, m.profile.n_kept, len(m.profile.hull))
+"""
+
+
+def test_a_star_build_of_long_jumps_does_not_store_every_crossing():
+    done = subprocess.run(
+        [sys.executable, "-c", STAR_JUMPS], capture_output=True, text=True, timeout=60
+    )
+    assert done.returncode == 0, done.stderr
+    grown_mb, kept, vertices = map(int, done.stdout.split())
+    assert kept == 1_000_000 and vertices > 100
+    # The samples' own copies and tracks need about 100 MB; every crossing was 900 MB more.
+    assert grown_mb < 350, grown_mb
