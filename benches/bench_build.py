@@ -298,9 +298,9 @@ def report(r: dict[str, Any]) -> str:
             f"| {ms(b['cpu_median'])} | {b['median'] / b['n'] * 1e9:.0f} ns |"
         )
     verdicts = []
-    for reach in ("hull", "star"):
-        worst = max((b["median"] for b in largest if b["reach"] == reach), default=float("nan"))
-        verdicts.append(f"{reach} {ok(worst <= TARGET_SHAPE_S)} (slowest {ms(worst)})")
+    for model in ("hull", "star"):
+        worst = max((b["median"] for b in largest if b["reach"] == model), default=float("nan"))
+        verdicts.append(f"{model} {ok(worst <= TARGET_SHAPE_S)} (slowest {ms(worst)})")
     lines.append(
         f"\n{max(SHAPE_SAMPLES):,} samples whatever their shape ≤ {TARGET_SHAPE_S:.0f} s: "
         + "; ".join(verdicts)
