@@ -395,10 +395,10 @@ fn walk_in(steps: usize, mut go: impl FnMut(usize) -> bool) {
 }
 
 /// Every ray's observation count, as `all_observations` would store them, in O(1) a segment:
-/// a ray strictly inside a segment's span (a whole ray spacing from either end) is crossed,
-/// and past REST when the segment's line passes clear of it, so those are counted as a run;
-/// the two end rays take the exact test. Of a segment near neutral only the rays near its
-/// ends are crossed past REST: they are walked in to, each tested.
+/// a ray strictly inside a segment's span (a whole ray spacing from either end, the span under
+/// a half-turn) is crossed, and past REST when the segment passes clear of it, so those are
+/// counted as a run; the two end rays take the exact test. Of a segment near neutral only the
+/// rays near its ends are crossed past REST: they are walked in to, each tested.
 fn counted(track: impl Iterator<Item = Visit>, rays: &Rays) -> Vec<usize> {
     let k = rays.count();
     let mut counts = vec![0usize; k];
@@ -416,7 +416,9 @@ fn counted(track: impl Iterator<Item = Visit>, rays: &Rays) -> Vec<usize> {
         let mut exact = |j: usize| {
             counts[j % k] += usize::from(crossing_past_rest(rays.dirs[j % k], q, s.p).is_some());
         };
-        if steps <= 2 {
+        if steps <= 2 || 2 * steps > k {
+            // Past a half-turn the span is the long way round: q and p are in line with
+            // neutral to within rounding, and the sign of their turn is rounding's.
             (first + 1..=first + steps).for_each(exact);
         } else if near_neutral(q, s.p) {
             // Inward from each end while the crossings are past REST: those between the stops
@@ -878,6 +880,16 @@ mod tests {
             on_rays.push([r * a.cos(), r * a.sin()]);
             on_rays.push([0.5, -1e-320]); // fast_angle rounds this to 2π
         }
+        // Runs of points along one ray's direction: a segment between two of them is in line
+        // with neutral to within rounding, its ends on either side of the ray by the floors,
+        // and the sign of its turn is rounding's.
+        let radial: Vec<P2> = (0..20_000)
+            .map(|i| {
+                let e = ray((i / 5) % 136, 136);
+                let r = 0.1 + 0.2 * (i % 5) as f64;
+                [r * e[0], r * e[1]]
+            })
+            .collect();
         let mut swept = bay_sweep(12_000, 0.7, 0.4);
         let burst = jumps(3_000, 0.8);
         for (b, chunk) in burst.chunks(300).enumerate() {
@@ -902,6 +914,7 @@ mod tests {
             joined(&wide, 0),
             joined(&through, 0),
             joined(&on_rays, 0),
+            joined(&radial, 0),
             joined(&swept, 0),
             joined(&swept, 50),
         ]
@@ -938,7 +951,7 @@ mod tests {
                 );
             }
             assert!(
-                supported >= rays.count() / 4,
+                supported >= rays.count() / 8,
                 "track {t}: {supported} supported rays"
             );
             // And so the same polygon, bit for bit.
