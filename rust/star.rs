@@ -872,20 +872,22 @@ mod tests {
                 through.push([-p[0], -p[1]]); // the segment runs through neutral
             }
         }
+        // On the rays of its own count (8,000 visits).
         let mut on_rays: Vec<P2> = Vec::new();
+        let rays = ray_count(8_000);
         for i in 0..4_000 {
-            let rays = ray_count(8_000);
-            let a = TAU * (i % rays) as f64 / rays as f64;
+            let e = ray(i % rays, rays);
             let r = 0.3 + 0.6 * ((i * 7919) % 1000) as f64 / 1000.0;
-            on_rays.push([r * a.cos(), r * a.sin()]);
+            on_rays.push([r * e[0], r * e[1]]);
             on_rays.push([0.5, -1e-320]); // fast_angle rounds this to 2π
         }
         // Runs of points along one ray's direction: a segment between two of them is in line
         // with neutral to within rounding, its ends on either side of the ray by the floors,
         // and the sign of its turn is rounding's.
+        let rays = ray_count(20_000);
         let radial: Vec<P2> = (0..20_000)
             .map(|i| {
-                let e = ray((i / 5) % 136, 136);
+                let e = ray((i / 5) % rays, rays);
                 let r = 0.1 + 0.2 * (i % 5) as f64;
                 [r * e[0], r * e[1]]
             })
