@@ -147,6 +147,19 @@ impl Rays {
         self.dirs.len()
     }
 
+    /// Ray number j in [0, 2K) taken mod K, by a comparison (a division takes tens of cycles,
+    /// once a ray on the long walks).
+    #[inline]
+    fn wrap(&self, j: usize) -> usize {
+        let k = self.count();
+        debug_assert!(j < 2 * k);
+        if j >= k {
+            j - k
+        } else {
+            j
+        }
+    }
+
     /// The nearest ray (mod K) and ⌊position in rays⌋ of a point past REST whose `fast_angle`
     /// is `a`: exactly those of `exact_angle(p) · K / 2π`. The rays and the half-way lines
     /// between them are the whole numbers of h = 2·a·K / 2π, and the exact 2·position lies
@@ -329,7 +342,7 @@ fn crossings(q: P2, fq: usize, p: P2, f: usize, rays: &Rays, obs: &mut [Vec<f64>
         return 0;
     };
     let mut stored = 0;
-    for j in (first + 1..=first + steps).map(|j| j % k) {
+    for j in (first + 1..=first + steps).map(|j| rays.wrap(j)) {
         if let Some(d) = crossing_past_rest(rays.dirs[j], q, p) {
             obs[j].push(d);
             stored += 1;
@@ -414,7 +427,8 @@ fn counted(track: impl Iterator<Item = Visit>, rays: &Rays) -> Vec<usize> {
             return true;
         };
         let mut exact = |j: usize| {
-            counts[j % k] += usize::from(crossing_past_rest(rays.dirs[j % k], q, s.p).is_some());
+            let j = rays.wrap(j);
+            counts[j] += usize::from(crossing_past_rest(rays.dirs[j], q, s.p).is_some());
         };
         if steps <= 2 || 2 * steps > k {
             // Past a half-turn the span is the long way round: q and p are in line with
@@ -424,7 +438,7 @@ fn counted(track: impl Iterator<Item = Visit>, rays: &Rays) -> Vec<usize> {
             // Inward from each end while the crossings are past REST: those between the stops
             // are nearer, inside REST - CLEAR.
             walk_in(steps, |i| {
-                let j = (first + i) % k;
+                let j = rays.wrap(first + i);
                 match crossing(rays.dirs[j], q, s.p) {
                     Some(d) => {
                         counts[j] += usize::from(d > REST);
@@ -444,7 +458,7 @@ fn counted(track: impl Iterator<Item = Visit>, rays: &Rays) -> Vec<usize> {
     let mut run = 0;
     for (j, step) in runs[..2 * k].iter().enumerate() {
         run += step;
-        counts[j % k] += run as usize;
+        counts[rays.wrap(j)] += run as usize;
     }
     counts
 }
@@ -506,7 +520,7 @@ fn largest(track: impl Iterator<Item = Visit>, rays: &Rays, keep: Vec<usize>) ->
             if let Some((first, steps)) = span(q, fq, s.p, s.f, k) {
                 // Ray first + i's crossing is offered; true while it is not below `stop`.
                 walk_in(steps, |i| {
-                    let j = (first + i) % k;
+                    let j = rays.wrap(first + i);
                     match crossing(rays.dirs[j], q, s.p) {
                         Some(d) => {
                             if d > REST {
