@@ -760,8 +760,7 @@ mod tests {
                 .zip(out.chunks_exact(cols))
                 .enumerate()
             {
-                let z = if cols == 3 { row[2] } else { 0.0 };
-                let v = b.step(Some([row[0], row[1], z]), t[i]);
+                let v = b.step(Some(row_sample(row, cols)), t[i]);
                 assert_eq!(bits(o), bits(&v[..cols]), "row {i}");
             }
             assert_eq!(format!("{:?}", a.state()), format!("{:?}", b.state()));

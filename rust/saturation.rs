@@ -158,13 +158,6 @@ impl Saturation {
         }
     }
 
-    /// `update` with each (sample, time) in turn.
-    pub fn feed(&mut self, map: &MapModel, samples: &[([f64; 3], f64)]) {
-        for &(u, t) in samples {
-            self.update(map, u, t);
-        }
-    }
-
     pub fn active(&self) -> &[f64] {
         &self.times[MOVING]
     }
