@@ -2,12 +2,57 @@
 //!
 //! Only the numeric core of reading a recording runs here; the Python side owns the file, the
 //! header and the messages (on any problem it re-reads the lines one by one to name the line).
+//! A large file is cut at line ends into one piece a core; the pieces' rows, in order, are the
+//! rows of the whole.
+
+use crate::parallel::{cores, map_jobs};
+
+/// Bytes of text from which the parse is spread over the cores: a few milliseconds of work,
+/// against tens of µs to start a thread.
+const PARALLEL_BYTES: usize = 1 << 20;
 
 /// The floats of `text`, data lines only (no header), each exactly `fields` comma-separated
 /// numbers, row after row; None when any line is not (a field that is not a number, a digit
 /// separator, a wrong field count, an empty line). Lines end with "\n"; spaces, tabs and a
 /// "\r" around a field are ignored, as Python's `float` ignores them.
 pub fn parse_rows(text: &str, fields: usize) -> Option<Vec<f64>> {
+    let pieces = if text.len() >= PARALLEL_BYTES {
+        cores()
+    } else {
+        1
+    };
+    parse_pieces(text, fields, pieces)
+}
+
+/// `parse_rows`, with the text cut into up to `pieces` runs of whole lines parsed as
+/// separate jobs. A cut drops the "\n" it falls on, so each line is in exactly one piece and
+/// an empty line stays an empty line (an empty piece is one, and is refused).
+fn parse_pieces(text: &str, fields: usize, pieces: usize) -> Option<Vec<f64>> {
+    let mut bounds = vec![0];
+    for k in 1..pieces {
+        let from = (text.len() * k / pieces).max(*bounds.last().expect("not empty"));
+        // By bytes: `from` need not fall on a character boundary, a "\n" always does.
+        match text.as_bytes()[from..].iter().position(|&b| b == b'\n') {
+            Some(i) => bounds.push(from + i + 1),
+            None => break,
+        }
+    }
+    bounds.push(text.len() + 1);
+    let runs: Vec<&str> = bounds.windows(2).map(|w| &text[w[0]..w[1] - 1]).collect();
+    let parsed: Option<Vec<Vec<f64>>> =
+        map_jobs(runs.len(), runs.len() > 1, |k| parse_lines(runs[k], fields))
+            .into_iter()
+            .collect();
+    let mut parsed = parsed?.into_iter();
+    let mut out = parsed.next().expect("at least one piece");
+    for piece in parsed {
+        out.extend(piece);
+    }
+    Some(out)
+}
+
+/// `parse_rows` of one run of lines, on this thread.
+fn parse_lines(text: &str, fields: usize) -> Option<Vec<f64>> {
     if fields == 0 || text.is_empty() {
         return None;
     }
@@ -67,6 +112,75 @@ mod tests {
         assert_eq!(parse_data(b"t,x\n0,\xff", 4, 2), None); // not UTF-8
         assert_eq!(parse_data(b"t,x\n", 4, 2), None); // no data
         assert_eq!(parse_data(b"t,x", 9, 2), None); // start past the end
+    }
+
+    /// Lines of `fields` numbers, with now and then a line that is off: an empty one, one
+    /// field short, a word, a non-ASCII character (so a cut can fall inside one), CRLF.
+    fn random_text(seed: u64, lines: usize, fields: usize, flaws: bool) -> String {
+        let mut u = crate::test_rng::uniform(seed);
+        let mut text = String::new();
+        for i in 0..lines {
+            if i > 0 {
+                text.push_str(if u() < 0.1 { "\r\n" } else { "\n" });
+            }
+            let c = if flaws { u() } else { 1.0 };
+            if c < 0.01 {
+                continue; // an empty line
+            }
+            let n = if c < 0.02 { fields - 1 } else { fields };
+            let row: Vec<String> = (0..n)
+                .map(|_| match u() {
+                    v if v < 0.01 && flaws => "x\u{e9}".to_string(),
+                    v if v < 0.05 => " nan".to_string(),
+                    v => format!("{:?}", 2.0 * v - 1.0),
+                })
+                .collect();
+            text.push_str(&row.join(","));
+        }
+        text
+    }
+
+    fn bits(v: &Option<Vec<f64>>) -> Option<Vec<u64>> {
+        v.as_ref().map(|v| v.iter().map(|x| x.to_bits()).collect())
+    }
+
+    #[test]
+    fn cutting_the_text_into_pieces_changes_nothing() {
+        for seed in 1..200u64 {
+            let flaws = seed % 3 == 0;
+            let lines = 1 + (seed as usize * 7) % 60;
+            let text = random_text(seed, lines, 3, flaws);
+            let whole = parse_lines(&text, 3);
+            if !flaws {
+                assert_eq!(whole.as_ref().map(Vec::len), Some(3 * lines), "{text:?}");
+            }
+            for pieces in 1..9 {
+                assert_eq!(
+                    bits(&parse_pieces(&text, 3, pieces)),
+                    bits(&whole),
+                    "{pieces} pieces of {text:?}"
+                );
+            }
+        }
+        // The cut falling on the newline of an empty line, or just before a last empty line.
+        for text in ["1\n\n2", "1\n2\n", "1\n\n", "\n1", "1\n2\n3\n4"] {
+            for pieces in 1..6 {
+                assert_eq!(
+                    parse_pieces(text, 1, pieces),
+                    parse_lines(text, 1),
+                    "{text:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_large_text_is_parsed_in_pieces_to_the_same_rows() {
+        let text = random_text(7, 40_000, 4, false);
+        assert!(text.len() >= PARALLEL_BYTES);
+        let rows = parse_rows(&text, 4);
+        assert_eq!(bits(&rows), bits(&parse_lines(&text, 4)));
+        assert_eq!(rows.map(|r| r.len()), Some(4 * 40_000));
     }
 
     #[test]
