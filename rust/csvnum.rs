@@ -162,9 +162,18 @@ mod tests {
                 );
             }
         }
-        // The cut falling on the newline of an empty line, or just before a last empty line.
-        for text in ["1\n\n2", "1\n2\n", "1\n\n", "\n1", "1\n2\n3\n4"] {
-            for pieces in 1..6 {
+        // The cut falling on the newline of an empty line, or just before a last empty line;
+        // and proportional cut points inside every byte of two-byte characters.
+        let wide = "\u{e9}\u{e9}\n".repeat(7);
+        for text in [
+            "1\n\n2",
+            "1\n2\n",
+            "1\n\n",
+            "\n1",
+            "1\n2\n3\n4",
+            wide.trim_end(),
+        ] {
+            for pieces in 1..30 {
                 assert_eq!(
                     parse_pieces(text, 1, pieces),
                     parse_lines(text, 1),
